@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
+from mpcpush.lipm import GRAVITY
+
 from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
 
 ROOT_JOINT = "root"
@@ -39,7 +41,7 @@ class SceneOptions:
     timestep: float = 0.002
     floor_friction: float = 1.0
     floor_half_size: float = 10.0
-    gravity: float = -9.81
+    gravity: float = -GRAVITY
     camera_distance: float = 3.0
 
     def __post_init__(self) -> None:

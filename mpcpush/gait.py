@@ -20,6 +20,7 @@ from typing import Literal
 import numpy as np
 
 from .errors import ScenarioError
+from .models.humanoid import SOLE_LENGTH, SOLE_WIDTH
 from .scenario import Footstep, Scenario, Side, Timing
 from .spline import FloatArray, PiecewisePolynomial, from_sections, hermite_cubic
 from .support import SupportPolygon, double_support_polygon, foot_polygon
@@ -130,8 +131,8 @@ class FootstepTimeline(PhaseTimeline):
         left: Sequence[float],
         right: Sequence[float],
         initial_zmp: Sequence[float],
-        foot_length: float = 0.22,
-        foot_width: float = 0.12,
+        foot_length: float = SOLE_LENGTH,
+        foot_width: float = SOLE_WIDTH,
         t0: float = 0.0,
     ) -> FootstepTimeline:
         if not footsteps:

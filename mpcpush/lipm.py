@@ -1,9 +1,15 @@
-"""The linear inverted pendulum (eq 6) and its polynomial particular solution (eqs 7-9)."""
+"""The linear inverted pendulum: the one home of its constants and formulas.
+
+Gravity, the rate ``omega`` (eq 6's ``T_c``), eq (6) (ZMP from the COG), the divergent component
+of motion (DCM), eq (1)'s ZMP shift by a hand force, and the polynomial particular solution
+(eqs 8-9). Planners, controllers, the whole body and the metrics all call these.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -11,8 +17,11 @@ from numpy.typing import ArrayLike
 from .errors import ScenarioError
 from .spline import FloatArray
 
+GRAVITY = 9.81
+"""Standard gravity [m/s^2], the default of every scenario, planner, scene and controller."""
 
-def omega(com_height: float, gravity: float = 9.81) -> float:
+
+def omega(com_height: float, gravity: float = GRAVITY) -> float:
     """LIPM rate ``sqrt(g / (z_G - z_zmp))`` [1/s] (the paper's ``T_c``, a rate, not a time)."""
     if not (math.isfinite(com_height) and com_height > 0.0):
         raise ScenarioError("com_height", com_height, "must be a finite height > 0 m")
@@ -73,8 +82,8 @@ class LIPMState:
         return cls(float(t), arrs["com"], arrs["com_vel"], arrs["zmp"], arrs["zmp_vel"])
 
     def dcm(self, w: float) -> FloatArray:
-        """Divergent component of motion ``x + x_dot / omega`` [m]."""
-        return self.com + self.com_vel / w
+        """Divergent component of motion ``x + x_dot / omega`` [m] (:func:`dcm`)."""
+        return dcm(self.com, self.com_vel, w)
 
     def kicked(self, dv: ArrayLike) -> LIPMState:
         """The same state with the COG velocity changed by ``dv`` [m/s] (a push)."""
@@ -82,6 +91,26 @@ class LIPMState:
                          self.zmp, self.zmp_vel)
 
 
-def zmp_from_cog(com: ArrayLike, com_acc: ArrayLike, w: float) -> FloatArray:
-    """Eq (6): ``zmp = x_G - x_G_ddot / omega^2``."""
-    return np.asarray(com) - np.asarray(com_acc) / w**2
+def zmp_from_cog(com: Any, com_acc: Any, w: float) -> Any:
+    """Eq (6): ``zmp = x_G - x_G_ddot / omega^2`` [m] (arrays or floats)."""
+    return com - com_acc / w**2
+
+
+def dcm(com: Any, com_vel: Any, w: float) -> Any:
+    """Divergent component of motion ``xi = x + x_dot / omega`` [m] (arrays or floats)."""
+    return com + com_vel / w
+
+
+def hand_force_zmp_shift(force: Any, hand_height: float, mass: float,
+                         gravity: float = GRAVITY) -> Any:
+    """Eq (1): the ZMP displacement [m] caused by the hands applying ``force`` [N] to an object.
+
+    ``force`` is the paper's ``f`` (x > 0 while pushing forward; a float or an (x, y) array),
+    ``hand_height`` the hands' height above the ZMP plane [m], ``mass`` the robot's [kg]: the
+    ZMP moves by ``-(z_H - z_zmp) f / (M g)``, backward while pushing.
+    """
+    if not (math.isfinite(mass) and mass > 0.0):
+        raise ScenarioError("robot mass", mass, "must be > 0 kg")
+    if not (math.isfinite(hand_height) and hand_height > 0.0):
+        raise ScenarioError("hand height", hand_height, "must be > 0 m")
+    return -hand_height * force / (mass * gravity)

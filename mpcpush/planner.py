@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .errors import ScenarioError
-from .lipm import LIPMState
+from .lipm import GRAVITY, LIPMState, hand_force_zmp_shift
 from .scenario import TERMINALS
 from .spline import FloatArray, PiecewisePolynomial
 from .support import SupportPolygon
@@ -49,9 +49,10 @@ class HandForce:
         if not (math.isfinite(self.mass) and self.mass > 0):
             raise ScenarioError("hand_force.mass", self.mass, "must be > 0 kg")
 
-    def zmp_shift(self, gravity: float) -> FloatArray:
-        """ZMP displacement caused by the force, eq (1) [m]."""
-        return -self.height * np.asarray(self.force) / (self.mass * gravity)
+    def zmp_shift(self, gravity: float = GRAVITY) -> FloatArray:
+        """ZMP displacement caused by the force, eq (1) [m] (:func:`~mpcpush.lipm.hand_force_zmp_shift`)."""
+        return hand_force_zmp_shift(np.asarray(self.force, dtype=float), self.height, self.mass,
+                                    gravity)
 
 
 @dataclass(frozen=True)
@@ -77,7 +78,7 @@ class PlanningProblem:
     supports: tuple[SupportPolygon, ...] | None = None
     terminal: str = "rest"
     zmp_velocity_conditions: bool = True
-    gravity: float = 9.81
+    gravity: float = GRAVITY
     hand_force: HandForce | None = None
 
     def __post_init__(self) -> None:

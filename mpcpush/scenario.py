@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .errors import ScenarioError
+from .lipm import GRAVITY, omega
+from .models.humanoid import SOLE_LENGTH, SOLE_WIDTH
 
 Side = Literal["left", "right"]
 Terminal = Literal["position", "dcm", "rest"]
@@ -151,12 +153,12 @@ class Scenario:
     footsteps: tuple[Footstep, ...]
     timing: Timing
     dt: float = 0.005
-    gravity: float = 9.81
+    gravity: float = GRAVITY
     initial_zmp_vel: tuple[float, float] = (0.0, 0.0)
     zmp_velocity_conditions: bool = True
     terminal: Terminal = "rest"
-    foot_length: float = 0.22
-    foot_width: float = 0.12
+    foot_length: float = SOLE_LENGTH
+    foot_width: float = SOLE_WIDTH
     replans: tuple[Replan, ...] = ()
     disturbances: tuple[Disturbance, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
@@ -185,7 +187,7 @@ class Scenario:
     @property
     def omega(self) -> float:
         """LIPM rate ``sqrt(g / z)`` [1/s] (the paper's ``T_c``)."""
-        return math.sqrt(self.gravity / self.com_height)
+        return omega(self.com_height, self.gravity)
 
     @classmethod
     def from_dict(cls, raw: Mapping[str, Any]) -> Scenario:
@@ -237,7 +239,7 @@ class Scenario:
             raise ScenarioError("zmp_velocity_conditions", zvc, "expected true or false")
         return cls(
             com_height=finite("com_height", raw["com_height"]),
-            gravity=finite("gravity", raw.get("gravity", 9.81)),
+            gravity=finite("gravity", raw.get("gravity", GRAVITY)),
             dt=finite("dt", raw.get("dt", 0.005)),
             initial_com=vec2("initial.com", ini["com"]),
             initial_com_vel=vec2("initial.com_vel", ini["com_vel"]),
@@ -249,8 +251,8 @@ class Scenario:
             timing=timing,
             zmp_velocity_conditions=zvc,
             terminal=raw.get("terminal", "rest"),
-            foot_length=finite("foot.length", foot.get("length", 0.22)),
-            foot_width=finite("foot.width", foot.get("width", 0.12)),
+            foot_length=finite("foot.length", foot.get("length", SOLE_LENGTH)),
+            foot_width=finite("foot.width", foot.get("width", SOLE_WIDTH)),
             replans=replans,
             disturbances=disturbances,
             extra={k: v for k, v in raw.items() if k not in known},

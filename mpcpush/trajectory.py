@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .lipm import LIPMState
+from .lipm import LIPMState, zmp_from_cog
 from .spline import FloatArray, PiecewisePolynomial
 
 
@@ -31,10 +31,11 @@ class COGSamples:
 
     def zmp(self, w: float) -> FloatArray:
         """Eq (6): the ZMP of the pendulum [m]."""
-        return self.com - self.com_acc / w**2
+        return zmp_from_cog(self.com, self.com_acc, w)
 
     def zmp_vel(self, w: float) -> FloatArray:
-        return self.com_vel - self.com_jerk / w**2
+        """The time derivative of eq (6): the ZMP velocity [m/s]."""
+        return zmp_from_cog(self.com_vel, self.com_jerk, w)
 
 
 class Trajectory(Protocol):

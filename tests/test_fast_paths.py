@@ -15,6 +15,7 @@ import pytest
 
 import mpcpush
 from mpcpush.gait import FootstepTimeline
+from mpcpush.lipm import dcm
 from mpcpush.scenario import load_scenario
 from mpcpush.sim.log import Channels, SimLog
 from mpcpush.sim.loop import FeetTarget, WholeBodySimulation
@@ -23,7 +24,7 @@ from mpcpush.sim.walking import TimelineFeet, cubic_blend, min_jerk, sole_pose
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.robot import load_robot
-from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer, dcm
+from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer
 
 RNG = np.random.default_rng(7)
 

@@ -9,23 +9,10 @@ so that the COG leans into the push.
 
 from __future__ import annotations
 
-import math
-
-from mpcpush.errors import ScenarioError
+from mpcpush.lipm import GRAVITY, hand_force_zmp_shift
 
 
-def zmp_shift(push_force: float, hand_height: float, mass: float, gravity: float = 9.81) -> float:
-    """ZMP displacement [m] caused by the hands pushing with ``push_force`` [N] (eq 1).
-
-    ``hand_height`` is the hand height above the ZMP plane [m], ``mass`` the robot's [kg].
-    """
-    if not (math.isfinite(mass) and mass > 0.0):
-        raise ScenarioError("robot mass", mass, "must be > 0 kg")
-    if not (math.isfinite(hand_height) and hand_height > 0.0):
-        raise ScenarioError("hand height", hand_height, "must be > 0 m")
-    return -hand_height * push_force / (mass * gravity)
-
-
-def lean_offset(push_force: float, hand_height: float, mass: float, gravity: float = 9.81) -> float:
-    """Forward shift [m] of the virtual ZMP (and so of the COG) cancelling eq (1)'s shift."""
-    return -zmp_shift(push_force, hand_height, mass, gravity)
+def lean_offset(push_force: float, hand_height: float, mass: float, gravity: float = GRAVITY) -> float:
+    """Forward shift [m] of the virtual ZMP (and so of the COG) cancelling eq (1)'s shift
+    (:func:`mpcpush.lipm.hand_force_zmp_shift`) for ``push_force`` [N] at ``hand_height`` [m]."""
+    return -hand_force_zmp_shift(push_force, hand_height, mass, gravity)

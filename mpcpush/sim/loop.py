@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 import placo
 
+from mpcpush.lipm import dcm
 from mpcpush.models import humanoid
 from mpcpush.sim.fall import FallDetector, FallThresholds
 from mpcpush.sim.joint_map import JointMap
@@ -228,7 +229,7 @@ class WholeBodySimulation:
             reaction = self.contacts.measure(data)
             tilt = self.fall.tilt(data)
             (cx, cy, _), (vx, vy, _) = com.tolist(), com_vel.tolist()
-            log.add(t, c_ref, v_ref, com_cmd, com, com_vel, (cx + vx / omega, cy + vy / omega),
+            log.add(t, c_ref, v_ref, com_cmd, com, com_vel, (dcm(cx, vx, omega), dcm(cy, vy, omega)),
                     reaction.zmp, reaction.force, reaction.foot_force_z["left"],
                     reaction.foot_force_z["right"], target.left[:3, 3], target.right[:3, 3],
                     target.left_share, sites[left_site], sites[right_site], drift, q_target, tilt)

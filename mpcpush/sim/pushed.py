@@ -22,13 +22,13 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ScenarioError
+from mpcpush.lipm import GRAVITY
 from mpcpush.scenario import positive_fields
 
 OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"
 PALM_GEOMS = ("left_palm", "right_palm")
 HAND_SITES = ("left_hand", "right_hand")
-GRAVITY = 9.81  # [m/s^2]
 
 
 @dataclass(frozen=True)

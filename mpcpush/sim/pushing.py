@@ -32,10 +32,10 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from mpcpush.control.cycle import PushingCycle, PushingTiming, pushing_cycle
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
-from mpcpush.control.lean import lean_offset, zmp_shift
+from mpcpush.control.lean import lean_offset
 from mpcpush.errors import ScenarioError
 from mpcpush.gait import Phase, PhaseTimeline
-from mpcpush.lipm import LIPMState
+from mpcpush.lipm import LIPMState, hand_force_zmp_shift
 from mpcpush.models import humanoid
 from mpcpush.planner import Planner, PlanningProblem
 from mpcpush.sim.log import Channels
@@ -211,9 +211,9 @@ class PushController:
         if self.pieces:
             old = self.pieces[-1].evaluate(state.t)
             new = piece.evaluate(state.t)
-            w2 = self.sim.omega**2
+            w = self.sim.omega
             jumps = [float(np.abs(getattr(old, k) - getattr(new, k)).max()) for k in ("com", "com_vel")]
-            jz = float(np.abs((old.com - old.com_acc / w2) - (new.com - new.com_acc / w2)).max())
+            jz = float(np.abs(old.zmp(w) - new.zmp(w)).max())
             self.connections.append(Connection(state.t, solve, step, *jumps, jz))
         self.pieces.append(piece)
         self.reference = PlanReference(piece, self.sim.dt_control)
@@ -273,7 +273,7 @@ class PushController:
         data = self.sim.scene.data
         com_plan, _ = self.reference(t)
         zmp_plan = self.reference.planned_zmp(t)
-        shift = zmp_shift(desired, self.setup.hand_height, self.mass)
+        shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.mass)
         expected = (float(zmp_plan[0]) + shift, float(zmp_plan[1]) + 0.0)
         self.rows.add(t, force, desired, expected, self.hand_x, float(self._pushing),
                       data.site_xpos[self.hand_sites[0]], data.site_xpos[self.hand_sites[1]],

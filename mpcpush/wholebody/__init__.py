@@ -3,7 +3,7 @@
 from .feedforward import FootWrenches, GravityFeedForward
 from .ik import IKWeights, WholeBodyIK
 from .robot import load_robot
-from .stabilizer import DCMGains, DCMStabilizer, dcm
+from .stabilizer import DCMGains, DCMStabilizer
 
 __all__ = [
     "DCMGains",
@@ -12,6 +12,5 @@ __all__ = [
     "GravityFeedForward",
     "IKWeights",
     "WholeBodyIK",
-    "dcm",
     "load_robot",
 ]

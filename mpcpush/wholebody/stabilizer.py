@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-GRAVITY = 9.81  # [m/s^2]
+from mpcpush.lipm import dcm, omega
 
 
 @dataclass(frozen=True)
@@ -38,11 +38,6 @@ class DCMGains:
             raise ValueError(f"DCMGains.max_offset={self.max_offset!r} m must be >= 0")
 
 
-def dcm(com: np.ndarray, com_vel: np.ndarray, omega: float) -> np.ndarray:
-    """Divergent component of motion ``c + c_dot / omega`` [m]."""
-    return np.asarray(com, dtype=float) + np.asarray(com_vel, dtype=float) / omega
-
-
 class DCMStabilizer:
     """Horizontal COM command from the reference and the measured DCM."""
 
@@ -54,7 +49,7 @@ class DCMStabilizer:
         if not com_height > 0.0:
             raise ValueError(f"DCMStabilizer: com_height={com_height!r} m must be positive")
         self.gains = DCMGains() if gains is None else gains
-        self.omega = float(np.sqrt(GRAVITY / com_height))
+        self.omega = omega(com_height)
 
     def command(self, com_ref: np.ndarray, com_vel_ref: np.ndarray, com_meas: np.ndarray,
                 com_vel_meas: np.ndarray) -> np.ndarray:
@@ -67,6 +62,6 @@ class DCMStabilizer:
         out = []
         for c, v, cm, vm in zip(*(np.asarray(a, dtype=float).tolist()
                                   for a in (com_ref, com_vel_ref, com_meas, com_vel_meas)), strict=True):
-            error = (cm + vm / w) - (c + v / w)
+            error = dcm(cm, vm, w) - dcm(c, v, w)
             out.append(c + min(max(-k * error, -limit), limit))
         return np.array(out)
