@@ -1,23 +1,23 @@
 """Is the whole-body simulation real time, and where does each control tick go?
 
-The humanoid in MuJoCo (:class:`~mpcpush.sim.loop.WholeBodySimulation`, 500 Hz) is timed part
-by part, per tick: the planner sampling (``com_ref(t)``), the hand schedule (the arm
-impedance and force sensing when pushing), the DCM stabilizer, the IK step (placo), the
+The closed loop (:func:`mpcpush.jobs.harness.run_loop`, 500 Hz: plant, controller, whole body)
+is timed part by part, per control step (tick): the controller's step (planner sampling,
+replans, and for the push the arm impedance), the DCM stabilizer, the IK step (placo), the
 gravity feed-forward, the contact measurement, the fall check and ``mj_step`` (``mj_step1`` +
-``mj_step2``). The timers are installed by patching the classes for the duration of a run
-(:func:`instrumented`, nothing is edited in the loop), so any runner built on these classes is
-measured as it is. Three runs, each skipped with a note if its runner is missing:
+``mj_step2``, plus the other MuJoCo steps of a longer control period). The timers are installed
+by patching the classes for the duration of a run (:func:`instrumented`, nothing is edited in
+the loop), so any runner built on these classes is measured as it is. Three runs:
 
-- :func:`walk_run`: ``mpcpush walk`` (:func:`mpcpush.sim.walk.walk`) of a generated straight walk
-  on the analytic plan, sampled on the control grid (``PlanReference``);
+- :func:`walk_run`: ``mpcpush walk`` (:func:`mpcpush.jobs.walk.walk`) of a generated straight
+  walk on the analytic plan, sampled on the control grid (``PlanReference``);
 - :func:`evaluated_walk_run`: the same kind of walk with the closed-form COG evaluated at every
-  tick (what a controller that replans does, e.g. the pushing controller);
-- :func:`push_run`: the pushing controller (:func:`mpcpush.push.run_push`), with its replans.
+  tick (a :class:`~mpcpush.control.scripted.ScriptedController` on the trajectory);
+- :func:`push_run`: the pushing job (:func:`mpcpush.jobs.push.run_push`), with its replans.
 
 The real-time factor is the simulated time over the loop's wall time (setup, planning and the
 initial IK excluded, reported apart). :func:`rate_rows` then runs ``mpcpush walk`` and the push
-uninstrumented at lower control rates (``LoopOptions.ik_every`` 2 and 4), with their COM
-tracking error and whether they fall: what running IK and feed-forward less often would buy.
+uninstrumented at lower control rates (``LoopOptions.control_every`` 2 and 4), with their COM
+tracking error over the whole run and whether they fall.
 
 Run ``python bench/closed_loop.py [--quick] [--out DIR]``.
 """
@@ -38,13 +38,16 @@ from common import machine as machine_report
 from common import write_json as write_results
 
 import mpcpush
-import mpcpush.sim.loop as loop_module
+import mpcpush.sim.plant as plant_module
+from mpcpush.control.feet import TimelineFeet
+from mpcpush.control.pushing import PushingController
+from mpcpush.control.scripted import ScriptedController
+from mpcpush.control.walking import WalkingController
 from mpcpush.gait import FootstepTimeline
+from mpcpush.jobs.harness import ClosedLoop, LoopOptions
 from mpcpush.scenario import load_scenario
 from mpcpush.sim.fall import FallDetector
-from mpcpush.sim.loop import WholeBodySimulation
-from mpcpush.sim.measure import FloorContactSensor
-from mpcpush.sim.walking import TimelineFeet
+from mpcpush.sim.sensors import FloorContactSensor
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.ik import WholeBodyIK
 from mpcpush.wholebody.stabilizer import DCMStabilizer
@@ -110,9 +113,17 @@ class TimedMujoco:
     def mj_step2(self, model: Any, data: Any) -> None:
         t = time.perf_counter_ns()
         mujoco.mj_step2(model, data)
-        end = time.perf_counter_ns()
-        self._steps.append(self._t1 + end - t)
-        self._timers.tick_ends.append(end)
+        self._t1 += time.perf_counter_ns() - t
+
+    def mj_step(self, model: Any, data: Any, nstep: int = 1) -> None:
+        t = time.perf_counter_ns()
+        mujoco.mj_step(model, data, nstep)
+        self._t1 += time.perf_counter_ns() - t
+
+    def tick_end(self) -> None:
+        """The control step's MuJoCo work is done (called after the plant's ``advance``)."""
+        self._steps.append(self._t1)
+        self._timers.tick_ends.append(time.perf_counter_ns())
 
 
 @contextmanager
@@ -124,11 +135,21 @@ def instrumented(extra: dict[str, tuple[type, str]] | None = None) -> Iterator[T
         orig = cls.__dict__[attr]
         saved.append((cls, attr, orig))
         setattr(cls, attr, timers.timed(name, orig))
-    loop_module.mujoco = TimedMujoco(timers)
+    timed = TimedMujoco(timers)
+    advance = plant_module.Plant.advance
+
+    def advance_and_mark(plant: Any) -> None:
+        advance(plant)
+        if timers.started:
+            timed.tick_end()
+
+    plant_module.mujoco = timed
+    plant_module.Plant.advance = advance_and_mark  # type: ignore[method-assign]
     try:
         yield timers
     finally:
-        loop_module.mujoco = mujoco
+        plant_module.mujoco = mujoco
+        plant_module.Plant.advance = advance  # type: ignore[method-assign]
         for cls, attr, orig in saved:
             setattr(cls, attr, orig)
 
@@ -188,12 +209,9 @@ class PlanSampler:
 
 def walk_run(steps: int) -> RunCost | str:
     """``mpcpush walk`` of ``steps`` generated steps on the analytic plan, timed per part."""
-    try:
-        from mpcpush.sim.reference import PlanReference
-        from mpcpush.sim.walk import WalkOptions, walk
-    except ImportError as exc:
-        return f"walk runner not available ({exc})"
-    with instrumented({"planner_sampling": (PlanReference, "__call__")}) as timers:
+    from mpcpush.jobs.walk import WalkOptions, walk
+
+    with instrumented({"controller": (WalkingController, "step")}) as timers:
         wall = time.perf_counter()
         result = walk(None, WalkOptions(steps=steps, progress=False, plots=False))
         wall = time.perf_counter() - wall
@@ -205,88 +223,83 @@ def evaluated_walk_run(steps: int, duration: float | None, planner: str = "analy
 
     ``duration`` [s] cuts the run short (quick runs); ``None`` walks to the end plus 0.5 s.
     """
-    sim = WholeBodySimulation()
+    sim = ClosedLoop.humanoid()
     left, right = sim.robot.get_T_world_left(), sim.robot.get_T_world_right()
     sc = load_scenario(walk_scenario(steps, stride=0.15, width=float(left[1, 3] - right[1, 3]),
-                                     initial_stop=1.0, com_height=sim.com_height, timing=WALK_TIMING,
-                                     x0=float(left[0, 3])))
+                                     initial_stop=1.0, com_height=sim.body.com_height,
+                                     timing=WALK_TIMING, x0=float(left[0, 3])))
     plan = mpcpush.plan(sc, planner)
     timeline = FootstepTimeline.from_scenario(sc)
     feet = TimelineFeet(timeline, 0.05, z=float(left[2, 3]))
-    with instrumented() as timers:
-        sampled = timers.timed("planner_sampling", PlanSampler(plan.trajectory))
+    with instrumented({"controller": (ScriptedController, "step")}) as timers:
         wall = time.perf_counter()
-        log = sim.run(duration or timeline.tf + 0.5, sampled, feet)
+        log = sim.run(ScriptedController(PlanSampler(plan.trajectory), feet),
+                      duration or timeline.tf + 0.5)
         wall = time.perf_counter() - wall
     return cost(f"walk, {plural(steps)} (plan evaluated every tick)", timers, wall, log.fell)
 
 
 def push_run(duration: float) -> RunCost | str:
-    """The pushing controller (:func:`mpcpush.push.run_push`) timed per part, if it exists.
+    """The pushing job (:func:`mpcpush.jobs.push.run_push`) timed per part.
 
     Also reports the controller's own timing of its replans (``replan_times_us``).
-    Returns the run's cost, or why it could not run.
     """
-    try:
-        from mpcpush.push import PushOptions, run_push
-        from mpcpush.sim.pushing import PushController
-    except ImportError as exc:
-        return f"push runner not available ({exc})"
-    extra = {"planner_sampling": (PushController, "com_ref"), "hands_impedance": (PushController, "hands")}
-    try:
-        with instrumented(extra) as timers:
-            wall = time.perf_counter()
-            result = run_push(PushOptions(duration=duration))
-            wall = time.perf_counter() - wall
-    except Exception as exc:  # the push module is young: report, do not crash the benchmark
-        return f"push run failed: {type(exc).__name__}: {exc}"
-    summary = getattr(result, "summary", {})
+    from mpcpush.jobs.push import PushOptions, run_push
+
+    with instrumented({"controller": (PushingController, "step")}) as timers:
+        wall = time.perf_counter()
+        result = run_push(PushOptions(duration=duration))
+        wall = time.perf_counter() - wall
+    summary = result.summary
     replans = [float(x) for x in summary.get("replan_times_us", [])]
     return cost("push, 5 kg (analytic, force mode)", timers, wall, bool(summary.get("fell", False)),
                 replans=len(replans), replan_us=replans)
 
 
 RATES = (1, 2, 4)
-"""``LoopOptions.ik_every`` of the control-rate runs: IK, feed-forward and stabilizer every k
-MuJoCo steps (500, 250, 125 Hz)."""
+"""``LoopOptions.control_every`` of the control-rate runs: controller, IK, feed-forward and
+stabilizer every k MuJoCo steps (500, 250, 125 Hz)."""
 
 
 def rate_rows(steps: int, push_s: float) -> list[dict[str, Any]]:
     """``mpcpush walk`` and the push run at each control rate of :data:`RATES`, uninstrumented.
 
-    Real-time factor from the loop's own clock (``SimLog.wall_time``), horizontal COM tracking
-    error against the plan, fall, and the object's displacement when pushing.
+    Real-time factor from the loop's own clock (``RunLog.wall_time``), horizontal COM tracking
+    error against the plan over the whole run (one log row per control step), fall, and the
+    object's displacement when pushing.
     """
-    from mpcpush.push import PushOptions, run_push
-    from mpcpush.sim.loop import LoopOptions
-    from mpcpush.sim.walk import WalkOptions, walk
+    from mpcpush.jobs.push import PushOptions, run_push
+    from mpcpush.jobs.walk import WalkOptions, walk
 
     rows = []
     for k in RATES:
-        loop = LoopOptions(ik_every=k)
+        loop = LoopOptions(control_every=k)
         w = walk(None, WalkOptions(steps=steps, progress=False, plots=False, loop=loop))
         error = w.log.com_error()
-        rows.append({"run": f"mpcpush walk, {plural(steps)}", "ik_every": k, "rtf": w.log.real_time_factor,
+        rows.append({"run": f"mpcpush walk, {plural(steps)}", "control_every": k,
+                     "rtf": w.log.real_time_factor, "covered": float(w.log["t"][-1]),
                      "err_max": 1e3 * error.max(), "err_rms": 1e3 * np.sqrt(np.mean(error**2)),
                      "fell": w.log.fell, "object": None})
         if push_s > 0:
-            p = run_push(PushOptions(duration=push_s), loop=loop)
+            p = run_push(PushOptions(duration=push_s, loop=loop))
             a = p.arrays
             error = np.linalg.norm(a["com"][:, :2] - a["com_ref"], axis=1)
-            rows.append({"run": "push, 5 kg", "ik_every": k, "rtf": p.summary["real_time_factor"],
+            rows.append({"run": "push, 5 kg", "control_every": k, "rtf": p.summary["real_time_factor"],
+                         "covered": float(a["t"][-1]),
                          "err_max": 1e3 * error.max(), "err_rms": 1e3 * np.sqrt(np.mean(error**2)),
                          "fell": p.summary["fell"], "object": p.summary["object_displacement"]})
     return rows
 
 
-RATE_COLUMNS = [Column("run", "run"), Column("ik_every", "ik_every"),
+RATE_COLUMNS = [Column("run", "run"), Column("control_every", "control_every"),
+                Column("covered", "log covers s", "{:.2f}"),
                 Column("rtf", "real-time factor", "{:.2f}"), Column("err_max", "COM error max mm", "{:.1f}"),
                 Column("err_rms", "COM error rms mm", "{:.1f}"), Column("fell", "fell", "{}"),
                 Column("object", "object moved m", "{:.3f}")]
 
 
-PART_ORDER = ("planner_sampling", "hands_impedance", "stabilizer", "ik", "feedforward", "contacts",
-              "fall_check", "mj_step", "other")
+PART_ORDER = ("controller", "stabilizer", "ik", "feedforward", "contacts", "fall_check", "mj_step",
+              "other")
 
 
 def part_rows(run: RunCost) -> list[dict[str, Any]]:
@@ -355,7 +368,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             print(f"  {len(us)} replans in the run (the controller's own timing): median "
                   f"{np.median(us):.0f} µs, max {us.max():.0f} µs\n")
     rates = rate_rows(steps, push_s)
-    print(f"control rate (ik_every):\n{table(rates, RATE_COLUMNS)}\n")
+    print(f"control rate (control_every):\n{table(rates, RATE_COLUMNS)}\n")
     res = {"runs": [r.as_dict() for r in runs], "parts": {r.name: part_rows(r) for r in runs},
            "rates": rates,
            "skipped": skipped, "push_status": next((r.name for r in runs if r.name.startswith("push")),

@@ -1,6 +1,6 @@
 """The pushing job's outcomes, case by case: the table of README's "Pushing in MuJoCo".
 
-Each case is one :func:`mpcpush.push.run_push` (the main job, ``mpcpush push``) with the
+Each case is one :func:`mpcpush.jobs.push.run_push` (the main job, ``mpcpush push``) with the
 options of the row: object mass, mode, disturbance, planner, duration. Printed per case: fall,
 object displacement, step lengths, mean walking speed, min measured ZMP margin, max tilt, the
 planner's replan times (median / max) and the real-time factor. Light and heavy objects,
@@ -20,14 +20,14 @@ import numpy as np
 from common import Column, header, machine, parser, report, table, write_json
 
 from mpcpush import solvers
-from mpcpush.push import PushOptions, parse_disturbance, run_push
+from mpcpush.jobs.push import PushOptions, parse_disturbance, run_push
 
 NAME = "push_cases"
 
 
 @dataclass(frozen=True)
 class Case:
-    """One row: a label and the :class:`~mpcpush.push.PushOptions` fields it sets."""
+    """One row: a label and the :class:`~mpcpush.jobs.push.PushOptions` fields it sets."""
 
     label: str
     options: dict[str, Any] = field(default_factory=dict)

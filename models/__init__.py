@@ -15,7 +15,7 @@ from .humanoid import (
 )
 from .mjcf import SceneOptions
 
-__all__ = [
+__all__ = [  # ModelError is mpcpush.errors.ModelError, re-exported
     "FOOT_FRAMES",
     "HAND_FRAMES",
     "SOLE_LENGTH",

@@ -21,16 +21,12 @@ from typing import Literal
 
 import numpy as np
 
-from mpcpush.errors import MpcpushError
+from mpcpush.errors import ModelError
 
 Vec3 = tuple[float, float, float]
 GeomKind = Literal["box", "cylinder", "sphere"]
 
 AXES: dict[str, Vec3] = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
-
-
-class ModelError(MpcpushError, ValueError):
-    """An invalid robot description or model request (the message names the bad value)."""
 
 
 @dataclass(frozen=True)

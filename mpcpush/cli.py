@@ -87,9 +87,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.out:
         print(f"wrote {result.save(args.out)}")
     if args.plot:
-        from .plots import plot_plan
+        from .figures import save_figure
+        from .figures.plan import plan_figure
 
-        print(f"wrote {plot_plan(result, args.plot)}")
+        print(f"wrote {save_figure(plan_figure(result), args.plot)}")
     return 0
 
 
@@ -97,7 +98,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Run several planners on one scenario, print their differences to the analytic plan and the
     cross-validation checks (exit 1 if one fails)."""
-    from .compare import checks, compare, format_checks, format_table, plot_overlay
+    from .jobs.compare import checks, compare, format_checks, format_table, plot_overlay
     from .scenario import load_scenario
 
     sc = load_scenario(scenario_source(args.scenario))
@@ -111,7 +112,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     results = checks(rows, closed_loop=bool(sc.disturbances))
     print(format_checks(results))
     if args.plot:
-        print(f"wrote {plot_overlay(sc, names, args.plot, options)}")
+        from .figures import save_figure
+
+        print(f"wrote {save_figure(plot_overlay(sc, names, options), args.plot)}")
     return 0 if all(c.passed for c in results) else 1
 
 
@@ -120,7 +123,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
     walk.png (exit 1 if it falls)."""
     from .errors import ScenarioError
-    from .sim.walk import WalkOptions, walk
+    from .jobs.walk import WalkOptions, walk
 
     given = {k: v for k, v in (("steps", args.steps), ("step_length", args.step_length),
                                ("dt", args.dt)) if v is not None}
@@ -148,7 +151,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
 def cmd_push(args: argparse.Namespace) -> int:
     """Push an object in MuJoCo, replanning the gait from the hand force (the main job); write
     summary.json, log.npz and plots of Figs 7-10 (exit 1 if the robot falls)."""
-    from .push import PushOptions, parse_disturbance, run_push, write_outputs
+    from .jobs.push import PushOptions, parse_disturbance, run_push, write_outputs
 
     options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
                           planner=args.planner, mode=args.mode, distance=args.distance,

@@ -52,3 +52,20 @@ class SolverError(MpcpushError, RuntimeError):
         self.reason = reason
         self.problem = problem
         super().__init__(f"{solver}: {reason}")
+
+
+class ModelError(MpcpushError, ValueError):
+    """An invalid robot or scene model, or a request the model cannot serve (a missing frame,
+    body, sensor or joint); the message names the bad value."""
+
+
+class ControlError(MpcpushError, ValueError):
+    """A controller or whole-body component got an invalid parameter or reference; the message
+    names the bad value and its unit."""
+
+
+class ChannelError(MpcpushError, KeyError):
+    """A log channel that is not logged, or not described in ``mpcpush.jobs.log.CHANNELS``."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])

@@ -11,7 +11,7 @@ import pytest
 
 import mpcpush
 from mpcpush.cli import example_path, main
-from mpcpush.compare import AGREEMENT_M, EDGE_S, checks, compare
+from mpcpush.jobs.compare import AGREEMENT_M, EDGE_S, checks, compare
 
 
 @pytest.fixture

@@ -14,13 +14,15 @@ import numpy as np
 import pytest
 
 import mpcpush
+from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk, sole_pose
+from mpcpush.control.reference import PlanReference
+from mpcpush.control.references import FeetTarget
+from mpcpush.control.scripted import ScriptedController
 from mpcpush.gait import FootstepTimeline
+from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.jobs.log import Channels, RunLog
 from mpcpush.lipm import dcm
 from mpcpush.scenario import load_scenario
-from mpcpush.sim.log import Channels, SimLog
-from mpcpush.sim.loop import FeetTarget, WholeBodySimulation
-from mpcpush.sim.reference import PlanReference
-from mpcpush.sim.walking import TimelineFeet, cubic_blend, min_jerk, sole_pose
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.robot import load_robot
@@ -74,6 +76,9 @@ def test_plan_reference_interpolates_like_the_arrays(plan: mpcpush.Plan) -> None
         np.testing.assert_array_equal(vel, (1.0 - a) * ref.com_vel[i] + a * ref.com_vel[i + 1])
         np.testing.assert_array_equal(ref.planned_zmp(float(t)),
                                       (1.0 - a) * ref.zmp[i] + a * ref.zmp[i + 1])
+        sampled = ref.sample(float(t))
+        for got, want in zip(sampled, (com, vel, ref.planned_zmp(float(t))), strict=True):
+            np.testing.assert_array_equal(got, want)
 
 
 def test_stabilizer_command_is_the_clipped_dcm_formula() -> None:
@@ -109,11 +114,12 @@ def test_feedforward_is_the_weighted_minimum_norm_solve() -> None:
 
 def test_floor_contact_sensor_matches_the_numpy_sums() -> None:
     """The one-pass contact sums equal numpy's per-contact rotation and sums (1e-12)."""
-    sim = WholeBodySimulation()
+    sim = ClosedLoop.humanoid()
     left, right = sim.robot.get_T_world_left().copy(), sim.robot.get_T_world_right().copy()
     mid = 0.5 * (left[:2, 3] + right[:2, 3])
-    sim.run(0.3, lambda t: (mid, np.zeros(2)), lambda t: FeetTarget(left, right, 0.5))
-    model, data, sensor = sim.scene.model, sim.scene.data, sim.contacts
+    sim.run(ScriptedController(lambda t: (mid, np.zeros(2)), lambda t: FeetTarget(left, right, 0.5)),
+            0.3)
+    model, data, sensor = sim.plant.scene.model, sim.plant.scene.data, sim.plant.contacts
     got = sensor.measure(data)
     rows, f6 = [], np.zeros(6)
     for i in range(data.ncon):
@@ -132,7 +138,7 @@ def test_floor_contact_sensor_matches_the_numpy_sums() -> None:
                                rtol=0, atol=1e-12)
     for body, name in sensor._foot_of_body.items():
         on = np.array([r[2] == body for r in rows])
-        assert got.foot_force_z[name] == pytest.approx(world[on, 2].sum(), abs=1e-12)
+        assert getattr(got, f"{name}_force_z") == pytest.approx(world[on, 2].sum(), abs=1e-12)
 
 
 def test_timeline_feet_are_the_pose_and_share_formulas(three_steps: dict) -> None:
@@ -170,14 +176,7 @@ def test_channels_grow_and_keep_every_row() -> None:
     np.testing.assert_array_equal(rows.arrays()["v"][:, 1], -np.arange(10.0))
 
 
-def test_simlog_append_needs_the_same_channels_every_row() -> None:
-    """``SimLog.append`` keeps the first row's channels (any order) and refuses others."""
-    log = SimLog()
-    log.append(t=0.0, com=(1.0, 2.0, 3.0))
-    log.append(com=(4.0, 5.0, 6.0), t=0.002)
-    np.testing.assert_array_equal(log["com"][:, 0], [1.0, 4.0])
-    assert len(log) == 2
-    with pytest.raises(KeyError, match="differ"):
-        log.append(t=0.004)
-    with pytest.raises(KeyError, match="unknown"):
-        SimLog().append(nope=1.0)
+def test_runlog_refuses_undescribed_channels() -> None:
+    """A log channel must be described in CHANNELS (one place for every channel's unit)."""
+    with pytest.raises(KeyError, match="nope"):
+        RunLog().start({"t": (), "nope": ()})

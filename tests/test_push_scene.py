@@ -7,14 +7,9 @@ import numpy as np
 import pytest
 
 from mpcpush.errors import ScenarioError
-from mpcpush.sim.pushed import (
-    OBJECT_BODY,
-    OBJECT_GEOM,
-    HandForceSensor,
-    PushedObject,
-    palm_contact_force,
-)
+from mpcpush.sim.objects import OBJECT_BODY, OBJECT_GEOM, PushedObject
 from mpcpush.sim.scene import Scene
+from mpcpush.sim.sensors import HandForceSensor, palm_contact_force
 
 
 def test_object_friction_has_priority_over_the_floor():
@@ -83,7 +78,7 @@ def test_wrist_sensor_matches_palm_contact():
     mujoco.mj_step1(model, data)
     measured = sensor.measure(data)  # the sensor of the last step, as the controller reads it
     mujoco.mj_step2(model, data)
-    truth = palm_contact_force(model, data)
+    truth = palm_contact_force(model, data, OBJECT_GEOM)
     assert np.abs(truth).max() > 5.0
     assert np.allclose(sensor.measure(data), truth, atol=1.0)
     assert np.allclose(measured, truth, atol=1.0)

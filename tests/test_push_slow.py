@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mpcpush import solvers
-from mpcpush.push import PushOptions, parse_disturbance, run_push
+from mpcpush.jobs.push import PushOptions, parse_disturbance, run_push
 
 pytestmark = pytest.mark.slow
 

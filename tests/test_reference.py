@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mpcpush
-from mpcpush.sim.reference import PlanReference
+from mpcpush.control.reference import PlanReference
 
 
 @pytest.fixture

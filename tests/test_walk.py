@@ -14,14 +14,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mpcpush.models import humanoid
 
 import mpcpush
+from mpcpush.control.feet import TimelineFeet
+from mpcpush.control.scripted import ScriptedController
 from mpcpush.gait import Phase, PhaseTimeline
-from mpcpush.sim.loop import WholeBodySimulation
-from mpcpush.sim.metrics import SETTLE, loaded_support_margin
-from mpcpush.sim.walk import WalkOptions, prepare, walk
-from mpcpush.sim.walking import TimelineFeet
+from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.jobs.metrics import SETTLE, loaded_support_margin
+from mpcpush.jobs.walk import WalkOptions, prepare, walk
+from mpcpush.models import humanoid
 from mpcpush.support import double_support_polygon
 
 QUIET = {"progress": False, "plots": False}
@@ -30,14 +31,14 @@ QUIET = {"progress": False, "plots": False}
 @pytest.fixture(scope="module")
 def standing():
     """5 s standing on a one-phase ``stop`` timeline, COG held above the middle of the soles."""
-    sim = WholeBodySimulation()
+    sim = ClosedLoop.humanoid()
     left, right = sim.robot.get_T_world_left()[:2, 3], sim.robot.get_T_world_right()[:2, 3]
     mid = 0.5 * (left + right)
     size = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     stop = Phase("stop", 0.0, 5.0, tuple(left), tuple(right), tuple(mid), tuple(mid),
                  double_support_polygon(left, right, *size))
     feet = TimelineFeet(PhaseTimeline((stop,), *size))
-    log = sim.run(5.0, lambda t: (mid, np.zeros(2)), feet)
+    log = sim.run(ScriptedController(lambda t: (mid, np.zeros(2)), feet), 5.0)
     return log, loaded_support_margin(log, *size)
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from mpcpush.errors import ScenarioError
+from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
 from mpcpush.scenario import Scenario
-from mpcpush.sim.walkable import LegReach, generated_walk, place_on_robot
 from mpcpush.wholebody.robot import load_robot
 
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mpcpush.control.cycle import PushingTiming, pushing_cycle
+from mpcpush.control.feet import SwitchedFeet, TimelineFeet
 from mpcpush.gait import FootstepTimeline
 from mpcpush.scenario import Footstep, Timing
-from mpcpush.sim.walking import SwitchedFeet, TimelineFeet
 
 LEFT, RIGHT = (0.0, 0.09), (0.0, -0.09)  # [m]
 TIMING = Timing(single_support=0.7, double_support=0.3, final_stop=0.5, initial_stop=1.0)

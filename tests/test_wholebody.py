@@ -5,33 +5,37 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from mpcpush.models import humanoid
 
+from mpcpush.control.feet import TimelineFeet
+from mpcpush.control.references import FeetTarget
+from mpcpush.control.scripted import ScriptedController
+from mpcpush.errors import ControlError
 from mpcpush.gait import FootstepTimeline, PhaseTimeline
+from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.jobs.log import RunLog
+from mpcpush.jobs.metrics import loaded_support_margin
+from mpcpush.lipm import GRAVITY
+from mpcpush.models import humanoid
 from mpcpush.scenario import Footstep, Timing
 from mpcpush.sim.fall import FallDetector
-from mpcpush.sim.log import SimLog
-from mpcpush.sim.loop import FeetTarget, WholeBodySimulation
-from mpcpush.sim.measure import sole_corners
-from mpcpush.sim.metrics import loaded_support_margin
 from mpcpush.sim.scene import Scene
-from mpcpush.sim.walking import TimelineFeet
+from mpcpush.sim.sensors import sole_corners
 from mpcpush.support import SupportPolygon
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.robot import load_robot
 from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer
 
-GRAVITY = 9.81  # [m/s^2]
 WEIGHT = humanoid.humanoid_description().total_mass() * GRAVITY  # [N]
 
 
 @pytest.fixture(scope="module")
 def standing():
     """5 s of standing still on both feet, COM reference above the middle of the soles."""
-    sim = WholeBodySimulation()
+    sim = ClosedLoop.humanoid()
     left, right = sim.robot.get_T_world_left().copy(), sim.robot.get_T_world_right().copy()
     mid = 0.5 * (left[:2, 3] + right[:2, 3])
-    log = sim.run(5.0, lambda t: (mid, np.zeros(2)), lambda t: FeetTarget(left, right, 0.5))
+    log = sim.run(ScriptedController(lambda t: (mid, np.zeros(2)),
+                                     lambda t: FeetTarget(left, right, 0.5)), 5.0)
     return sim, log
 
 
@@ -65,11 +69,11 @@ class LateralShift:
 SETTLE = 0.01  # [s]: the run starts with soles exactly on the floor, contact forces still zero
 
 
-def zmp_margins(sim: WholeBodySimulation, log: SimLog) -> np.ndarray:
+def zmp_margins(sim: ClosedLoop, log: RunLog) -> np.ndarray:
     """Distance of the measured ZMP to the hull of both soles [m] (> 0 inside), after SETTLE."""
-    data = sim.scene.data
+    data = sim.plant.scene.data
     corners = np.vstack([sole_corners(data, s, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
-                         for s in sim.foot_sites])
+                         for s in sim.plant.sole_sites])
     return SupportPolygon.from_points(corners).margin(log["zmp"][log["t"] >= SETTLE])
 
 
@@ -99,7 +103,7 @@ def test_feedforward_satisfies_base_equilibrium():
 
 def test_feedforward_rejects_bad_share():
     """A support share outside [0, 1] raises, naming the value."""
-    with pytest.raises(ValueError, match=r"left_share=1\.5"):
+    with pytest.raises(ControlError, match=r"left_share=1\.5"):
         GravityFeedForward(load_robot()).solve(1.5)
 
 
@@ -115,11 +119,13 @@ def test_stabilizer_pulls_back_against_dcm_error():
 def test_fall_detector_flags_a_tilted_base():
     """A base rotated 1 rad about x is reported as fallen; the home pose is not."""
     scene = Scene.humanoid()
-    detector = FallDetector(scene.body_id("waist"))
-    assert detector.check(scene.data) is None
+    waist = scene.body_id("waist")
+    detector = FallDetector(waist)
+    height = float(scene.data.xpos[waist, 2])
+    assert detector.check(height, detector.tilt(scene.data)) is None
     scene.data.qpos[3:7] = (np.cos(0.5), np.sin(0.5), 0.0, 0.0)
     mujoco.mj_kinematics(scene.model, scene.data)
-    assert "tilt" in (detector.check(scene.data) or "")
+    assert "tilt" in (detector.check(height, detector.tilt(scene.data)) or "")
 
 
 def test_standing_does_not_fall(standing):
@@ -156,11 +162,11 @@ def test_lateral_com_shift_over_one_foot_and_back():
     Bounds: COM error below 5 mm (measured ~1.6 mm), ZMP at least 1 cm inside the support
     hull, and the left foot carries more than 90 % of the weight during the hold.
     """
-    sim = WholeBodySimulation()
+    sim = ClosedLoop.humanoid()
     left, right = sim.robot.get_T_world_left().copy(), sim.robot.get_T_world_right().copy()
     x_mid = 0.5 * (left[0, 3] + right[0, 3])
     y_l, y_r = left[1, 3], right[1, 3]
-    shift = LateralShift(0.5 * (y_l + y_r), y_l, duration=2.0, hold=1.0, omega=sim.omega)
+    shift = LateralShift(0.5 * (y_l + y_r), y_l, duration=2.0, hold=1.0, omega=sim.body.omega)
 
     def com_ref(t: float) -> tuple[np.ndarray, np.ndarray]:
         y, vy, _ = shift(t)
@@ -170,7 +176,7 @@ def test_lateral_com_shift_over_one_foot_and_back():
         zmp_y = shift(t)[2]
         return FeetTarget(left, right, float(np.clip((zmp_y - y_r) / (y_l - y_r), 0.0, 1.0)))
 
-    log = sim.run(6.0, com_ref, feet)
+    log = sim.run(ScriptedController(com_ref, feet), 6.0)
     assert not log.fell, log.fall_reason
     assert log.com_error().max() < 5e-3
     assert zmp_margins(sim, log).min() > 0.01
@@ -259,11 +265,11 @@ def test_walks_six_steps_of_15cm():
     below 2.5 cm in the world (11 mm) and 1.5 cm relative to the soles (7 mm), ZMP at least
     1 cm inside the hull of the loaded soles after SETTLE (3.4 cm).
     """
-    sim = WholeBodySimulation()
+    sim = ClosedLoop.humanoid()
     left, right = sim.robot.get_T_world_left().copy(), sim.robot.get_T_world_right().copy()
     timeline = six_steps(left, right)
     feet = TimelineFeet(timeline, z=float(left[2, 3]))
-    log = sim.run(feet.duration + 0.5, LipmWalk(timeline, sim.omega), feet)
+    log = sim.run(ScriptedController(LipmWalk(timeline, sim.body.omega), feet), feet.duration + 0.5)
     assert not log.fell, log.fall_reason
     assert log["com"][-1, 0] - log["com"][0, 0] == pytest.approx(0.75, abs=0.03)
     assert log.com_error().max() < 2.5e-2

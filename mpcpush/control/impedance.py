@@ -40,10 +40,6 @@ class ImpedanceParams:
         if not (math.isfinite(self.desired_force) and self.desired_force >= 0.0):
             raise ScenarioError("impedance.desired_force", self.desired_force, "must be >= 0 N")
 
-    @property
-    def free_speed(self) -> float:
-        """Steady hand speed in free space ``f_xd / c`` [m/s]."""
-        return self.desired_force / self.damping
 
 
 class ArmImpedance:

@@ -1,35 +1,32 @@
-"""MuJoCo scene assembly, the simulation loop, and walking on a planner's plan."""
+"""The plant: MuJoCo scene, stepping, sensors (one :class:`Measurement` per control step),
+perturbations, fall and divergence detection, viewer.
 
-from .fall import FallDetector, FallThresholds
-from .joint_map import JointMap, JointMapError
-from .log import CHANNELS, SimLog
-from .loop import ComReference, FeetSchedule, FeetTarget, LoopOptions, WholeBodySimulation
-from .measure import FloorContactSensor, FloorReaction, measured_com, sole_corners
-from .reference import PlanReference
-from .scene import Scene
-from .walk import WalkOptions, WalkResult, walk
-from .walking import TimelineFeet
+This layer imports nothing from the controllers, the gait, the planners or the jobs. Its data
+types (:mod:`~mpcpush.sim.measurement`, :mod:`~mpcpush.sim.objects`) import no MuJoCo, so the
+controllers can use them without loading it; the names below are imported on first use.
+"""
 
-__all__ = [
-    "CHANNELS",
-    "ComReference",
-    "FallDetector",
-    "FallThresholds",
-    "FeetSchedule",
-    "FeetTarget",
-    "FloorContactSensor",
-    "FloorReaction",
-    "JointMap",
-    "JointMapError",
-    "LoopOptions",
-    "PlanReference",
-    "Scene",
-    "SimLog",
-    "TimelineFeet",
-    "WalkOptions",
-    "WalkResult",
-    "WholeBodySimulation",
-    "measured_com",
-    "sole_corners",
-    "walk",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "FallDetector": "fall", "FallThresholds": "fall",
+    "FloorContactSensor": "sensors", "HandForceSensor": "sensors", "measured_com": "sensors",
+    "FloorReaction": "measurement", "JointCommand": "measurement", "Measurement": "measurement",
+    "JointMap": "joint_map", "JointMapError": "joint_map",
+    "ObjectForce": "perturbations", "Perturbation": "perturbations",
+    "VelocityKick": "perturbations",
+    "Plant": "plant", "PlantOptions": "plant",
+    "PushedObject": "objects",
+    "Scene": "scene",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

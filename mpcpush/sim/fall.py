@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from mpcpush.errors import ModelError
+
 
 @dataclass(frozen=True)
 class FallThresholds:
@@ -24,10 +26,10 @@ class FallThresholds:
 
     def __post_init__(self) -> None:
         if not self.min_base_height >= 0.0:
-            raise ValueError(f"FallThresholds.min_base_height={self.min_base_height!r} m must "
+            raise ModelError(f"FallThresholds.min_base_height={self.min_base_height!r} m must "
                              "be >= 0")
         if not 0.0 < self.max_tilt <= np.pi:
-            raise ValueError(f"FallThresholds.max_tilt={self.max_tilt!r} rad is not in (0, pi]")
+            raise ModelError(f"FallThresholds.max_tilt={self.max_tilt!r} rad is not in (0, pi]")
 
 
 class FallDetector:
@@ -42,17 +44,12 @@ class FallDetector:
         zz = float(data.xmat[self.root_body, 8])
         return float(np.arccos(min(max(zz, -1.0), 1.0)))  # numpy's arccos: the logged bits
 
-    def check(self, data: mujoco.MjData, tilt: float | None = None) -> str | None:
-        """Why the robot has fallen (a sentence with the value), or ``None`` if it stands.
-
-        ``tilt`` is :meth:`tilt` of this state if the caller already has it.
-        """
-        height = float(data.xpos[self.root_body, 2])
-        if height < self.thresholds.min_base_height:
-            return (f"base height {height:.3f} m below "
+    def check(self, base_height: float, tilt: float) -> str | None:
+        """Why a robot with its root body at ``base_height`` [m] and ``tilt`` [rad] has fallen
+        (a sentence with the value), or ``None`` if it stands."""
+        if base_height < self.thresholds.min_base_height:
+            return (f"base height {base_height:.3f} m below "
                     f"{self.thresholds.min_base_height:.3f} m")
-        if tilt is None:
-            tilt = self.tilt(data)
         if tilt > self.thresholds.max_tilt:
             return f"trunk tilt {tilt:.3f} rad above {self.thresholds.max_tilt:.3f} rad"
         return None

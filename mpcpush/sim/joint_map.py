@@ -16,10 +16,10 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from mpcpush.errors import MpcpushError
+from mpcpush.errors import ModelError
 
 
-class JointMapError(MpcpushError, ValueError):
+class JointMapError(ModelError):
     """The pinocchio and MuJoCo models do not have the same joints."""
 
 
@@ -116,10 +116,3 @@ class JointMap:
         out[d + 3:d + 6] = v[3:6]
         out[self.mj_dof] = v[self.pin_v]
         return out
-
-    def joint_values(self, q: np.ndarray) -> np.ndarray:
-        """Revolute joint values of a pinocchio ``q``, ordered as MuJoCo actuators expect.
-
-        Returns an array indexed like ``mj_actuator``: ``ctrl[mj_actuator] = joint_values(q)``.
-        """
-        return np.asarray(q)[self.pin_q]

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import mujoco
 
+from mpcpush.errors import ModelError
 from mpcpush.models import humanoid
 from mpcpush.models.mjcf import SceneOptions
 
@@ -31,7 +32,7 @@ class Scene:
         try:
             model = mujoco.MjModel.from_xml_string(xml)
         except ValueError as exc:
-            raise ValueError(f"Scene.from_xml: MuJoCo rejected the MJCF: {exc}") from exc
+            raise ModelError(f"Scene.from_xml: MuJoCo rejected the MJCF: {exc}") from exc
         scene = cls(model, mujoco.MjData(model), xml)
         scene.reset()
         return scene
@@ -57,15 +58,15 @@ class Scene:
         return float(self.model.opt.timestep)
 
     def body_id(self, name: str) -> int:
-        """Index of body ``name``; raise ``KeyError`` naming it if absent."""
+        """Index of body ``name``; raise ``ModelError`` naming it if absent."""
         i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
         if i < 0:
-            raise KeyError(f"no body named {name!r} in the scene")
+            raise ModelError(f"no body named {name!r} in the scene")
         return i
 
     def site_id(self, name: str) -> int:
-        """Index of site (frame) ``name``; raise ``KeyError`` naming it if absent."""
+        """Index of site (frame) ``name``; raise ``ModelError`` naming it if absent."""
         i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
         if i < 0:
-            raise KeyError(f"no site named {name!r} in the scene")
+            raise ModelError(f"no site named {name!r} in the scene")
         return i

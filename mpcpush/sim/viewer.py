@@ -9,7 +9,7 @@ from collections.abc import Callable
 from typing import Any
 
 from mpcpush.errors import ScenarioError
-from mpcpush.sim.loop import WholeBodySimulation
+from mpcpush.sim.scene import Scene
 
 
 def check_display() -> None:
@@ -20,11 +20,11 @@ def check_display() -> None:
                             "unset); run without --viewer")
 
 
-def passive_viewer(sim: WholeBodySimulation) -> tuple[Any, Callable[[float], None]]:
-    """MuJoCo's passive viewer on the scene and an ``on_step`` that syncs it in real time."""
+def passive_viewer(scene: Scene) -> tuple[Any, Callable[[float], None]]:
+    """MuJoCo's passive viewer on ``scene`` and an ``on_step(t)`` that syncs it in real time."""
     import mujoco.viewer
 
-    handle = mujoco.viewer.launch_passive(sim.scene.model, sim.scene.data)
+    handle = mujoco.viewer.launch_passive(scene.model, scene.data)
     start = time.perf_counter()
 
     def sync(t: float) -> None:

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import placo
 
+from mpcpush.errors import ControlError
+
 try:  # numpy's LAPACK gufunc behind np.linalg.solve, without its per-call checks (same bits)
     from numpy.linalg import _umath_linalg
 
@@ -56,7 +58,7 @@ class GravityFeedForward:
             feet: sole frame names (left, right).
         """
         if not moment_scale > 0.0:
-            raise ValueError(f"GravityFeedForward: moment_scale={moment_scale!r} m must be > 0")
+            raise ControlError(f"GravityFeedForward: moment_scale={moment_scale!r} m must be > 0")
         self.robot = robot
         self.feet = feet
         self._metric = np.array([1.0, 1.0, 1.0] + [moment_scale**2] * 3)
@@ -68,7 +70,7 @@ class GravityFeedForward:
     def solve(self, left_share: float) -> FootWrenches:
         """Feed-forward torques with ``left_share`` [0, 1] of the support on the left foot."""
         if not 0.0 <= left_share <= 1.0:
-            raise ValueError(f"GravityFeedForward: left_share={left_share!r} is not in [0, 1]")
+            raise ControlError(f"GravityFeedForward: left_share={left_share!r} is not in [0, 1]")
         robot = self.robot
         g = robot.generalized_gravity()
         j_left = robot.frame_jacobian(self.feet[0], "local_world_aligned")

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import placo
 
+from mpcpush.errors import ControlError
+
 
 @dataclass(frozen=True)
 class IKWeights:
@@ -45,7 +47,7 @@ class IKWeights:
         for name in ("feet", "com", "trunk", "posture", "regularization", "hand_position",
                      "hand_orientation", "velocity_limit"):
             if not getattr(self, name) >= 0.0:
-                raise ValueError(f"IKWeights.{name}={getattr(self, name)!r} must be >= 0")
+                raise ControlError(f"IKWeights.{name}={getattr(self, name)!r} must be >= 0")
 
 
 class WholeBodyIK:
@@ -67,7 +69,7 @@ class WholeBodyIK:
             posture: joint angles of the posture task [rad] (the current ones if ``None``).
         """
         if not dt > 0.0:
-            raise ValueError(f"WholeBodyIK: dt={dt!r} s must be positive")
+            raise ControlError(f"WholeBodyIK: dt={dt!r} s must be positive")
         self.robot = robot
         self.weights = IKWeights() if weights is None else weights
         w = self.weights
@@ -93,7 +95,7 @@ class WholeBodyIK:
         if posture is not None:
             unknown = set(posture) - set(names)
             if unknown:
-                raise ValueError(f"WholeBodyIK: posture names unknown joints {sorted(unknown)}")
+                raise ControlError(f"WholeBodyIK: posture names unknown joints {sorted(unknown)}")
             ref |= dict(posture)
         self.posture.set_joints(ref)
         self.posture.configure("posture", "soft", w.posture)
@@ -115,12 +117,8 @@ class WholeBodyIK:
         """Target of the whole-body COM in the world [m] (3 coordinates)."""
         com = np.asarray(com, dtype=float)
         if com.shape != (3,):
-            raise ValueError(f"WholeBodyIK.set_com: com={com!r} must have 3 coordinates [m]")
+            raise ControlError(f"WholeBodyIK.set_com: com={com!r} must have 3 coordinates [m]")
         self.com.target_world = com
-
-    def set_trunk_orientation(self, rotation: np.ndarray) -> None:
-        """Target orientation of the trunk frame (3x3 world rotation)."""
-        self.trunk.R_world_frame = rotation
 
     def set_hand(self, frame: str, pose: np.ndarray | None) -> None:
         """Target pose (4x4) of hand ``frame``; ``None`` removes the hand task."""
@@ -132,7 +130,7 @@ class WholeBodyIK:
             return
         if task is None:
             if frame not in self.robot.frame_names():
-                raise ValueError(f"WholeBodyIK.set_hand: no frame named {frame!r}")
+                raise ControlError(f"WholeBodyIK.set_hand: no frame named {frame!r}")
             task = self.solver.add_frame_task(frame, pose)
             task.configure(frame, "soft", self.weights.hand_position,
                            self.weights.hand_orientation)

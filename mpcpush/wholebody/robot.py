@@ -10,6 +10,7 @@ from pathlib import Path
 
 import placo
 
+from mpcpush.errors import ControlError
 from mpcpush.models import humanoid
 
 
@@ -36,7 +37,7 @@ def load_robot(urdf: str | None = None) -> placo.HumanoidRobot:
     """
     text = humanoid.humanoid_urdf() if urdf is None else urdf
     if "<robot" not in text:
-        raise ValueError(f"load_robot: urdf does not look like URDF text: {text[:60]!r}")
+        raise ControlError(f"load_robot: urdf does not look like URDF text: {text[:60]!r}")
     with _quiet_stderr():  # placo warns on stderr that the model has no head frames
         robot = placo.HumanoidRobot(str(Path(humanoid.__file__).parent),
                                     placo.Flags.ignore_collisions, text)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mpcpush.errors import ControlError
 from mpcpush.lipm import dcm, omega
 
 
@@ -33,9 +34,9 @@ class DCMGains:
 
     def __post_init__(self) -> None:
         if not self.k >= 0.0:
-            raise ValueError(f"DCMGains.k={self.k!r} must be >= 0")
+            raise ControlError(f"DCMGains.k={self.k!r} must be >= 0")
         if not self.max_offset >= 0.0:
-            raise ValueError(f"DCMGains.max_offset={self.max_offset!r} m must be >= 0")
+            raise ControlError(f"DCMGains.max_offset={self.max_offset!r} m must be >= 0")
 
 
 class DCMStabilizer:
@@ -47,7 +48,7 @@ class DCMStabilizer:
             gains: feedback gains (defaults if ``None``).
         """
         if not com_height > 0.0:
-            raise ValueError(f"DCMStabilizer: com_height={com_height!r} m must be positive")
+            raise ControlError(f"DCMStabilizer: com_height={com_height!r} m must be positive")
         self.gains = DCMGains() if gains is None else gains
         self.omega = omega(com_height)
 

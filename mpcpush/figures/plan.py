@@ -1,22 +1,19 @@
-"""Headless matplotlib figures of plans (Agg backend, PNG files) and the shared PNG writer."""
+"""Figures of plans: COG, ZMP (eq 6) and the reference ZMP against time."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
-from typing import Any
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-
-from .planner import Plan
+from mpcpush.figures import new_figure
+from mpcpush.planner import Plan
 
 
-def plot_plan(plan: Plan, path: str | Path) -> Path:
+def plan_figure(plan: Plan) -> Figure:
     """COG, ZMP (eq 6) and the reference ZMP against time, one panel per axis."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(9, 6)
+    axes = fig.subplots(2, 1, sharex=True)
     for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
         ax.plot(plan.t, plan.zmp_ref[:, k], "k--", lw=1, label="ZMP reference")
         ax.plot(plan.t, plan.zmp[:, k], "C1", label="ZMP (eq 6)")
@@ -28,12 +25,13 @@ def plot_plan(plan: Plan, path: str | Path) -> Path:
     axes[0].legend(loc="best", fontsize=8)
     axes[0].set_title(f"planner {plan.planner}")
     axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path)
+    return fig
 
 
-def plot_plans(plans: Mapping[str, Plan], path: str | Path) -> Path:
+def plans_figure(plans: Mapping[str, Plan]) -> Figure:
     """COG (solid) and ZMP (dashed) of several plans of one scenario over time, per axis."""
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(9, 6)
+    axes = fig.subplots(2, 1, sharex=True)
     first = next(iter(plans.values()))
     for ax, k, label in zip(axes, (0, 1), ("x", "y"), strict=True):
         ax.plot(first.t, first.zmp_ref[:, k], "k:", lw=1, label="ZMP ref")
@@ -44,13 +42,4 @@ def plot_plans(plans: Mapping[str, Plan], path: str | Path) -> Path:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3)
     axes[-1].set_xlabel("t [s]")
-    return save_figure(fig, path)
-
-
-def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> Path:
-    """Lay out ``fig``, write it as a PNG at ``path`` and close it."""
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return fig

@@ -1,22 +1,28 @@
-"""The log of a simulation run: one row per MuJoCo step, written in place into preallocated arrays."""
+"""The log of a closed-loop run: one row per control step, written in place into preallocated
+arrays. Every channel is described once, in :data:`CHANNELS`."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from mpcpush.errors import ChannelError
+
 CHANNELS = {
+    # the loop (every run)
     "t": "time since the start of the run [s]",
-    "com_ref": "planned COM (x, y) [m]",
-    "com_vel_ref": "planned COM velocity (x, y) [m/s]",
-    "com_cmd": "COM command after the DCM stabilizer (x, y) [m]",
-    "com": "measured COM (x, y, z) [m]",
-    "com_vel": "measured COM velocity (x, y, z) [m/s]",
-    "dcm": "measured DCM (x, y) [m]",
-    "zmp": "measured ZMP (x, y) [m], NaN without floor contact",
+    "com_ref": "planned COG (x, y) [m]",
+    "com_vel_ref": "planned COG velocity (x, y) [m/s]",
+    "zmp_plan": "the plan's ZMP, eq (6) of the planned COG (x, y) [m]; while pushing, the "
+                "virtual ZMP that leans by eq (1)",
+    "com_cmd": "COG command after the DCM stabilizer (x, y) [m]",
+    "com": "measured COG (x, y, z) [m]",
+    "com_vel": "measured COG velocity (x, y, z) [m/s]",
+    "dcm": "measured DCM, com + com_vel / omega (x, y) [m]",
+    "zmp": "measured ZMP, centre of pressure of the floor contacts (x, y) [m], NaN without contact",
     "floor_force": "total floor force on the robot (x, y, z) [N]",
     "left_force_z": "vertical floor force on the left foot [N]",
     "right_force_z": "vertical floor force on the right foot [N]",
@@ -28,7 +34,23 @@ CHANNELS = {
     "support_drift": "measured minus planned support point (share-weighted soles, x, y) [m]",
     "q_target": "joint position targets [rad], in ``joint_names`` order",
     "base_tilt": "angle between the root body z axis and the vertical [rad]",
+    # measured when the scene has hands and an object
+    "left_hand": "measured left palm position [m]",
+    "right_hand": "measured right palm position [m]",
+    "object_pos": "measured position of the pushed object's centre [m]",
+    # the pushing controller
+    "hand_force": "hand force on the object from the wrist sensors, both hands (x, y, z) [N] "
+                  "(the paper's f; f_x is its x)",
+    "desired_force": "desired pushing force f_xd of eq (3) [N]",
+    "zmp_expected": "expected real ZMP: zmp_plan plus eq (1)'s shift for f_xd (x, y) [m]",
+    "hand_target_x": "hand target along x from eq (4) [m]",
+    "pushing": "1 while the impedance pushes, else 0 [-]",
+    "cycle": "index of the push/step cycle [-]",
+    # computed after the run
+    "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
+                  "[m], NaN without support",
 }
+"""Every log channel, one row per control step, with its unit."""
 
 
 class Channels:
@@ -47,7 +69,7 @@ class Channels:
         self._buffers = [np.empty((max(capacity, 1), *shape)) for shape in shapes.values()]
         self._size = 0
 
-    def add(self, *values: object) -> None:
+    def add(self, *values: Any) -> None:
         """Append one row: one value per channel, in :attr:`names` order."""
         n = self._size
         if n == len(self._buffers[0]):
@@ -71,58 +93,62 @@ class Channels:
         return {k: b[:self._size].copy() for k, b in zip(self.names, self._buffers, strict=True)}
 
 
+OUTCOMES = ("ok", "fell", "diverged")
+"""How a run ended: it ran to its end, the fall detector fired, or the simulation diverged."""
+
+
 @dataclass
-class SimLog:
-    """Channels of a run (see :data:`CHANNELS`) and its outcome.
+class RunLog:
+    """Channels of a run (see :data:`CHANNELS`) and how it ended.
 
     Attributes:
         joint_names: names of the ``q_target`` columns.
         fell_at: time of the fall [s], ``None`` if the robot stood.
         fall_reason: why the fall detector fired.
+        diverged_at: time the simulation diverged [s] (MuJoCo's bad-acceleration warning).
         wall_time: wall-clock duration of the loop [s].
         sim_time: simulated duration [s].
+        dt: control period, the time between two rows [s].
     """
 
     joint_names: list[str] = field(default_factory=list)
     fell_at: float | None = None
     fall_reason: str | None = None
+    diverged_at: float | None = None
     wall_time: float = 0.0
     sim_time: float = 0.0
+    dt: float = 0.0
     _rows: Channels | None = field(default=None, repr=False)
 
     def start(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024) -> None:
         """Allocate the channels ``shapes`` (name → row shape, in row order) for :meth:`add`."""
         unknown = [k for k in shapes if k not in CHANNELS]
         if unknown:
-            raise KeyError(f"SimLog.start: unknown channels {unknown}")
+            raise ChannelError(f"RunLog.start: channels without a description in CHANNELS: {unknown}")
         self._rows = Channels(shapes, capacity)
 
-    def add(self, *values: object) -> None:
+    def add(self, *values: Any) -> None:
         """Add one row, values in the order of the channels given to :meth:`start` (fast path)."""
-        if self._rows is None:
-            raise RuntimeError("SimLog.add: call SimLog.start first")
+        assert self._rows is not None, "RunLog.add before RunLog.start"
         self._rows.add(*values)
-
-    def append(self, **values: object) -> None:
-        """Add one row by channel name; every row has the channels of the first one."""
-        if self._rows is None:
-            self.start({k: np.shape(v) for k, v in values.items()})
-        assert self._rows is not None
-        names = self._rows.names
-        if len(values) != len(names) or not all(k in values for k in names):
-            raise KeyError(f"SimLog.append: channels {sorted(values)} differ from the log's "
-                           f"{sorted(names)}")
-        self._rows.add(*(values[k] for k in names))
 
     def __getitem__(self, key: str) -> np.ndarray:
         """The array of channel ``key`` (rows in time)."""
         if self._rows is None or key not in self._rows:
             logged = [] if self._rows is None else sorted(self._rows.names)
-            raise KeyError(f"SimLog: no channel {key!r}; logged: {logged}")
+            raise ChannelError(f"RunLog: no channel {key!r}; logged: {logged}")
         return self._rows[key]
+
+    def __contains__(self, key: object) -> bool:
+        return self._rows is not None and key in self._rows
 
     def __len__(self) -> int:
         return 0 if self._rows is None else len(self._rows)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The logged channels, in row order."""
+        return () if self._rows is None else self._rows.names
 
     @property
     def fell(self) -> bool:
@@ -130,15 +156,22 @@ class SimLog:
         return self.fell_at is not None
 
     @property
+    def outcome(self) -> str:
+        """``"diverged"``, ``"fell"`` or ``"ok"`` (:data:`OUTCOMES`)."""
+        if self.diverged_at is not None:
+            return "diverged"
+        return "fell" if self.fell else "ok"
+
+    @property
     def real_time_factor(self) -> float:
         """Simulated time over wall-clock time [-]."""
         return self.sim_time / self.wall_time if self.wall_time > 0.0 else float("nan")
 
     def com_error(self, relative: bool = False) -> np.ndarray:
-        """Horizontal distance between measured and planned COM at each step [m].
+        """Horizontal distance between measured and planned COG at each row [m].
 
         With ``relative``, both are taken relative to their support point (measured soles for
-        the measured COM, planned soles for the plan), which removes the drift of the feet.
+        the measured COG, planned soles for the plan), which removes the drift of the feet.
         """
         error = self["com"][:, :2] - self["com_ref"]
         if relative:
@@ -148,11 +181,3 @@ class SimLog:
     def arrays(self) -> dict[str, np.ndarray]:
         """Every logged channel, stacked (rows in time)."""
         return {} if self._rows is None else self._rows.arrays()
-
-    def save(self, path: str | Path) -> Path:
-        """Write all channels and the outcome to a ``.npz`` file."""
-        path = Path(path)
-        np.savez(path, **self.arrays(), joint_names=np.array(self.joint_names),
-                 fell_at=np.nan if self.fell_at is None else self.fell_at,
-                 wall_time=self.wall_time, sim_time=self.sim_time)
-        return path

@@ -1,14 +1,16 @@
-"""Figures of merit of a whole-body walk: fall, tilt, COG tracking, measured ZMP margin."""
+"""Figures of merit of a closed-loop run computed from its log: fall, tilt, COG tracking,
+measured ZMP margin."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
-from mpcpush.sim.log import SimLog
+from mpcpush.jobs.log import RunLog
 from mpcpush.support import double_support_margin
 
 LOADED = 1.0
@@ -18,8 +20,8 @@ sole's last newtons, so a higher threshold would put it outside a polygon that l
 SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact forces still zero
 
 
-def loaded_support_margin(log: SimLog, length: float, width: float, loaded: float = LOADED,
-                          settle: float = SETTLE) -> np.ndarray:
+def loaded_support_margin(log: RunLog | Mapping[str, np.ndarray], length: float, width: float,
+                          loaded: float = LOADED, settle: float = SETTLE) -> np.ndarray:
     """Signed distance of the measured ZMP to the hull of the loaded soles, per row [m].
 
     The soles are ``length`` x ``width`` rectangles at the measured sole frames (axis-aligned:
@@ -55,6 +57,10 @@ class WalkSummary:
         distance: horizontal travel of the measured COG [m]; planned_distance: of the plan.
         steps: footsteps taken. sim_time, wall_time [s]; real_time_factor: their ratio [-].
         plan_solve_s: time the planner spent solving [s].
+        outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s].
+        options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the
+            scenario walked: the run is reproducible from them.
+        versions: Python and package versions.
     """
 
     planner: str
@@ -74,6 +80,10 @@ class WalkSummary:
     wall_time: float
     real_time_factor: float
     plan_solve_s: float
+    outcome: str = "ok"
+    diverged_at: float | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+    versions: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields (NaN as ``None``)."""
@@ -81,7 +91,7 @@ class WalkSummary:
                 for k, v in asdict(self).items()}
 
 
-def summarize(planner: str, log: SimLog, margins: np.ndarray, planned_com: np.ndarray,
+def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.ndarray,
               planned_margin: float, steps: int, plan_solve_s: float) -> WalkSummary:
     """The :class:`WalkSummary` of a run, its loaded-sole ZMP ``margins`` and its plan."""
     error = log.com_error()
@@ -105,4 +115,6 @@ def summarize(planner: str, log: SimLog, margins: np.ndarray, planned_com: np.nd
         wall_time=log.wall_time,
         real_time_factor=log.real_time_factor,
         plan_solve_s=float(plan_solve_s),
+        outcome=log.outcome,
+        diverged_at=log.diverged_at,
     )

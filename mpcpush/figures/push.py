@@ -1,34 +1,32 @@
-"""Figures of a pushing run like the paper's Figs 7-10 (matplotlib Agg, PNG files)."""
+"""Figures of a pushing run like the paper's Figs 7-10."""
 
 from __future__ import annotations
 
-from pathlib import Path
+from collections.abc import Mapping
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
+from mpcpush.figures import new_figure
 from mpcpush.models import humanoid
-from mpcpush.plots import save_figure
 
 
-def _events(ax: Any, arrays: dict[str, np.ndarray]) -> None:
+def _events(ax: Any, arrays: Mapping[str, np.ndarray]) -> None:
     for t in arrays["replan_t"]:
         ax.axvline(t, color="0.6", lw=0.6, ls=":")
 
 
-def plot_push(arrays: dict[str, np.ndarray], summary: dict[str, Any], out: Path) -> list[Path]:
-    """``positions.png`` (object, hands, COG, feet), ``force.png`` (hand force, desired force),
-    ``zmp.png`` (measured and planned ZMP in the support polygon, x), ``cog.png`` (COG x, y)."""
+def push_figures(arrays: Mapping[str, np.ndarray], summary: Mapping[str, Any]) -> dict[str, Figure]:
+    """``positions`` (object, hands, COG, feet), ``force`` (hand force, desired force), ``zmp``
+    (measured and planned ZMP in the support polygon, x), ``cog`` (COG x, y), by name."""
     t = arrays["t"]
     title = (f"{summary['mode']} mode, {summary['object_mass']:g} kg, mu = {summary['friction']:g}, "
              f"planner {summary['planner']}")
-    paths = []
+    figures: dict[str, Figure] = {}
 
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig = new_figure(9, 4)
+    ax = fig.subplots()
     ax.plot(t, arrays["object_pos"][:, 0], label="object (centre) x")
     ax.plot(t, 0.5 * (arrays["left_hand"][:, 0] + arrays["right_hand"][:, 0]), label="hands x")
     ax.plot(t, arrays["com"][:, 0], label="COG x (measured)")
@@ -38,18 +36,20 @@ def plot_push(arrays: dict[str, np.ndarray], summary: dict[str, Any], out: Path)
     ax.set(xlabel="t [s]", ylabel="x [m]", title=f"Object and robot position ({title})")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(save_figure(fig, out / "positions.png"))
+    figures["positions"] = fig
 
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig = new_figure(9, 4)
+    ax = fig.subplots()
     ax.plot(t, arrays["hand_force"][:, 0], lw=0.7, label="hand force f_x (measured)")
     ax.plot(t, arrays["desired_force"], "k--", label="desired force f_xd")
     _events(ax, arrays)
     ax.set(xlabel="t [s]", ylabel="force [N]", title=f"Hand force ({title})")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(save_figure(fig, out / "force.png"))
+    figures["force"] = fig
 
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(9, 6)
+    axes = fig.subplots(2, 1, sharex=True)
     half = 0.5 * humanoid.SOLE_LENGTH
     feet_x = np.stack([arrays["left_foot"][:, 0], arrays["right_foot"][:, 0]])
     loaded = np.stack([arrays["left_force_z"], arrays["right_force_z"]]) > 0.05 * np.max(
@@ -72,11 +72,12 @@ def plot_push(arrays: dict[str, np.ndarray], summary: dict[str, Any], out: Path)
         _events(ax, arrays)
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    paths.append(save_figure(fig, out / "zmp.png"))
+    figures["zmp"] = fig
 
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(9, 6)
+    axes = fig.subplots(2, 1, sharex=True)
     for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
-        ax.plot(t, arrays["com_plan"][:, k], "k--", lw=1, label="COG planned")
+        ax.plot(t, arrays["com_ref"][:, k], "k--", lw=1, label="COG planned")
         ax.plot(t, arrays["com"][:, k], lw=0.8, label="COG measured")
         ax.plot(t, arrays["zmp_plan"][:, k], lw=0.8, label="ZMP planned")
         _events(ax, arrays)
@@ -85,5 +86,5 @@ def plot_push(arrays: dict[str, np.ndarray], summary: dict[str, Any], out: Path)
         ax.grid(alpha=0.3)
     axes[0].set_title(f"COG ({title})")
     axes[-1].set_xlabel("t [s]")
-    paths.append(save_figure(fig, out / "cog.png"))
-    return paths
+    figures["cog"] = fig
+    return figures

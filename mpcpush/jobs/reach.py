@@ -1,4 +1,4 @@
-r"""Fit a walking scenario to the humanoid: leg reach, placement on its soles, generated walks.
+r"""Walkability: fit a scenario to the humanoid (leg reach, placement on its soles), generated walks.
 
 Reach: a leg is never straighter than ``knee_margin`` of its length :math:`\ell` (thigh +
 shank; straight knees are singular for the IK). In double support the hips are at height
@@ -98,7 +98,8 @@ class LegReach:
         for p in timeline.phases:
             if p.swing is None or p.landing is None or p.step_index is None:
                 continue
-            feet = {"left": np.asarray(p.left), "right": np.asarray(p.right), p.swing: p.landing}
+            feet = {"left": np.asarray(p.left), "right": np.asarray(p.right),
+                    p.swing: np.asarray(p.landing)}
             gap = feet["left"][1] - feet["right"][1]
             field = f"{where}footsteps[{p.step_index}]"
             value = {"side": p.swing, "x": round(p.landing[0], 4), "y": round(p.landing[1], 4)}

@@ -11,8 +11,8 @@ end velocities from ``zmp_begin`` to ``zmp_end``): in single support it is 1 on 
 (0 when the left foot swings); otherwise it is where the ZMP lies between the soles, its
 projection on the segment from the right to the left sole, clipped to [0, 1].
 
-:class:`TimelineFeet` is a :class:`~mpcpush.sim.loop.FeetSchedule`: ``feet(t) -> FeetTarget``;
-:class:`SwitchedFeet` chains the timelines of successive replans.
+:class:`TimelineFeet` gives ``feet(t) -> FeetTarget``; :class:`SwitchedFeet` chains the timelines
+of successive replans.
 """
 
 from __future__ import annotations
@@ -23,8 +23,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from mpcpush.control.references import FeetTarget
+from mpcpush.errors import ControlError
 from mpcpush.gait import Phase, PhaseTimeline
-from mpcpush.sim.loop import FeetTarget
 
 
 def min_jerk(s: float) -> float:
@@ -76,9 +77,9 @@ class TimelineFeet:
             yaw: yaw of both soles [rad] (the timelines have axis-aligned feet).
         """
         if not (math.isfinite(step_height) and step_height >= 0.0):
-            raise ValueError(f"TimelineFeet: step_height={step_height!r} m must be >= 0")
+            raise ControlError(f"TimelineFeet: step_height={step_height!r} m must be >= 0")
         if not timeline.phases:
-            raise ValueError("TimelineFeet: the timeline has no phases")
+            raise ControlError("TimelineFeet: the timeline has no phases")
         self.timeline = timeline
         self.step_height = float(step_height)
         self.z = float(z)
@@ -94,6 +95,10 @@ class TimelineFeet:
     def duration(self) -> float:
         """End of the timeline [s]."""
         return self.timeline.tf
+
+    def phase_at(self, t: float) -> Phase:
+        """The gait phase at ``t`` [s]."""
+        return self.timeline.phase_at(t)
 
     def _pose(self, x: float, y: float, lift: float) -> np.ndarray:
         pose = self._template.copy()
@@ -136,10 +141,10 @@ class SwitchedFeet:
                 ignored (it is in force from the start).
         """
         if not schedules:
-            raise ValueError("SwitchedFeet: no schedules")
+            raise ControlError("SwitchedFeet: no schedules")
         times = [t for t, _ in schedules[1:]]
         if np.any(np.diff(times) <= 0.0):
-            raise ValueError(f"SwitchedFeet: switch times {times} must increase")
+            raise ControlError(f"SwitchedFeet: switch times {times} must increase")
         self.times = times
         self.schedules = [f for _, f in schedules]
         self._offsets: list[tuple[Phase, float, np.ndarray] | None] = [None]
@@ -174,3 +179,7 @@ class SwitchedFeet:
     def __call__(self, t: float) -> FeetTarget:
         """Sole poses and left support share at time ``t`` [s]."""
         return self._at(bisect.bisect_right(self.times, t), t)
+
+    def phase_at(self, t: float) -> Phase:
+        """The gait phase at ``t`` [s] of the timeline in force."""
+        return self.schedules[bisect.bisect_right(self.times, t)].phase_at(t)

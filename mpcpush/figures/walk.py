@@ -1,23 +1,19 @@
-"""Headless figure of a walk: COG and ZMP, planned and measured, per axis and from above."""
+"""The figure of a walk: COG and ZMP, planned and measured, per axis and from above."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from mpcpush.figures import new_figure
 from mpcpush.models import humanoid
-from mpcpush.plots import save_figure
 
 if TYPE_CHECKING:
-    from mpcpush.sim.walk import WalkResult
+    from mpcpush.jobs.walk import WalkResult
 
 
 def _support_band(result: WalkResult, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -31,13 +27,13 @@ def _support_band(result: WalkResult, axis: int) -> tuple[np.ndarray, np.ndarray
     return np.array(t), np.array(lo), np.array(hi)
 
 
-def plot_walk(result: WalkResult, arrays: Mapping[str, np.ndarray], path: str | Path) -> Path:
+def walk_figure(result: WalkResult, arrays: Mapping[str, np.ndarray]) -> Figure:
     """COG and ZMP against time (x, y) with the support extents, and the footprints from above.
 
-    ``arrays`` are the logged channels plus ``zmp_plan`` (the plan's ZMP at the log times).
+    ``arrays`` are the logged channels (``zmp_plan``: the plan's ZMP at the log times).
     """
     t = arrays["t"]
-    fig = plt.figure(figsize=(11, 11))
+    fig = new_figure(11, 11)
     grid = fig.add_gridspec(3, 1, height_ratios=(1.0, 1.0, 0.9))
     axes = [fig.add_subplot(grid[0]), fig.add_subplot(grid[1])]
     for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
@@ -79,4 +75,4 @@ def plot_walk(result: WalkResult, arrays: Mapping[str, np.ndarray], path: str | 
     top.grid(alpha=0.3)
     top.legend(fontsize=7, loc="upper left", ncol=3)
     top.set_title("footprints (planned) and paths", fontsize=9)
-    return save_figure(fig, path)
+    return fig

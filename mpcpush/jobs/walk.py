@@ -1,41 +1,43 @@
-"""Walk the humanoid in MuJoCo on any registered planner's COG plan.
+"""The walk job: the humanoid walks in MuJoCo on any registered planner's COG plan.
 
 :func:`walk` fits the scenario to the robot (or generates a straight walk from its soles),
 validates everything (planner name, leg reach, durations) before the first simulated step,
 plans the COG with the planner named in :class:`WalkOptions` through :func:`mpcpush.plan`,
-and simulates the whole body tracking that plan with the feet of the same footstep timeline.
-With an output directory it writes ``summary.json``, ``log.npz``, ``walk.png`` and the
-``scenario.json`` it walked.
+and runs the closed loop (:func:`~mpcpush.jobs.harness.run_loop`) with the
+:class:`~mpcpush.control.walking.WalkingController` on that plan and the feet of the same
+footstep timeline. With an output directory it writes ``summary.json``, ``log.npz``,
+``walk.png`` and the ``scenario.json`` it walked.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
-import mujoco
 import numpy as np
 import placo
 
+from mpcpush.control.feet import SwitchedFeet, TimelineFeet
+from mpcpush.control.reference import PlanReference
+from mpcpush.control.walking import WalkingController
 from mpcpush.errors import ScenarioError
 from mpcpush.gait import FootstepTimeline
+from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
+from mpcpush.jobs.log import RunLog
+from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
+from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
+from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
 from mpcpush.models import humanoid
 from mpcpush.planner import Plan
 from mpcpush.planning import event_timelines
 from mpcpush.planning import plan as plan_scenario
-from mpcpush.scenario import Disturbance, Scenario, load_scenario, positive_fields
-from mpcpush.sim.log import SimLog
-from mpcpush.sim.loop import LoopOptions, WholeBodySimulation
-from mpcpush.sim.metrics import WalkSummary, loaded_support_margin, summarize
-from mpcpush.sim.reference import PlanReference
+from mpcpush.scenario import Scenario, load_scenario, positive_fields
+from mpcpush.sim.perturbations import VelocityKick
 from mpcpush.sim.viewer import check_display, passive_viewer
-from mpcpush.sim.walkable import LegReach, generated_walk, place_on_robot
-from mpcpush.sim.walking import SwitchedFeet, TimelineFeet
 from mpcpush.wholebody.robot import load_robot
 
 
@@ -51,7 +53,8 @@ class WalkOptions:
         dt: planner sampling / control period [s]; ``None`` keeps the scenario's.
         step_height: swing-foot apex height [m].
         settle: simulated time after the end of the plan [s].
-        loop: whole-body loop options (its ``com_height`` is the scenario's).
+        loop: closed-loop options (control period, stabilizer, feed-forward, fall limits);
+            the COG height is the scenario's.
         progress: print the simulated time on stderr (carriage-return updates).
         viewer: show the run in MuJoCo's passive viewer, paced to real time (needs a display).
         plots: write ``walk.png`` next to the summary.
@@ -79,6 +82,15 @@ class WalkOptions:
             if not (math.isfinite(v) and v >= 0.0):
                 raise ScenarioError(name, v, "must be >= 0")
 
+    def to_dict(self) -> dict[str, Any]:
+        """Every option as JSON values (:func:`~mpcpush.jobs.provenance.options_to_dict`)."""
+        return options_to_dict(self)
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> WalkOptions:
+        """The options of a ``summary.json``'s ``options`` (without its ``scenario``)."""
+        return options_from_dict(cls, {k: v for k, v in raw.items() if k != "scenario"})
+
 
 @dataclass(frozen=True)
 class WalkResult:
@@ -88,7 +100,7 @@ class WalkResult:
         scenario: the scenario walked (placed on the robot's soles).
         plan: the planner's COG plan.
         timeline: the footstep timeline of both the plan and the feet (after the last replan).
-        log: the simulation log (one row per MuJoCo step).
+        log: the run's log (one row per control step).
         zmp_margin: distance of the measured ZMP inside the loaded soles per row [m].
         summary: figures of merit.
         files: written files by kind (``summary``, ``log``, ``plot``, ``scenario``).
@@ -97,56 +109,10 @@ class WalkResult:
     scenario: Scenario
     plan: Plan
     timeline: FootstepTimeline
-    log: SimLog
+    log: RunLog
     zmp_margin: np.ndarray
     summary: WalkSummary
     files: dict[str, Path] = field(default_factory=dict)
-
-
-class ProgressLine:
-    """``on_step(t)``: the simulated time on one line, rewritten every ``every`` [s] of it."""
-
-    def __init__(self, label: str, total: float, stream: TextIO | None = None,
-                 every: float = 0.1) -> None:
-        self.label, self.total, self.every = label, total, every
-        self.stream = sys.stderr if stream is None else stream
-        self._next = 0.0
-
-    def __call__(self, t: float) -> None:
-        if t >= self._next:
-            self._next = t + self.every
-            self.stream.write(f"\r{self.label}: t = {t:6.2f} / {self.total:.2f} s")
-            self.stream.flush()
-
-    def close(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
-
-
-class Kicks:
-    """``on_step(t)``: each scenario disturbance, applied to the robot at its time.
-
-    The COG velocity jump is added to the linear velocity of the free joint (world axes), which
-    moves the velocity of every body, hence of the COM, by it. The plan (``mpcpush.plan``)
-    carries the same jump, so the robot and its reference are kicked together.
-    """
-
-    def __init__(self, sim: WholeBodySimulation, disturbances: Sequence[Disturbance]) -> None:
-        model = sim.scene.model
-        joint = int(model.body_jntadr[sim.jmap.root_body])
-        if model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
-            raise ValueError("Kicks: the robot's root body has no free joint")
-        self.dof = int(model.jnt_dofadr[joint])
-        self.data = sim.scene.data
-        self.pending = [(d.t, np.asarray(d.com_vel_delta, dtype=float))
-                        for d in sorted(disturbances, key=lambda d: d.t)]
-        self.applied: list[float] = []
-
-    def __call__(self, t: float) -> None:
-        while self.pending and t >= self.pending[0][0] - 1e-9:
-            when, delta = self.pending.pop(0)
-            self.data.qvel[self.dof:self.dof + 2] += delta
-            self.applied.append(when)
 
 
 def prepare(scenario: str | Path | Mapping[str, Any] | Scenario | None,
@@ -167,11 +133,13 @@ def prepare(scenario: str | Path | Mapping[str, Any] | Scenario | None,
 
 
 def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
-         options: WalkOptions | None = None, out: str | Path | None = None) -> WalkResult:
+         options: WalkOptions | None = None, out: str | Path | None = None,
+         hooks: tuple[Hook, ...] = ()) -> WalkResult:
     """Plan and walk ``scenario`` (a generated straight walk if ``None``); write to ``out``.
 
     Every input error (unknown planner, unreachable step, bad duration) raises an
-    :class:`~mpcpush.errors.MpcpushError` before the simulation starts.
+    :class:`~mpcpush.errors.MpcpushError` before the simulation starts. ``hooks`` are called
+    with the simulated time after every control step.
     """
     options = WalkOptions() if options is None else options
     if options.viewer:
@@ -181,22 +149,17 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
     timeline = timelines[-1][1]
-    sim = WholeBodySimulation(robot=robot, options=replace(options.loop, com_height=sc.com_height))
-    viewer, sync = passive_viewer(sim) if options.viewer else (None, None)
-    reference = PlanReference(plan, sim.dt_control)
+    kicks = [VelocityKick([(d.t, d.com_vel_delta) for d in sc.disturbances])] if sc.disturbances else []
+    loop = ClosedLoop.humanoid(robot=robot, loop=options.loop, perturbations=kicks,
+                               com_height=sc.com_height)
     z = float(robot.get_T_world_left()[2, 3])
     feet = SwitchedFeet([(t, TimelineFeet(tl, options.step_height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
+    controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
+    viewer, sync = passive_viewer(loop.plant.scene) if options.viewer else (None, None)
     progress = ProgressLine(f"walk [{plan.planner}]", duration) if options.progress else None
-    kicks = Kicks(sim, sc.disturbances) if sc.disturbances else None
-    hooks = [h for h in (kicks, progress, sync) if h is not None]
-
-    def on_step(t: float) -> None:
-        for hook in hooks:
-            hook(t)
-
     try:
-        log = sim.run(duration, reference, feet, on_step=on_step if hooks else None)
+        log = loop.run(controller, duration, [h for h in (progress, sync, *hooks) if h is not None])
     finally:
         if progress is not None:
             progress.close()
@@ -206,14 +169,15 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
     summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
                         len(timeline.footsteps), plan.timings.get("solve_s", math.nan))
+    summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
+                      versions=versions())
     result = WalkResult(sc, plan, timeline, log, margins, summary)
     if out is not None:
-        result.files.update(write(result, Path(out), reference, options.plots))
+        result.files.update(write(result, Path(out), options.plots))
     return result
 
 
-def write(result: WalkResult, out: Path, reference: PlanReference,
-          plots: bool = True) -> dict[str, Path]:
+def write(result: WalkResult, out: Path, plots: bool = True) -> dict[str, Path]:
     """Write ``summary.json``, ``log.npz``, ``scenario.json`` (and ``walk.png``) into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     log, plan = result.log, result.plan
@@ -222,7 +186,6 @@ def write(result: WalkResult, out: Path, reference: PlanReference,
     files["summary"].write_text(json.dumps(result.summary.to_dict(), indent=2) + "\n")
     files["scenario"].write_text(json.dumps(result.scenario.to_dict(), indent=2) + "\n")
     arrays = log.arrays()
-    arrays["zmp_plan"] = np.array([reference.planned_zmp(t) for t in arrays["t"]])
     arrays["zmp_ref"] = result.timeline.zmp_reference()(np.minimum(arrays["t"], plan.t[-1]))
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
@@ -233,7 +196,8 @@ def write(result: WalkResult, out: Path, reference: PlanReference,
              footstep_sides=np.array([s.side for s in steps]),
              fell_at=math.nan if log.fell_at is None else log.fell_at)
     if plots:
-        from mpcpush.sim.walk_plot import plot_walk
+        from mpcpush.figures import save_figure
+        from mpcpush.figures.walk import walk_figure
 
-        files["plot"] = plot_walk(result, arrays, out / "walk.png")
+        files["plot"] = save_figure(walk_figure(result, arrays), out / "walk.png")
     return files

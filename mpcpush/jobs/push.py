@@ -1,21 +1,24 @@
 """The main job: a humanoid pushes an object while its gait is replanned from the hand force.
 
 :class:`PushOptions` holds the inputs (object, friction, planner, mode, duration,
-disturbance), validated before anything is simulated; :func:`run_push` builds the scene (robot
-and object), the whole-body simulation and the :class:`~mpcpush.sim.pushing.PushController`,
-runs it and returns a :class:`PushResult` (summary numbers and logged arrays);
-:func:`write_outputs` writes ``summary.json``, ``log.npz`` and the plots of Figs 7-10.
+disturbance), validated before anything is simulated; :func:`run_push` builds the plant (robot
+and object in MuJoCo, the disturbance), the :class:`~mpcpush.control.pushing.PushingController`
+and the whole body, runs the closed loop (:func:`~mpcpush.jobs.harness.run_loop`) and returns a
+:class:`PushResult` (summary numbers and logged arrays); :func:`write_outputs` writes
+``summary.json``, ``log.npz`` and the figures of Figs 7-10.
 
-Friction: the object-floor coefficient is ``mu = 0.3`` by default (the paper's 0.5 holds a
-15 kg object still at ``f_xd = 70 N``, see SPEC-NOTES): ``mu m g`` is 14.7 N for 5 kg and
-44.1 N for 15 kg (both slide at 70 N) and 88 N for 30 kg (too heavy: it stays).
+Friction: the object-floor coefficient is ``mu = 0.3`` by default (with the paper's 0.5,
+Coulomb friction holds a 15 kg object still at ``f_xd = 70 N``, ``mu m g`` = 73.6 N, although
+the paper's 15 kg object moves): ``mu m g`` is 14.7 N for 5 kg and 44.1 N for 15 kg (both slide
+at 70 N) and 88 N for 30 kg (too heavy: it stays).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,14 +26,17 @@ import numpy as np
 
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
+from mpcpush.control.pushing import PALM_REACH, PushingController, PushingSetup, StartPose
 from mpcpush.errors import ScenarioError
+from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
+from mpcpush.jobs.log import RunLog
+from mpcpush.jobs.metrics import loaded_support_margin
+from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.models import humanoid
 from mpcpush.models.description import forward_kinematics
 from mpcpush.scenario import positive_fields
-from mpcpush.sim.loop import LoopOptions
-from mpcpush.sim.metrics import loaded_support_margin
-from mpcpush.sim.pushed import PushedObject
-from mpcpush.sim.pushing import PALM_REACH, Disturbance, PushController, PushingSetup
+from mpcpush.sim.objects import PushedObject
+from mpcpush.sim.perturbations import ObjectForce
 
 MODES = ("force", "position")
 TRANSFER = 0.4
@@ -47,14 +53,14 @@ ARM_REACH_USE = 0.95
 """Share of the arm length (shoulder to palm) the palms may use [-]."""
 
 
-def parse_disturbance(text: str) -> Disturbance:
-    """``"T0:T1:FORCE"`` [s, s, N] -> :class:`Disturbance` (a force holding the object back)."""
+def parse_disturbance(text: str) -> ObjectForce:
+    """``"T0:T1:FORCE"`` [s, s, N] -> :class:`ObjectForce` (a force holding the object back)."""
     parts = text.split(":")
     try:
         t0, t1, force = (float(p) for p in parts)
     except ValueError:
         raise ScenarioError("disturb", text, "expected T0:T1:FORCE, three numbers [s, s, N]") from None
-    return Disturbance(t0, t1, force)
+    return ObjectForce(t0, t1, force)
 
 
 @dataclass(frozen=True)
@@ -71,6 +77,7 @@ class PushOptions:
         hand_height: palm height [m]. impedance, timing: eqs 3-4 and cycle parameters (Tp =
         2.7 s, Ts = 0.8 s; ``TRANSFER`` and no step below ``MIN_STEP`` by default).
         position_step: fixed step of the position baseline [m].
+        loop: closed-loop options (control period, stabilizer, feed-forward, fall limits).
     """
 
     mass: float = 5.0
@@ -78,7 +85,7 @@ class PushOptions:
     duration: float = 20.0
     planner: str = "analytic"
     mode: str = "force"
-    disturbance: Disturbance | None = None
+    disturbance: ObjectForce | None = None
     distance: float = 0.28
     depth: float | None = None
     hand_height: float = 0.95
@@ -86,6 +93,7 @@ class PushOptions:
     timing: PushingTiming = field(default_factory=lambda: PushingTiming(transfer=TRANSFER,
                                                                         min_step=MIN_STEP))
     position_step: float = 0.17
+    loop: LoopOptions = field(default_factory=LoopOptions)
 
     def __post_init__(self) -> None:
         positive_fields(self, {"mass": "kg", "friction": "-", "duration": "s", "hand_height": "m",
@@ -131,8 +139,18 @@ class PushOptions:
                                 f"object too close: the chest leaning by {self.lean:.3f} m would hit it")
 
     def setup(self) -> PushingSetup:
+        """The pushing controller's parameters."""
         return PushingSetup(self.object, self.mode, self.impedance, self.timing, self.hand_height,
-                            position_step=self.position_step, disturbance=self.disturbance)
+                            position_step=self.position_step)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every option as JSON values (:func:`~mpcpush.jobs.provenance.options_to_dict`)."""
+        return options_to_dict(self)
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> PushOptions:
+        """The options of a ``summary.json``'s ``options``: the same run again."""
+        return options_from_dict(cls, raw)
 
 
 @dataclass
@@ -143,16 +161,17 @@ class PushResult:
     arrays: dict[str, np.ndarray]
 
 
-def _summary(options: PushOptions, ctl: PushController, arrays: dict[str, np.ndarray],
-             log: Any) -> dict[str, Any]:
+def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.ndarray],
+             log: RunLog) -> dict[str, Any]:
     sim_time = float(log.sim_time)
     taken = [c.step_length for c in ctl.cycles[1:] if c.step_length > 0.0 and c.push_begin <= sim_time]
     obj = arrays["object_pos"]
     feet = 0.5 * (arrays["left_foot"][:, 0] + arrays["right_foot"][:, 0])
     margin = arrays["zmp_margin"]
-    conn = ctl.connections
+    replans = ctl.replans
     return {
-        "fell": log.fell, "fall_reason": log.fall_reason, "fell_at": log.fell_at,
+        "outcome": log.outcome, "fell": log.fell, "fall_reason": log.fall_reason,
+        "fell_at": log.fell_at, "diverged_at": log.diverged_at,
         "mode": options.mode, "planner": options.planner,
         "object_mass": options.mass, "friction": options.friction,
         "friction_force": options.object.friction_force,
@@ -164,28 +183,29 @@ def _summary(options: PushOptions, ctl: PushController, arrays: dict[str, np.nda
         "mean_walking_speed": float((feet[-1] - feet[0]) / sim_time) if sim_time > 0 else 0.0,
         "max_tilt_deg": float(np.degrees(np.max(arrays["base_tilt"]))),
         "min_zmp_margin": float(np.nanmin(margin)) if np.any(np.isfinite(margin)) else float("nan"),
-        "replan_times": [c.t for c in conn],
-        "replan_times_us": [1e6 * c.solve_time for c in conn],
-        "max_replan_jump": {k: max((getattr(c, k) for c in conn), default=0.0)
+        "replan_times": [r.t for r in replans],
+        "replan_times_us": [1e6 * r.solve_time for r in replans],
+        "max_replan_jump": {k: max((getattr(r, k) for r in replans), default=0.0)
                             for k in ("jump_com", "jump_com_vel", "jump_zmp")},
-        "disturbance": None if options.disturbance is None else asdict(options.disturbance),
+        "disturbance": None if options.disturbance is None else options_to_dict(options.disturbance),
+        "control_period": log.dt,
         "sim_time": sim_time, "wall_time": float(log.wall_time),
         "real_time_factor": float(log.real_time_factor),
+        "options": options.to_dict(),
+        "versions": versions(),
     }
 
 
 def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
-             loop: LoopOptions | None = None) -> PushResult:
+             hooks: tuple[Hook, ...] = ()) -> PushResult:
     """Simulate ``options`` (the robot stops early if it falls) and summarise the run.
 
     ``progress`` writes the simulated time on stderr; ``viewer`` shows the run in MuJoCo's
-    passive viewer, paced to real time (needs a display); ``loop`` the whole-body loop
-    options (defaults: IK at every MuJoCo step).
+    passive viewer, paced to real time (needs a display); ``hooks`` are called with the
+    simulated time after every control step.
     """
-    from mpcpush.sim.loop import WholeBodySimulation
     from mpcpush.sim.scene import Scene
     from mpcpush.sim.viewer import check_display, passive_viewer
-    from mpcpush.sim.walk import ProgressLine
     from mpcpush.solvers import get_planner
     from mpcpush.wholebody.ik import IKWeights
 
@@ -193,45 +213,44 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
         check_display()  # before anything is built or simulated
     setup = options.setup()
     scene = Scene.humanoid(extra_bodies=[setup.obj.mjcf()])
-    # while pushing the hands must track their targets against the COM lean (SIM-NOTES)
-    sim = WholeBodySimulation(scene=scene, weights=IKWeights(hand_position=30.0, trunk=0.3),
-                              options=loop)
-    ctl = PushController(sim, get_planner(options.planner), setup)
-    handle, sync = passive_viewer(sim) if viewer else (None, None)
+    disturb = [options.disturbance] if options.disturbance is not None else []
+    # while pushing the hands must track their targets against the COM lean: hand weight 30,
+    # a softer trunk orientation (with equal weights the hands drag the COM onto the box)
+    loop = ClosedLoop.humanoid(scene, weights=IKWeights(hand_position=30.0, trunk=0.3),
+                               loop=options.loop, perturbations=disturb)
+    robot = loop.robot
+    left, right = robot.get_T_world_left(), robot.get_T_world_right()
+    pose = StartPose((float(left[0, 3]), float(left[1, 3])), (float(right[0, 3]), float(right[1, 3])),
+                     robot.com_world()[:2].copy(),
+                     {f: robot.get_T_world_frame(f).copy() for f in humanoid.HAND_FRAMES})
+    ctl = PushingController(get_planner(options.planner), setup, pose, loop.plant.dt_control,
+                            loop.body.omega)
+    handle, sync = passive_viewer(scene) if viewer else (None, None)
     line = ProgressLine(f"push [{options.mode}, {options.mass:g} kg]", options.duration) if progress else None
-    hooks = [h for h in (line, sync) if h is not None]
-
-    def on_step(t: float) -> None:
-        for hook in hooks:
-            hook(t)
-
     try:
-        log = sim.run(options.duration, ctl.com_ref, ctl.feet, ctl.hands,
-                      on_step=on_step if hooks else None)
+        log = loop.run(ctl, options.duration, [h for h in (line, sync, *hooks) if h is not None])
     finally:
         if line is not None:
             line.close()
         if handle is not None:
             handle.close()
-    arrays = {k: log[k] for k in ("t", "com_ref", "com_vel_ref", "com_cmd", "com", "com_vel", "dcm",
-                                  "zmp", "floor_force", "left_force_z", "right_force_z", "left_target",
-                                  "right_target", "left_foot", "right_foot", "left_share", "base_tilt")}
-    ctrl = ctl.arrays()
-    n = min(len(arrays["t"]), len(ctrl["ctrl_t"]))
-    arrays = {k: v[:n] for k, v in arrays.items()} | {k: v[:n] for k, v in ctrl.items()}
+    arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
-    arrays["replan_t"] = np.array([c.t for c in ctl.connections])
+    arrays["replan_t"] = np.array([r.t for r in ctl.replans])
     return PushResult(_summary(options, ctl, arrays, log), arrays)
 
 
 def write_outputs(result: PushResult, out: str | Path) -> list[Path]:
     """Write ``summary.json``, ``log.npz`` and the figures into ``out`` (created)."""
-    from mpcpush.push_plots import plot_push
+    from mpcpush.figures import save_figure
+    from mpcpush.figures.push import push_figures
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    summary = out / "summary.json"
-    summary.write_text(json.dumps(result.summary, indent=2) + "\n")
     log = out / "log.npz"
     np.savez(log, **result.arrays)
-    return [summary, log, *plot_push(result.arrays, result.summary, out)]
+    figures = [save_figure(fig, out / f"{name}.png")
+               for name, fig in push_figures(result.arrays, result.summary).items()]
+    summary = out / "summary.json"
+    summary.write_text(json.dumps(result.summary, indent=2) + "\n")
+    return [summary, log, *figures]

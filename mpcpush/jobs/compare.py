@@ -2,7 +2,7 @@
 
 :func:`compare` plans the scenario with each planner and returns one :class:`ComparisonRow`
 per planner; :func:`format_table` prints them; :func:`plot_overlay` draws COG and ZMP of all
-plans over time (matplotlib, headless Agg backend).
+plans over time (a matplotlib ``Figure``).
 """
 
 from __future__ import annotations
@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.figure import Figure
 
-from .gait import FootstepTimeline
-from .planner import Plan
-from .planning import plan
-from .scenario import Scenario, load_scenario
+from mpcpush.gait import FootstepTimeline
+from mpcpush.planner import Plan
+from mpcpush.planning import plan
+from mpcpush.scenario import Scenario, load_scenario
 
 AGREEMENT_M = 5e-3
 """Bound on |COG - analytic COG| outside the first and last ``EDGE_S`` [m] (issue's tolerance)."""
@@ -157,10 +158,10 @@ def format_checks(results: Sequence[Check]) -> str:
 
 
 def plot_overlay(scenario: str | Path | Mapping[str, Any] | Scenario, planners: Sequence[str],
-                 path: str | Path, options: Mapping[str, Mapping[str, Any]] | None = None) -> Path:
-    """COG and ZMP of each planner over time, both axes, into a PNG at ``path``."""
-    from .plots import plot_plans
+                 options: Mapping[str, Mapping[str, Any]] | None = None) -> Figure:
+    """COG and ZMP of each planner over time, both axes."""
+    from mpcpush.figures.plan import plans_figure
 
     sc = load_scenario(scenario)
     options = options or {}
-    return plot_plans({name: plan(sc, name, **options.get(name, {})) for name in planners}, path)
+    return plans_figure({name: plan(sc, name, **options.get(name, {})) for name in planners})

@@ -1,8 +1,8 @@
-"""The COG reference of the simulation from any planner's :class:`~mpcpush.planner.Plan`.
+"""The COG reference of a controller from any planner's :class:`~mpcpush.planner.Plan`.
 
-The simulation never imports a planner: it reads the plan's evaluable trajectory, once, on the
-control grid, and interpolates between grid points (exact on them). After the plan ends the
-COG is held at its final position with zero velocity.
+It reads the plan's evaluable trajectory once, on the control grid, and interpolates between
+grid points (exact on them), so a control step costs a lookup whatever the planner. After the
+plan ends the COG is held at its final position with zero velocity.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from mpcpush.errors import ControlError
 from mpcpush.planner import Plan
 from mpcpush.trajectory import Trajectory
 
@@ -26,7 +27,7 @@ class PlanReference:
             dt: control period of the simulation [s] (the grid of the samples).
         """
         if not (math.isfinite(dt) and dt > 0.0):
-            raise ValueError(f"PlanReference: dt={dt!r} s must be > 0")
+            raise ControlError(f"PlanReference: dt={dt!r} s must be > 0")
         traj = plan.trajectory if isinstance(plan, Plan) else plan
         self.t0, self.tf, self.dt = float(traj.t0), float(traj.tf), float(dt)
         n = math.ceil((self.tf - self.t0) / dt - 1e-9)
@@ -70,3 +71,11 @@ class PlanReference:
         if i == self._last and t > self.tf:
             return np.array(com[i]), np.zeros(2)
         return self._blend(com, i, a), self._blend(com_vel, i, a)
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Planned COM [m], its velocity [m/s] and the plan's ZMP [m] at ``t`` [s] (one lookup)."""
+        i, a = self._index(t)
+        com, com_vel, zmp = self._rows
+        if i == self._last and t > self.tf:
+            return np.array(com[i]), np.zeros(2), np.array(zmp[i])
+        return self._blend(com, i, a), self._blend(com_vel, i, a), self._blend(zmp, i, a)

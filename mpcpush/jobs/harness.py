@@ -1,0 +1,189 @@
+"""The closed loop every simulation job runs: one flat control loop, one log row per step.
+
+::
+
+    refs = controller.start(); plant.reset(body.start(refs))
+    for each control step:
+        m = plant.measure()               # the plant: state at t, sensors
+        refs = controller.step(m)         # the controller: replans (logged), references
+        cmd = body.command(refs, m)       # the whole body: stabilizer, IK, feed-forward
+        plant.actuate(cmd.joints, m.t); plant.advance()
+        log one row; hooks (progress, viewer, video); stop on a fall or a divergence
+
+The jobs (walk, push) build the three parts and call :func:`run_loop`; hooks see the simulated
+time after every control step.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TextIO
+
+import placo
+
+from mpcpush.control.references import Controller
+from mpcpush.jobs.log import RunLog
+from mpcpush.lipm import dcm
+from mpcpush.sim.fall import FallThresholds
+from mpcpush.sim.joint_map import JointMap
+from mpcpush.sim.perturbations import Perturbation
+from mpcpush.sim.plant import Plant, PlantOptions
+from mpcpush.sim.scene import Scene
+from mpcpush.wholebody.controller import WholeBody, WholeBodyOptions
+from mpcpush.wholebody.ik import IKWeights
+from mpcpush.wholebody.robot import load_robot
+from mpcpush.wholebody.stabilizer import DCMGains
+
+Hook = Callable[[float], None]
+"""Called with the simulated time [s] after every control step."""
+
+XY, XYZ = (2,), (3,)
+LOOP_CHANNELS: dict[str, tuple[int, ...]] = {
+    "t": (), "com_ref": XY, "com_vel_ref": XY, "zmp_plan": XY, "com_cmd": XY, "com": XYZ,
+    "com_vel": XYZ, "dcm": XY, "zmp": XY, "floor_force": XYZ, "left_force_z": (),
+    "right_force_z": (), "left_target": XYZ, "right_target": XYZ, "left_share": (),
+    "left_foot": XYZ, "right_foot": XYZ, "support_drift": XY, "q_target": (0,), "base_tilt": ()}
+"""The channels of every run, in row order (``q_target`` has one column per joint)."""
+OBJECT_CHANNELS: dict[str, tuple[int, ...]] = {"left_hand": XYZ, "right_hand": XYZ,
+                                                "object_pos": XYZ}
+"""Measured in scenes with hands and a pushed object."""
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """Options of the closed loop shared by the jobs: the plant's and the whole body's.
+
+    Attributes:
+        control_every: MuJoCo steps per control step [-] (1: 500 Hz with the 2 ms MuJoCo step).
+        fall: fall thresholds; the run stops at the first fall.
+        stabilizer: DCM feedback gains.
+        feedforward: apply the gravity feed-forward torques.
+        moment_scale: length weighting foot moments in the feed-forward split [m].
+        init_iterations: IK iterations that bring the robot onto the references at t = 0.
+        feet_relative: the stabilizer compares the COM with the measured soles (see
+            :meth:`~mpcpush.wholebody.controller.WholeBody.drift`).
+    """
+
+    control_every: int = 1
+    fall: FallThresholds = field(default_factory=FallThresholds)
+    stabilizer: DCMGains = field(default_factory=DCMGains)
+    feedforward: bool = True
+    moment_scale: float = 0.11
+    init_iterations: int = 300
+    feet_relative: bool = True
+
+    def __post_init__(self) -> None:
+        self.plant()  # validates control_every
+        self.whole_body(None)
+
+    def plant(self) -> PlantOptions:
+        """The plant's part."""
+        return PlantOptions(self.control_every, self.fall)
+
+    def whole_body(self, com_height: float | None) -> WholeBodyOptions:
+        """The whole body's part, for a COG height [m] (the home one if ``None``)."""
+        return WholeBodyOptions(com_height, self.stabilizer, self.feedforward, self.moment_scale,
+                                self.init_iterations, self.feet_relative)
+
+
+def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: float,
+             hooks: Sequence[Hook] = ()) -> RunLog:
+    """Simulate ``duration`` [s] of the closed loop; stop early at a fall or a divergence."""
+    refs = controller.start()
+    plant.reset(body.start(refs))
+    steps = round(duration / plant.dt_control)
+    log = RunLog(joint_names=list(plant.jmap.names), dt=plant.dt_control)
+    shapes = dict(LOOP_CHANNELS, q_target=(len(plant.jmap.names),))
+    objects = plant.hand_sensor is not None and plant.object_body >= 0
+    if objects:
+        shapes |= OBJECT_CHANNELS
+    shapes |= controller.channels
+    log.start(shapes, capacity=steps)
+    w = body.omega
+    wall = time.perf_counter()
+    for _ in range(steps):
+        m = plant.measure()
+        refs = controller.step(m)
+        cmd = body.command(refs, m)
+        q_target = plant.actuate(cmd.joints, m.t)
+        plant.advance()
+        (cx, cy, _), (vx, vy, _) = m.com.tolist(), m.com_vel.tolist()
+        f, feet = m.floor, refs.feet
+        row: tuple[Any, ...] = (m.t, refs.com, refs.com_vel, refs.zmp, cmd.com_cmd, m.com, m.com_vel,
+               (dcm(cx, vx, w), dcm(cy, vy, w)), f.zmp, f.force, f.left_force_z, f.right_force_z,
+               feet.left[:3, 3], feet.right[:3, 3], feet.left_share, m.left_sole, m.right_sole,
+               cmd.drift, q_target, m.base_tilt)
+        if objects:
+            row += (m.left_hand, m.right_hand, m.object_pos)
+        log.add(*row, *controller.row)
+        for hook in hooks:
+            hook(m.t)
+        if plant.diverged_at is not None:
+            log.diverged_at = plant.diverged_at
+            break
+        reason = plant.fallen(m)
+        if reason is not None:
+            log.fell_at, log.fall_reason = m.t, reason
+            break
+    log.wall_time = time.perf_counter() - wall
+    log.sim_time = plant.time if log.diverged_at is None else log.diverged_at + plant.dt_control
+    return log
+
+
+@dataclass
+class ClosedLoop:
+    """A plant and the whole body of the same robot, ready to run a controller.
+
+    Attributes:
+        plant: the MuJoCo plant.
+        body: the whole body (IK model, stabilizer, feed-forward).
+    """
+
+    plant: Plant
+    body: WholeBody
+
+    @classmethod
+    def humanoid(cls, scene: Scene | None = None, robot: placo.HumanoidRobot | None = None,
+                 weights: IKWeights | None = None, loop: LoopOptions | None = None,
+                 perturbations: Sequence[Perturbation] = (),
+                 com_height: float | None = None) -> ClosedLoop:
+        """The built-in humanoid: ``scene`` (the humanoid alone if ``None``), its placo model,
+        the IK ``weights``, the ``loop`` options, the plant's ``perturbations`` and the COG
+        height of the whole body [m] (the home pose's if ``None``)."""
+        scene = Scene.humanoid() if scene is None else scene
+        robot = load_robot() if robot is None else robot
+        loop = LoopOptions() if loop is None else loop
+        plant = Plant(scene, JointMap(robot.model, scene.model), loop.plant(), perturbations)
+        return cls(plant, WholeBody(robot, plant.dt_control, weights, loop.whole_body(com_height)))
+
+    @property
+    def robot(self) -> placo.HumanoidRobot:
+        """The whole body's placo robot."""
+        return self.body.robot
+
+    def run(self, controller: Controller, duration: float, hooks: Sequence[Hook] = ()) -> RunLog:
+        """:func:`run_loop` of ``controller`` on this plant and whole body."""
+        return run_loop(self.plant, controller, self.body, duration, hooks)
+
+
+class ProgressLine:
+    """A hook: the simulated time on one line, rewritten every ``every`` [s] of it."""
+
+    def __init__(self, label: str, total: float, stream: TextIO | None = None,
+                 every: float = 0.1) -> None:
+        self.label, self.total, self.every = label, total, every
+        self.stream = sys.stderr if stream is None else stream
+        self._next = 0.0
+
+    def __call__(self, t: float) -> None:
+        if t >= self._next:
+            self._next = t + self.every
+            self.stream.write(f"\r{self.label}: t = {t:6.2f} / {self.total:.2f} s")
+            self.stream.flush()
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()

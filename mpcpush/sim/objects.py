@@ -1,0 +1,81 @@
+"""The pushed object: a box sliding on the floor in front of the robot.
+
+The object is a free box whose own friction applies against the floor and the palms: MuJoCo
+combines the friction of two geoms by taking the larger one unless one has a higher
+``priority``, so the box geom has ``priority="1"``. Its inertial frame is set explicitly
+(MuJoCo 4 leaves ``ipos`` unset otherwise, and the box would roll away by itself). A box of
+depth ``d`` pushed at height ``h`` with friction ``mu`` tips before it slides when
+``h > d / (2 mu)``; :meth:`PushedObject.check` refuses such a box.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mpcpush.errors import ScenarioError
+from mpcpush.lipm import GRAVITY
+from mpcpush.scenario import positive_fields
+
+OBJECT_BODY = "pushed_object"
+OBJECT_GEOM = "pushed_object_geom"
+
+
+@dataclass(frozen=True)
+class PushedObject:
+    """A box on the floor in front of the robot.
+
+    Attributes:
+        mass: [kg].
+        friction: object-floor (and object-palm) Coulomb friction coefficient [-].
+        depth: extent along x, the pushing direction [m].
+        width: extent along y [m].
+        height: extent along z [m].
+        near_face: x of the face the palms push, at the start [m].
+    """
+
+    mass: float = 5.0
+    friction: float = 0.3
+    depth: float = 0.8
+    width: float = 0.7
+    height: float = 1.0
+    near_face: float = 0.35
+
+    def __post_init__(self) -> None:
+        positive_fields(self, {"mass": "kg", "friction": "-", "depth": "m", "width": "m",
+                               "height": "m"}, "object.")
+        if not math.isfinite(self.near_face):
+            raise ScenarioError("object.near_face", self.near_face, "must be finite [m]")
+
+    @property
+    def friction_force(self) -> float:
+        """Coulomb force ``mu m g`` that a push must exceed to slide the object [N]."""
+        return self.friction * self.mass * GRAVITY
+
+    def tipping_height(self) -> float:
+        """Push height above which the box tips before it slides, ``d / (2 mu)`` [m]."""
+        return self.depth / (2.0 * self.friction)
+
+    def check(self, push_height: float) -> None:
+        """Refuse a box that the push at ``push_height`` [m] would tip or miss."""
+        if push_height >= self.height:
+            raise ScenarioError("object.height", self.height,
+                                f"the palms push at {push_height:.3f} m, above the object")
+        if push_height >= self.tipping_height():
+            raise ScenarioError("object.depth", self.depth,
+                                f"a push at {push_height:.3f} m tips it before it slides "
+                                f"(needs depth > 2 mu h = {2 * self.friction * push_height:.3f} m)")
+
+    def mjcf(self) -> str:
+        """The ``<body>`` element of the box (free joint, explicit inertial, priority 1)."""
+        d, w, h, m = self.depth, self.width, self.height, self.mass
+        ixx, iyy, izz = (m / 12 * (w**2 + h**2), m / 12 * (d**2 + h**2), m / 12 * (d**2 + w**2))
+        x = self.near_face + 0.5 * d
+        return (
+            f'<body name="{OBJECT_BODY}" pos="{x:.6g} 0 {0.5 * h:.6g}">'
+            f'<freejoint name="{OBJECT_BODY}_joint"/>'
+            f'<inertial pos="0 0 0" mass="{m:.6g}" diaginertia="{ixx:.6g} {iyy:.6g} {izz:.6g}"/>'
+            f'<geom name="{OBJECT_GEOM}" type="box" size="{0.5 * d:.6g} {0.5 * w:.6g} {0.5 * h:.6g}" '
+            f'friction="{self.friction:.6g} 0.005 0.0001" priority="1" contype="1" conaffinity="1" '
+            'rgba="0.6 0.45 0.3 1"/></body>'
+        )

@@ -1,0 +1,137 @@
+"""The whole body: references and a measurement in, a joint command out.
+
+Each control step: the DCM stabilizer corrects the COG reference from the measured COG
+(:mod:`~mpcpush.wholebody.stabilizer`), one placo IK step moves the IK model towards the COG,
+sole and hand targets (:mod:`~mpcpush.wholebody.ik`), and the static gravity feed-forward splits
+the weight between the feet by the support share (:mod:`~mpcpush.wholebody.feedforward`). The
+IK configuration is the position servos' target. No MuJoCo here: the plant takes the command.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+import placo
+
+from mpcpush.control.references import FeetTarget, References
+from mpcpush.errors import ControlError
+from mpcpush.lipm import omega
+from mpcpush.sim.measurement import JointCommand, Measurement
+from mpcpush.wholebody.feedforward import GravityFeedForward
+from mpcpush.wholebody.ik import IKWeights, WholeBodyIK
+from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer
+
+
+@dataclass(frozen=True)
+class WholeBodyOptions:
+    """Options of :class:`WholeBody`.
+
+    Attributes:
+        com_height: COM height of the IK target and of the LIPM in the stabilizer [m]; the
+            home pose COM height if ``None``.
+        stabilizer: DCM feedback gains.
+        feedforward: apply the gravity feed-forward torques.
+        moment_scale: length weighting foot moments in the feed-forward split [m].
+        init_iterations: IK iterations that bring the robot onto the references at t = 0.
+        feet_relative: the stabilizer measures the COM relative to the measured support
+            point (share-weighted soles) instead of in the world, so that feet landing off
+            their targets do not bias the DCM feedback.
+    """
+
+    com_height: float | None = None
+    stabilizer: DCMGains = field(default_factory=DCMGains)
+    feedforward: bool = True
+    moment_scale: float = 0.11
+    init_iterations: int = 300
+    feet_relative: bool = True
+
+    def __post_init__(self) -> None:
+        if self.com_height is not None and not self.com_height > 0.0:
+            raise ControlError(f"WholeBodyOptions.com_height={self.com_height!r} m must be > 0")
+        if isinstance(self.init_iterations, bool) or not isinstance(self.init_iterations, int) \
+                or self.init_iterations < 0:
+            raise ControlError(f"WholeBodyOptions.init_iterations={self.init_iterations!r} "
+                               "must be an integer >= 0")
+
+
+class Command(NamedTuple):
+    """A joint command with what the whole body computed on the way (for the log).
+
+    Attributes:
+        joints: the command for the plant.
+        com_cmd: COG command after the DCM stabilizer (x, y) [m].
+        drift: measured minus planned support point (share-weighted soles, x, y) [m].
+    """
+
+    joints: JointCommand
+    com_cmd: np.ndarray
+    drift: np.ndarray
+
+
+class WholeBody:
+    """placo IK, gravity feed-forward and a DCM stabilizer around one placo humanoid."""
+
+    def __init__(self, robot: placo.HumanoidRobot, dt: float, weights: IKWeights | None = None,
+                 options: WholeBodyOptions | None = None) -> None:
+        """Args:
+            robot: placo robot at its home configuration (the IK model).
+            dt: control period [s].
+            weights: IK task weights.
+            options: stabilizer, feed-forward and initialisation options.
+        """
+        self.robot = robot
+        self.options = WholeBodyOptions() if options is None else options
+        self.ik = WholeBodyIK(robot, dt, weights)
+        o = self.options
+        self.com_height = float(robot.com_world()[2]) if o.com_height is None else o.com_height
+        self.stabilizer = DCMStabilizer(self.com_height, o.stabilizer)
+        self.feedforward = GravityFeedForward(robot, o.moment_scale)
+
+    @property
+    def omega(self) -> float:
+        """LIPM rate of the COG height ``sqrt(g / z_c)`` [1/s]."""
+        return omega(self.com_height)
+
+    def _targets(self, com_xy: np.ndarray, refs: References) -> None:
+        self.ik.set_com(np.array([com_xy[0], com_xy[1], self.com_height]))
+        self.ik.set_feet(refs.feet.left, refs.feet.right)
+        for frame, pose in (refs.hands or {}).items():
+            self.ik.set_hand(frame, pose)
+
+    def _joints(self, left_share: float) -> JointCommand:
+        tau = None
+        if self.options.feedforward:
+            tau = self.feedforward.solve(min(max(float(left_share), 0.0), 1.0)).tau
+        return JointCommand(self.ik.q, tau)
+
+    def start(self, refs: References) -> JointCommand:
+        """Bring the IK onto ``refs`` (``init_iterations`` steps); the initial command."""
+        self._targets(np.asarray(refs.com), refs)
+        for _ in range(self.options.init_iterations):
+            self.ik.solve()
+        return self._joints(refs.feet.left_share)
+
+    @staticmethod
+    def drift(target: FeetTarget, m: Measurement) -> np.ndarray:
+        """Measured minus planned support point (share-weighted soles), xy [m].
+
+        With ``WholeBodyOptions.feet_relative`` the stabilizer subtracts it from the measured
+        COM, so it compares the COM with the feet where they really are, not where they were
+        planned.
+        """
+        s = target.left_share
+        ml, mr = m.left_sole.tolist(), m.right_sole.tolist()
+        pl, pr = target.left[:2, 3].tolist(), target.right[:2, 3].tolist()
+        return np.array([(s * ml[a] + (1 - s) * mr[a]) - (s * pl[a] + (1 - s) * pr[a])
+                         for a in range(2)])
+
+    def command(self, refs: References, m: Measurement) -> Command:
+        """One control step: stabilizer, one IK step, feed-forward."""
+        drift = self.drift(refs.feet, m)
+        com_meas = m.com[:2] - drift if self.options.feet_relative else m.com[:2]
+        com_cmd = self.stabilizer.command(refs.com, refs.com_vel, com_meas, m.com_vel[:2])
+        self._targets(com_cmd, refs)
+        self.ik.solve()
+        return Command(self._joints(refs.feet.left_share), com_cmd, drift)
