@@ -1,0 +1,227 @@
+"""Offscreen rendering of the scene: the OpenGL check, a side camera, RGB frames from qpos.
+
+MuJoCo chooses its OpenGL backend once, when ``mujoco`` is first imported, from the
+environment variable ``MUJOCO_GL`` (``egl``: headless through EGL, with a GPU or Mesa's
+software llvmpipe; ``osmesa``: Mesa's software OSMesa; unset: GLFW, which needs a display).
+Setting ``MUJOCO_GL`` later has no effect in that process, so whoever starts the process sets
+it first (the command line does, through :func:`mpcpush.video.select_gl_backend`, before
+anything imports mujoco; from Python, set it before ``import mujoco``).
+:func:`check_rendering` cannot change the backend: it renders one tiny frame with the backend
+this process has and, if that fails, raises a one-line :class:`~mpcpush.errors.ScenarioError`
+(``MUJOCO_GL=...``) naming what is missing and how to get it. Jobs call it before simulating.
+
+:class:`FrameRenderer` renders a frame from the generalised positions ``qpos`` alone: it copies
+them into its own ``MjData``, runs ``mj_forward`` there and draws the scene seen by a
+:class:`SideCamera` placed from that data. The simulation's ``MjData`` is only read, and a
+frame depends on nothing but ``qpos`` (and the model, size, camera and settings), so frames
+rendered after the run from logged ``qpos`` are the live frames, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from types import TracebackType
+
+import mujoco
+import numpy as np
+
+from mpcpush.errors import ScenarioError
+
+_PROBE_XML = ('<mujoco><visual><global offwidth="16" offheight="16"/></visual>'
+              '<worldbody><geom type="sphere" size="0.1"/></worldbody></mujoco>')
+_HINTS = {
+    "egl": "install Mesa's EGL (apt install libegl1 libegl-mesa0) or set MUJOCO_GL=osmesa "
+           "(apt install libosmesa6) before Python imports mujoco",
+    "osmesa": "install OSMesa (apt install libosmesa6) or set MUJOCO_GL=egl before Python "
+              "imports mujoco",
+    "glfw": "GLFW needs a display: set MUJOCO_GL=egl (or osmesa) before Python imports mujoco",
+}
+_working: list[str] = []  # the backend that rendered the probe frame, once it did
+
+
+def gl_backend() -> str:
+    """Name of the OpenGL backend mujoco uses in this process (``egl``, ``osmesa``, ``glfw``,
+    ``cgl``, ``wgl``), ``"missing"`` if its libraries failed to import, ``"disabled"`` if
+    ``MUJOCO_GL`` disabled rendering."""
+    context = getattr(mujoco, "GLContext", None)
+    if context is None:
+        return "disabled"
+    module = getattr(context, "__module__", "")
+    return module.rsplit(".", 1)[-1] if module.startswith("mujoco.") and \
+        not module.endswith("gl_context") else "missing"
+
+
+def check_rendering() -> str:
+    """Render one 16x16 frame offscreen; return the backend name (see :func:`gl_backend`).
+
+    Raises:
+        ScenarioError: ``MUJOCO_GL=<backend>: ...``, one line naming what is missing, if this
+            process cannot render offscreen.
+    """
+    if _working:
+        return _working[0]
+    backend = gl_backend()
+    try:
+        with mujoco.Renderer(mujoco.MjModel.from_xml_string(_PROBE_XML), 16, 16) as probe:
+            probe.update_scene(mujoco.MjData(probe.model))
+            probe.render()
+    except Exception as exc:  # ImportError, mujoco.FatalError, OpenGL errors...: all mean "no"
+        cause = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        hint = _HINTS.get(backend, "set MUJOCO_GL=egl or osmesa before Python imports mujoco")
+        raise ScenarioError("MUJOCO_GL", backend, f"offscreen rendering failed ({cause}); "
+                            f"{hint}") from exc
+    _working.append(backend)
+    return backend
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """MuJoCo's rendering effects; all off by default (a 640x480 frame of the push scene costs
+    about ten times more with shadows and reflections, see ``bench/video.py``).
+
+    Attributes:
+        shadows: shadows of the lights.
+        reflections: reflective floor.
+        skybox: the skybox texture (the scene has none: black sky either way).
+        haze: haze at the horizon.
+    """
+
+    shadows: bool = False
+    reflections: bool = False
+    skybox: bool = False
+    haze: bool = False
+
+    @classmethod
+    def full(cls) -> RenderSettings:
+        """Every effect on (MuJoCo's own defaults)."""
+        return cls(shadows=True, reflections=True, skybox=True, haze=True)
+
+    def apply(self, scene: mujoco.MjvScene) -> None:
+        """Set the render flags of ``scene``."""
+        flags = mujoco.mjtRndFlag
+        for flag, on in ((flags.mjRND_SHADOW, self.shadows), (flags.mjRND_REFLECTION, self.reflections),
+                         (flags.mjRND_SKYBOX, self.skybox), (flags.mjRND_HAZE, self.haze)):
+            scene.flags[flag] = on
+
+
+@dataclass(frozen=True)
+class SideCamera:
+    """A free camera beside the scene that keeps the followed points in view.
+
+    It looks at the middle of the points (in x and y; at a fixed height), horizontally along
+    ``azimuth``, from far enough that the points' horizontal spread plus ``margin`` on each side
+    fits the image width, and never nearer than ``min_distance``. With the default azimuth it
+    looks along +y: the robot's +x (the pushing direction) points to the right of the image.
+
+    Attributes:
+        azimuth: heading of the view [deg]; 90 looks along +y.
+        elevation: [deg], negative looks down.
+        height: height of the point looked at [m].
+        min_distance: nearest distance to that point [m].
+        margin: room left beyond the outermost points, horizontally [m].
+    """
+
+    azimuth: float = 90.0
+    elevation: float = -10.0
+    height: float = 0.7
+    min_distance: float = 2.6
+    margin: float = 0.9
+
+    def place(self, camera: mujoco.MjvCamera, points: np.ndarray, fovy: float, aspect: float) -> None:
+        """Set ``camera`` (free) from ``points`` (k, 3) [m], vertical field of view ``fovy``
+        [deg] and image aspect ratio ``aspect`` (width / height)."""
+        lo, hi = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
+        middle = 0.5 * (lo + hi)
+        az = math.radians(self.azimuth)
+        right = np.array([math.sin(az), -math.cos(az)])  # the image's horizontal, on the floor
+        spread = float(np.ptp(points[:, :2] @ right))
+        half_fovx = math.atan(aspect * math.tan(math.radians(0.5 * fovy)))
+        camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        camera.lookat[:] = (middle[0], middle[1], self.height)
+        camera.azimuth, camera.elevation = self.azimuth, self.elevation
+        camera.distance = max(self.min_distance, (0.5 * spread + self.margin) / math.tan(half_fovx))
+
+
+class FrameRenderer:
+    """RGB frames of a model's scene from its generalised positions, offscreen.
+
+    The camera follows the centres of mass of the ``follow`` bodies' subtrees (the robot's root
+    for the whole robot, a pushed object's body). Close it (or use it as a context manager):
+    it holds an OpenGL context.
+    """
+
+    def __init__(self, model: mujoco.MjModel, size: tuple[int, int] = (640, 480),
+                 follow: Sequence[int] = (), camera: SideCamera | None = None,
+                 settings: RenderSettings | None = None) -> None:
+        """Args:
+            model: the compiled scene.
+            size: image (width, height) [px], at most the model's offscreen buffer
+                (``<visual><global offwidth offheight>``).
+            follow: body ids the camera keeps in view (none: the world origin).
+            camera: the camera placement (default :class:`SideCamera`).
+            settings: rendering effects (default :class:`RenderSettings`: all off).
+
+        Raises:
+            ScenarioError: ``video_size`` is not positive or exceeds the offscreen buffer.
+        """
+        width, height = size
+        buffer = (model.vis.global_.offwidth, model.vis.global_.offheight)
+        if not (width > 0 and height > 0):
+            raise ScenarioError("video_size", f"{width}x{height}", "must be positive [px]")
+        if width > buffer[0] or height > buffer[1]:
+            raise ScenarioError("video_size", f"{width}x{height}", f"exceeds the scene's offscreen "
+                                f"buffer {buffer[0]}x{buffer[1]} px (<visual><global offwidth "
+                                "offheight>)")
+        bad = [b for b in follow if not 0 < b < model.nbody]
+        if bad:
+            raise ValueError(f"FrameRenderer: follow={list(follow)}: body ids {bad} are not bodies "
+                             f"of the model (1..{model.nbody - 1})")
+        self.model = model
+        self.size = (int(width), int(height))
+        self.follow = list(follow)
+        self.camera = SideCamera() if camera is None else camera
+        self.settings = RenderSettings() if settings is None else settings
+        self._data = mujoco.MjData(model)
+        self._view = mujoco.MjvCamera()
+        self._option = mujoco.MjvOption()
+        self._renderer = mujoco.Renderer(model, height, width)
+        self.settings.apply(self._renderer.scene)
+
+    def render(self, qpos: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """The frame (height, width, 3) uint8 of the scene at generalised positions ``qpos``."""
+        data = self._data
+        data.qpos[:] = qpos
+        mujoco.mj_forward(self.model, data)
+        points = data.subtree_com[self.follow] if self.follow else np.zeros((1, 3))
+        width, height = self.size
+        self.camera.place(self._view, points, float(self.model.vis.global_.fovy), width / height)
+        self._renderer.update_scene(data, camera=self._view, scene_option=self._option)
+        return self._renderer.render(out=out)
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (column, row) (n, 2) of world ``points`` (n, 3) [m] in the last
+        rendered frame (row 0 at the top; the image centre is ``(width / 2, height / 2)``)."""
+        scene = self._renderer.scene
+        eye = mujoco.mjv_averageCamera(scene.camera[0], scene.camera[1])
+        forward, up = np.array(eye.forward), np.array(eye.up)
+        rel = np.atleast_2d(points) - np.array(eye.pos)
+        x, y, z = rel @ np.cross(forward, up), rel @ up, rel @ forward
+        bottom, top, near = eye.frustum_bottom, eye.frustum_top, eye.frustum_near
+        width, height = self.size
+        half_width = eye.frustum_width / 2 if eye.frustum_width else 0.5 * (top - bottom) * width / height
+        ndc_x = (near * x / z - eye.frustum_center) / half_width
+        ndc_y = (near * y / z - 0.5 * (top + bottom)) / (0.5 * (top - bottom))
+        return np.column_stack([0.5 * width * (1 + ndc_x), 0.5 * height * (1 - ndc_y)])
+
+    def close(self) -> None:
+        """Free the OpenGL context."""
+        self._renderer.close()
+
+    def __enter__(self) -> FrameRenderer:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
