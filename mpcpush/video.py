@@ -29,7 +29,7 @@ import math
 import os
 import re
 import sys
-from collections.abc import Callable, MutableMapping, Sequence
+from collections.abc import Callable, Mapping, MutableMapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
@@ -69,40 +69,49 @@ def check_size(size: tuple[int, int]) -> None:
                             "width and height must be positive and even (H.264) [px]")
 
 
-def select_gl_backend(environ: MutableMapping[str, str] | None = None,
-                      find_library: Callable[[str], str | None] = ctypes.util.find_library) -> str | None:
-    """Choose MuJoCo's OpenGL backend for offscreen rendering by setting ``MUJOCO_GL``.
+def choose_gl_backend(environ: Mapping[str, str], find_library: Callable[[str], str | None] =
+                      ctypes.util.find_library, platform: str = sys.platform) -> str | None:
+    """The ``MUJOCO_GL`` offscreen rendering needs: EGL when there is no display, then OSMesa.
 
-    Call it at process start, before anything imports mujoco (MuJoCo reads ``MUJOCO_GL`` once,
-    at import). It keeps a ``MUJOCO_GL`` that is already set; on Linux without a display
-    (``DISPLAY`` and ``WAYLAND_DISPLAY`` unset) it picks ``egl`` if libEGL is installed, else
-    ``osmesa`` if libOSMesa is; elsewhere it leaves MuJoCo's default (GLFW, CGL, WGL). Once
-    mujoco is imported it changes nothing. :func:`~mpcpush.sim.render.check_rendering` then
-    tells whether the backend really renders.
-
-    Args:
-        environ: the environment to read and set (default ``os.environ``).
-        find_library: library lookup (default ``ctypes.util.find_library``).
-
-    Returns:
-        The ``MUJOCO_GL`` value in force, ``None`` for MuJoCo's default.
+    A ``MUJOCO_GL`` already in ``environ`` is kept. On Linux without a display (``DISPLAY``
+    and ``WAYLAND_DISPLAY`` unset) it is ``egl`` if libEGL is installed, else ``osmesa`` if
+    libOSMesa is; elsewhere ``None``: MuJoCo's default (GLFW, CGL or WGL) renders offscreen.
 
     Raises:
         ScenarioError: no display and neither libEGL nor libOSMesa is installed.
     """
-    env = os.environ if environ is None else environ
-    if env.get("MUJOCO_GL"):
-        return env["MUJOCO_GL"]
-    if "mujoco" in sys.modules or not sys.platform.startswith("linux") or \
-            env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"):
+    if environ.get("MUJOCO_GL"):
+        return environ["MUJOCO_GL"]
+    if not platform.startswith("linux") or environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY"):
         return None
     for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
         if find_library(library):
-            env["MUJOCO_GL"] = backend
             return backend
     raise ScenarioError("MUJOCO_GL", None, "no display, and neither libEGL nor libOSMesa is "
                         "installed for offscreen rendering: apt install libegl1 libegl-mesa0 "
                         "(or libosmesa6)")
+
+
+def select_gl_backend(environ: MutableMapping[str, str] | None = None) -> str | None:
+    """Set ``MUJOCO_GL`` to :func:`choose_gl_backend`'s choice, if mujoco is not imported yet.
+
+    Call it at process start, before anything imports mujoco (MuJoCo reads ``MUJOCO_GL`` once,
+    at import); once mujoco is imported it changes nothing and returns ``MUJOCO_GL`` as it is.
+    :func:`~mpcpush.sim.render.check_rendering` then tells whether the backend really renders.
+
+    Args:
+        environ: the environment to read and set (default ``os.environ``).
+
+    Returns:
+        The ``MUJOCO_GL`` value in force, ``None`` for MuJoCo's default.
+    """
+    env = os.environ if environ is None else environ
+    if "mujoco" in sys.modules:
+        return env.get("MUJOCO_GL") or None
+    backend = choose_gl_backend(env)
+    if backend is not None:
+        env["MUJOCO_GL"] = backend
+    return backend
 
 
 def check_video(path: str | Path, size: tuple[int, int] = VIDEO_SIZE) -> Path:

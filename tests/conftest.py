@@ -1,11 +1,16 @@
-"""Shared fixtures: bundled scenarios as dicts."""
+"""Shared fixtures: bundled scenarios as dicts. Offscreen rendering through EGL (no display)."""
 
 from __future__ import annotations
 
 import json
+import os
+import sys
 from pathlib import Path
 
 import pytest
+
+if sys.platform.startswith("linux"):  # before anything imports mujoco, which reads it once
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "mpcpush" / "examples"
 

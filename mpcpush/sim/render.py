@@ -20,6 +20,7 @@ rendered after the run from logged ``qpos`` are the live frames, bit for bit.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from types import TracebackType
@@ -64,7 +65,10 @@ def check_rendering() -> str:
         return _working[0]
     backend = gl_backend()
     try:
-        with mujoco.Renderer(mujoco.MjModel.from_xml_string(_PROBE_XML), 16, 16) as probe:
+        with warnings.catch_warnings():  # GLFW warns on stderr before it fails
+            warnings.simplefilter("ignore")
+            probe = mujoco.Renderer(mujoco.MjModel.from_xml_string(_PROBE_XML), 16, 16)
+        with probe:
             probe.update_scene(mujoco.MjData(probe.model))
             probe.render()
     except Exception as exc:  # ImportError, mujoco.FatalError, OpenGL errors...: all mean "no"
