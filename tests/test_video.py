@@ -53,6 +53,7 @@ def clip(tmp_path_factory) -> Clip:
     except ScenarioError as exc:
         pytest.skip(f"no offscreen rendering here: {exc}")
     out = tmp_path_factory.mktemp("video")
+    assert check_video(out / "live.mp4", SIZE) == out / "live.mp4"  # what a job checks first
     scene = Scene.humanoid(extra_bodies=[PushedObject().mjcf()])
     model, data = scene.model, scene.data
     box = scene.body_id(OBJECT_BODY)
@@ -64,7 +65,8 @@ def clip(tmp_path_factory) -> Clip:
             mujoco.mj_step(model, data)
             video.on_tick(data.time, data)
             qpos.on_tick(data.time, data)
-    np.savez(out / "log.npz", **qpos.arrays())  # through the log file, as a job keeps it
+    channels = qpos.arrays()  # through the log file, as a job keeps it
+    np.savez(out / "log.npz", t_video=channels["t_video"], qpos_video=channels["qpos_video"])
     log = dict(np.load(out / "log.npz"))
     after_frames: list[np.ndarray] = []
     render_run(model, log["t_video"], log["qpos_video"], out / "after.mp4", SIZE,
