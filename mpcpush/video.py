@@ -273,6 +273,7 @@ class _FrameSink:
             raise
         self.on_frame = on_frame
         self._frame = np.empty((size[1], size[0], 3), dtype=np.uint8)
+        self._finished = False
 
     def emit(self, qpos: np.ndarray, copies: int = 1) -> None:
         frame = self.renderer.render(qpos, out=self._frame)
@@ -282,6 +283,10 @@ class _FrameSink:
                 self.on_frame(frame.copy())
 
     def finish(self, ok: bool) -> Path:
+        """Close (``ok``) or abort the MP4 and free the renderer; later calls do nothing."""
+        if self._finished:
+            return self.writer.path
+        self._finished = True
         try:
             if ok:
                 return self.writer.close()

@@ -221,3 +221,17 @@ def test_backend_is_selected_before_mujoco_is_imported():
     if not sys.platform.startswith("linux") or run.stdout.split()[:1] == ["osmesa"]:
         pytest.skip("EGL is not the choice here")
     assert run.stdout.split() == ["egl", "mujoco.egl"], run.stderr
+
+
+def test_recorder_closed_twice_keeps_its_video(tmp_path):
+    """Closing a recorder, then leaving its with-block, leaves the one complete MP4."""
+    try:
+        check_rendering()
+    except ScenarioError as exc:
+        pytest.skip(f"no offscreen rendering here: {exc}")
+    scene = Scene.humanoid()
+    with VideoRecorder(scene.model, tmp_path / "v.mp4", (64, 48)) as video:
+        video.on_tick(0.0, scene.data)
+        assert video.close() == tmp_path / "v.mp4"
+    assert len(decode(tmp_path / "v.mp4")) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.mp4"]
