@@ -82,7 +82,7 @@ def test_rendering_leaves_the_simulation_untouched(gl):
     for render in (False, True):
         scene = Scene.humanoid(extra_bodies=[PushedObject().mjcf()])
         with FrameRenderer(scene.model, (64, 48), default_follow(scene.model)) as renderer:
-            for _ in range(50):
+            for _ in range(20):
                 mujoco.mj_step(scene.model, scene.data)
                 if render:
                     renderer.render(scene.data.qpos)

@@ -3,9 +3,10 @@
 MuJoCo chooses its OpenGL backend once, when ``mujoco`` is first imported, from the
 environment variable ``MUJOCO_GL`` (``egl``: headless through EGL, with a GPU or Mesa's
 software llvmpipe; ``osmesa``: Mesa's software OSMesa; unset: GLFW, which needs a display).
-Setting ``MUJOCO_GL`` later has no effect in that process, so whoever starts the process sets
-it first (the command line does, through :func:`mpcpush.video.select_gl_backend`, before
-anything imports mujoco; from Python, set it before ``import mujoco``).
+Setting ``MUJOCO_GL`` later has no effect in that process, so it is set first:
+:func:`mpcpush.video.select_gl_backend` (called by :func:`mpcpush.video.check_video`) sets it
+when nothing has imported mujoco yet, as at the start of the command line; from Python, set it
+before ``import mujoco``.
 :func:`check_rendering` cannot change the backend: it renders one tiny frame with the backend
 this process has and, if that fails, raises a one-line :class:`~mpcpush.errors.ScenarioError`
 (``MUJOCO_GL=...``) naming what is missing and how to get it. Jobs call it before simulating.
