@@ -32,10 +32,10 @@ select_gl_backend()  # before anything imports mujoco
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from common import Column, header, machine, parser, report, table, time_interleaved, write_json  # noqa: E402
-
 from mpcpush.push import PushOptions, run_push  # noqa: E402
 from mpcpush.sim.loop import WholeBodySimulation  # noqa: E402
 from mpcpush.sim.pushed import OBJECT_BODY, PushedObject  # noqa: E402
+
 from mpcpush.sim.render import FrameRenderer, RenderSettings, check_rendering  # noqa: E402
 from mpcpush.sim.scene import Scene  # noqa: E402
 from mpcpush.video import VIDEO_FPS, QposRecorder, VideoRecorder, VideoWriter, default_follow  # noqa: E402
