@@ -6,10 +6,10 @@
    candidates timed interleaved over poses of a pushed box, medians.
 2. Writing one frame to the H.264 MP4 (:class:`~mpcpush.video.VideoWriter`, frames streamed
    to imageio-ffmpeg's ffmpeg, which encodes in its own process).
-3. The pushing job (:func:`mpcpush.push.run_push`, default 20 s) without and with a live video
+3. The pushing job (:func:`mpcpush.jobs.push.run_push`, default 20 s) without and with a live video
    (640x480, cheap settings: :class:`~mpcpush.video.VideoRecorder` and
-   :class:`~mpcpush.video.QposRecorder` called after every step, hooked onto the loop's
-   ``on_step`` by wrapping ``WholeBodySimulation.run`` for the run), side by side: wall time,
+   :class:`~mpcpush.video.QposRecorder` given to the job as hooks, called after every control
+   step), side by side: wall time,
    frames, the time each frame added, and the estimate ``frames x (render + write)``.
 
 Run ``python bench/video.py [--quick] [--out DIR]`` (needs the ``video`` extra and offscreen
@@ -20,8 +20,7 @@ from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -32,10 +31,9 @@ select_gl_backend()  # before anything imports mujoco
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from common import Column, header, machine, parser, report, table, time_interleaved, write_json  # noqa: E402
-from mpcpush.push import PushOptions, run_push  # noqa: E402
-from mpcpush.sim.loop import WholeBodySimulation  # noqa: E402
-from mpcpush.sim.pushed import OBJECT_BODY, PushedObject  # noqa: E402
 
+from mpcpush.jobs.push import PushOptions, run_push  # noqa: E402
+from mpcpush.sim.objects import OBJECT_BODY, PushedObject  # noqa: E402
 from mpcpush.sim.render import FrameRenderer, RenderSettings, check_rendering  # noqa: E402
 from mpcpush.sim.scene import Scene  # noqa: E402
 from mpcpush.video import VIDEO_FPS, QposRecorder, VideoRecorder, VideoWriter, default_follow  # noqa: E402
@@ -102,35 +100,9 @@ def frame_costs(repeat: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
     return render_rows, write_rows
 
 
-@contextmanager
-def recorded(path: Path, size: tuple[int, int], out: dict[str, Any]) -> Iterator[None]:
-    """Within: every ``WholeBodySimulation.run`` records a live video and the qpos channel."""
-    original = WholeBodySimulation.run
-
-    def run(self: WholeBodySimulation, *args: Any, on_step: Callable[[float], None] | None = None,
-            **kwargs: Any) -> Any:
-        data = self.scene.data
-        video, qpos = VideoRecorder(self.scene.model, path, size), QposRecorder()
-
-        def hook(t: float) -> None:
-            if on_step is not None:
-                on_step(t)
-            video.on_tick(data.time, data)  # the state after the step
-            qpos.on_tick(data.time, data)
-
-        with video:
-            log = original(self, *args, on_step=hook, **kwargs)
-            start = time.perf_counter()
-        out["close_s"] = time.perf_counter() - start
-        out["frames"] = video.frames
-        out["qpos_rows"] = len(qpos.arrays()["t_video"])
-        return log
-
-    WholeBodySimulation.run = run  # type: ignore[method-assign]
-    try:
-        yield
-    finally:
-        WholeBodySimulation.run = original  # type: ignore[method-assign]
+def push_scene(options: PushOptions) -> mujoco.MjModel:
+    """The model the pushing job simulates for ``options`` (the same MJCF text)."""
+    return Scene.humanoid(extra_bodies=[options.setup().obj.mjcf()]).model
 
 
 def push_rows(duration: float, per_frame_ms: float) -> list[dict[str, Any]]:
@@ -143,11 +115,15 @@ def push_rows(duration: float, per_frame_ms: float) -> list[dict[str, Any]]:
         rows.append({"run": f"push {duration:g} s, no video", "wall_s": time.perf_counter() - start,
                      "loop_s": plain.summary["wall_time"], "frames": 0})
         extra: dict[str, Any] = {}
-        with recorded(Path(tmp) / "push.mp4", SIZES[0], extra):
-            start = time.perf_counter()
-            filmed = run_push(options)
-            wall = time.perf_counter() - start
-        frames = extra["frames"]
+        start = time.perf_counter()
+        qpos = QposRecorder()
+        with VideoRecorder(push_scene(options), Path(tmp) / "push.mp4", SIZES[0]) as video:
+            filmed = run_push(options, hooks=(video.on_tick, qpos.on_tick))
+            close = time.perf_counter()
+        extra["close_s"] = time.perf_counter() - close
+        extra["qpos_rows"] = len(qpos.arrays()["t_video"])
+        wall = time.perf_counter() - start
+        frames = video.frames
         rows.append({"run": f"push {duration:g} s, video 640x480 cheap", "wall_s": wall,
                      "loop_s": filmed.summary["wall_time"], "frames": frames,
                      "close_s": extra["close_s"], "qpos_rows": extra["qpos_rows"],

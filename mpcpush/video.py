@@ -248,7 +248,7 @@ def default_follow(model: mujoco.MjModel) -> list[int]:
     import mujoco
 
     from mpcpush.models.mjcf import ROOT_JOINT
-    from mpcpush.sim.pushed import OBJECT_BODY
+    from mpcpush.sim.objects import OBJECT_BODY
 
     joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, ROOT_JOINT)
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)

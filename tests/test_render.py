@@ -10,9 +10,9 @@ import sys
 import mujoco
 import numpy as np
 import pytest
-from mpcpush.sim.pushed import OBJECT_GEOM, PushedObject
 
 from mpcpush.errors import ScenarioError
+from mpcpush.sim.objects import OBJECT_GEOM, PushedObject
 from mpcpush.sim.render import FrameRenderer, RenderSettings, check_rendering
 from mpcpush.sim.scene import Scene
 from mpcpush.video import default_follow

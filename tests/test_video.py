@@ -11,9 +11,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from mpcpush.sim.pushed import OBJECT_BODY, OBJECT_GEOM, PushedObject
 
 from mpcpush.errors import ScenarioError
+from mpcpush.sim.objects import OBJECT_BODY, OBJECT_GEOM, PushedObject
 from mpcpush.sim.render import FrameRenderer, check_rendering
 from mpcpush.sim.scene import Scene
 from mpcpush.video import (

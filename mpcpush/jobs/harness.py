@@ -11,7 +11,7 @@
         log one row; hooks (progress, viewer, video); stop on a fall or a divergence
 
 The jobs (walk, push) build the three parts and call :func:`run_loop`; hooks see the simulated
-time after every control step.
+time and the MuJoCo data after every control step.
 """
 
 from __future__ import annotations
@@ -37,8 +37,9 @@ from mpcpush.wholebody.ik import IKWeights
 from mpcpush.wholebody.robot import load_robot
 from mpcpush.wholebody.stabilizer import DCMGains
 
-Hook = Callable[[float], None]
-"""Called with the simulated time [s] after every control step."""
+Hook = Callable[[float, Any], None]
+"""Called after every control step with the simulated time of the new state [s] and the
+plant's ``mujoco.MjData`` (to read, never to write: progress, viewer, video, qpos recording)."""
 
 XY, XYZ = (2,), (3,)
 LOOP_CHANNELS: dict[str, tuple[int, ...]] = {
@@ -119,8 +120,10 @@ def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: fl
         if objects:
             row += (m.left_hand, m.right_hand, m.object_pos)
         log.add(*row, *controller.row)
-        for hook in hooks:
-            hook(m.t)
+        if hooks:
+            now, data = plant.time, plant.scene.data
+            for hook in hooks:
+                hook(now, data)
         if plant.diverged_at is not None:
             log.diverged_at = plant.diverged_at
             break
@@ -178,7 +181,7 @@ class ProgressLine:
         self.stream = sys.stderr if stream is None else stream
         self._next = 0.0
 
-    def __call__(self, t: float) -> None:
+    def __call__(self, t: float, data: Any = None) -> None:
         if t >= self._next:
             self._next = t + self.every
             self.stream.write(f"\r{self.label}: t = {t:6.2f} / {self.total:.2f} s")

@@ -20,14 +20,15 @@ def check_display() -> None:
                             "unset); run without --viewer")
 
 
-def passive_viewer(scene: Scene) -> tuple[Any, Callable[[float], None]]:
-    """MuJoCo's passive viewer on ``scene`` and an ``on_step(t)`` that syncs it in real time."""
+def passive_viewer(scene: Scene) -> tuple[Any, Callable[[float, Any], None]]:
+    """MuJoCo's passive viewer on ``scene`` and a hook ``sync(t, data)`` that syncs it in real
+    time."""
     import mujoco.viewer
 
     handle = mujoco.viewer.launch_passive(scene.model, scene.data)
     start = time.perf_counter()
 
-    def sync(t: float) -> None:
+    def sync(t: float, data: Any = None) -> None:
         if handle.is_running():
             handle.sync()
             time.sleep(max(0.0, t - (time.perf_counter() - start)))
