@@ -2,26 +2,68 @@
 
 from __future__ import annotations
 
-from typing import Any
+import reprlib
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+_repr = reprlib.Repr()
+_repr.maxstring = 60
+_repr.maxother = 60
+_repr.maxlong = 40
+_repr.maxlist = _repr.maxtuple = _repr.maxdict = 4
+_repr.maxlevel = 3
+
+
+def show(value: Any) -> str:
+    """``repr(value)`` shortened to one line of at most ~60 characters (huge integers, deep or
+    long lists, long strings are elided with ``...``)."""
+    try:
+        text = _repr.repr(value)
+    except Exception:  # a value whose repr fails still gets named
+        text = f"<{type(value).__name__}>"
+    return " ".join(text.split())
 
 
 class MpcpushError(Exception):
     """Base class of every error raised by mpcpush."""
 
 
+class FieldError(NamedTuple):
+    """One bad input: its dotted path, the value given, and why it is refused."""
+
+    field: str
+    value: Any
+    reason: str
+
+    def __str__(self) -> str:
+        return f"{self.field}={show(self.value)}: {' '.join(str(self.reason).split())}"
+
+
 class ScenarioError(MpcpushError, ValueError):
     """An input (scenario field, option, argument) is invalid.
 
+    One ScenarioError reports every error found in one input, on one line:
+    ``a.b=V: reason; c[2].x=W: reason``.
+
     Attributes:
-        field: dotted name of the bad field, e.g. ``"timing.single_support"``.
-        value: the value that was given.
+        field: dotted name of the (first) bad field, e.g. ``"timing.single_support"``.
+        value: the value that was given. reason: why it is refused.
+        errors: every :class:`FieldError` of the input, the first one first.
     """
 
-    def __init__(self, field: str, value: Any, reason: str) -> None:
+    def __init__(self, field: str, value: Any, reason: str,
+                 more: Sequence[FieldError] = ()) -> None:
         self.field = field
         self.value = value
         self.reason = reason
-        super().__init__(f"{field}={value!r}: {reason}")
+        self.errors: tuple[FieldError, ...] = (FieldError(field, value, reason), *more)
+        super().__init__("; ".join(str(e) for e in self.errors))
+
+    @classmethod
+    def of(cls, errors: Sequence[FieldError]) -> ScenarioError:
+        """One ScenarioError carrying ``errors`` (non-empty)."""
+        first, *rest = errors
+        return cls(first.field, first.value, first.reason, rest)
 
 
 class PlannerNotFound(MpcpushError, KeyError):

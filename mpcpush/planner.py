@@ -180,9 +180,14 @@ class Planner(ABC):
         return traj
 
     def plan(self, problem: PlanningProblem) -> Plan:
-        """Solve ``problem`` and sample the result into a :class:`Plan`."""
-        return Plan.from_trajectory(self.name, self.trajectory(problem), problem.zmp_reference,
-                                    problem.dt, self.timings())
+        """Solve ``problem`` and sample the result into a :class:`Plan`, checked
+        (:func:`~mpcpush.checks.check_plan`: a SolverError names a failed check)."""
+        from .checks import check_plan
+
+        result = Plan.from_trajectory(self.name, self.trajectory(problem), problem.zmp_reference,
+                                      problem.dt, self.timings())
+        check_plan(result, (problem,))
+        return result
 
     def timings(self) -> dict[str, float]:
         return {"build_s": self.build_time, "solve_s": self.solve_time, "calls": float(self.calls)}

@@ -6,24 +6,33 @@ state with its COG velocity changed), toward the reference from that time on. Th
 the connected trajectory (Section V). On the ideal LIPM executing a plan exactly, this is the
 closed loop of the disturbance case: the analytic planner connects from the measured state,
 a receding-horizon planner simply solves its next problem from it.
+
+Before the first solve every input is validated (the scenario, the planner and its options,
+the sizes of the plan: :mod:`mpcpush.limits`); after the last one the plan is checked
+(:mod:`mpcpush.checks`). Floating-point overflow, invalid operations and numpy/scipy
+RuntimeWarnings while planning are errors (:class:`~mpcpush.errors.SolverError`), not output.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import warnings
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
+from .checks import check_plan
+from .errors import ScenarioError, SolverError
 from .gait import FootstepTimeline
 from .lipm import LIPMState
 from .planner import Plan, Planner, PlanningProblem
 from .scenario import Scenario, load_scenario
 from .spline import PiecewisePolynomial
 from .trajectory import ConnectedTrajectory, Trajectory, state_at
+from .validation import check_option_types, check_planner
 
 
 def problem_at(sc: Scenario, timeline: FootstepTimeline, state: LIPMState) -> PlanningProblem:
@@ -67,19 +76,62 @@ def event_timelines(sc: Scenario) -> list[tuple[float, str, Any, FootstepTimelin
     return out
 
 
-def plan(scenario: str | Path | Mapping[str, Any] | Scenario, planner: str | Planner = "analytic",
-         **options: Any) -> Plan:
-    """Plan a scenario with a registered planner (by name) or a Planner instance.
-
-    Every input is validated before the first solve. Returns the sampled, connected plan.
-    """
+def planner_for(planner: Any, options: Mapping[str, Any]) -> Planner:
+    """A planner from a registry name and its constructor ``options`` (types checked first),
+    or a :class:`Planner` instance as is (then ``options`` must be empty)."""
     from .solvers import get_planner
 
+    if isinstance(planner, Planner):
+        if options:
+            raise ScenarioError("options", dict(options), "options go with a planner name; a "
+                                "Planner instance is already configured")
+        return planner
+    if not isinstance(planner, str):
+        raise ScenarioError("planner", planner, "expected a registry name (mpcpush planners) "
+                            "or a Planner instance")
+    check_option_types(planner, options)
+    return get_planner(planner, **options)
+
+
+@contextmanager
+def numerics(solver: str) -> Iterator[None]:
+    """Floating-point overflow, division by zero, invalid operations and RuntimeWarnings
+    (numpy, scipy) raised while planning become a SolverError naming ``solver``; underflow to
+    zero is ordinary. Local to the planning call (not a process-wide setting)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with np.errstate(over="raise", divide="raise", invalid="raise", under="ignore"):
+            try:
+                yield
+            except (FloatingPointError, RuntimeWarning, np.linalg.LinAlgError) as exc:
+                raise SolverError(solver, f"numerical failure while planning "
+                                  f"({type(exc).__name__}: {exc})") from None
+
+
+def plan(scenario: str | Path | Mapping[str, Any] | Scenario, planner: str | Planner = "analytic",
+         **options: Any) -> Plan:
+    """Plan a scenario (a file, a bundled example name, a dict or a Scenario) with a registered
+    planner (by name, ``options`` to its constructor) or a Planner instance.
+
+    Every input is validated before the first solve, and the plan is checked
+    (:func:`~mpcpush.checks.check_plan`) before it is returned: a ScenarioError for bad input,
+    a SolverError for a failed solve or check. Returns the sampled, connected plan.
+    """
     sc = load_scenario(scenario)
-    pl = get_planner(planner, **options) if isinstance(planner, str) else planner
+    pl = planner_for(planner, options)
+    size = sc.size()
+    check_planner(pl, sc.dt, size.samples, size.planned)
+    with numerics(pl.name):
+        result, problems = _solve(sc, pl)
+        check_plan(result, problems, [(d.t, d.com_vel_delta) for d in sc.disturbances])
+    return result
+
+
+def _solve(sc: Scenario, pl: Planner) -> tuple[Plan, list[PlanningProblem]]:
     timeline = FootstepTimeline.from_scenario(sc)
     events = event_timelines(sc)
     problem = problem_at(sc, timeline, initial_state(sc))
+    problems = [problem]
     pieces: list[Trajectory] = [pl.trajectory(problem)]
     refs: list[PiecewisePolynomial] = [problem.zmp_reference]
     spans = [(problem.t0, timeline)]
@@ -88,6 +140,7 @@ def plan(scenario: str | Path | Mapping[str, Any] | Scenario, planner: str | Pla
         if kind == "disturbance":
             state = state.kicked(ev.com_vel_delta)
         problem = problem_at(sc, tl, state)
+        problems.append(problem)
         pieces.append(pl.trajectory(problem))
         refs.append(problem.zmp_reference)
         spans.append((t, tl))
@@ -103,4 +156,4 @@ def plan(scenario: str | Path | Mapping[str, Any] | Scenario, planner: str | Pla
     for k, (_, tl) in enumerate(spans):
         sel = which == k
         margin[sel] = tl.zmp_margin(result.t[sel], result.zmp[sel])
-    return replace(result, zmp_margin=margin)
+    return replace(result, zmp_margin=margin), problems

@@ -2,57 +2,38 @@
 
 A scenario is JSON (or a dict) with the keys documented in README.md. Every field is
 validated when the :class:`Scenario` is constructed, so a bad value fails before any solve
-with a :class:`~mpcpush.errors.ScenarioError` naming the field and the value.
+with a :class:`~mpcpush.errors.ScenarioError` naming the field and the value; every error of
+one scenario is reported together, each with its path. Besides types and finiteness, the
+checks hold the scenario within the ranges and sizes of :mod:`mpcpush.limits`: what a
+humanoid's pendulum can mean, and a plan whose memory and time are bounded before it starts.
 """
 
 from __future__ import annotations
 
-import json
-import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 from .errors import ScenarioError
+from .limits import LIMITS, Limits
 from .lipm import GRAVITY, omega
 from .models.humanoid import SOLE_LENGTH, SOLE_WIDTH
+from .scenario_checks import SIDES, TERMINALS, PlanSize, check_scenario, plan_size
+from .validation import Checker, finite, json_depth_exceeds, positive, positive_fields, read_json
+
+__all__ = ["SIDES", "TERMINALS", "Disturbance", "Footstep", "Replan", "Scenario", "Timing",
+           "finite", "load_scenario", "positive", "positive_fields", "vec2"]
 
 Side = Literal["left", "right"]
 Terminal = Literal["position", "dcm", "rest"]
-TERMINALS: tuple[str, ...] = ("position", "dcm", "rest")
-
-
-def finite(name: str, value: Any) -> float:
-    """``value`` as a finite float, or a ScenarioError naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(name, value, "expected a number")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ScenarioError(name, value, "must be finite")
-    return v
-
-
-def positive(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float > 0."""
-    v = finite(name, value)
-    if v <= 0.0:
-        raise ScenarioError(name, value, f"must be > 0{' ' + unit if unit else ''}")
-    return v
-
-
-def positive_fields(obj: Any, units: Mapping[str, str], prefix: str = "") -> None:
-    """Check that every attribute of ``obj`` named in ``units`` (name -> unit) is a finite
-    number > 0; the ScenarioError names ``prefix + name``. For parameter dataclasses."""
-    for name, unit in units.items():
-        positive(prefix + name, getattr(obj, name), unit)
 
 
 def vec2(name: str, value: Any) -> tuple[float, float]:
-    """``value`` as a pair of finite floats."""
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != 2:
-        raise ScenarioError(name, value, "expected [x, y]")
-    return (finite(f"{name}[0]", value[0]), finite(f"{name}[1]", value[1]))
+    """``value`` as a pair of finite floats, or a ScenarioError naming ``name``."""
+    c = Checker()
+    v = c.vec2(name, value)
+    c.done()
+    return v  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -65,24 +46,40 @@ class Footstep:
 
     @classmethod
     def parse(cls, name: str, raw: Any) -> Footstep:
-        if not isinstance(raw, Mapping):
-            raise ScenarioError(name, raw, 'expected {"side": "left"|"right", "x": .., "y": ..}')
-        side = raw.get("side")
-        if side not in ("left", "right"):
-            raise ScenarioError(f"{name}.side", side, 'expected "left" or "right"')
-        for key in ("x", "y"):
-            if key not in raw:
-                raise ScenarioError(f"{name}.{key}", None, "missing")
-        return cls(side, finite(f"{name}.x", raw["x"]), finite(f"{name}.y", raw["y"]))
+        """One footstep from its JSON object (a ScenarioError naming every bad field)."""
+        c = Checker()
+        step = _footstep(c, name, raw)
+        c.done()
+        return step  # type: ignore[return-value]
+
+
+def _footstep(c: Checker, name: str, raw: Any) -> Footstep | None:
+    obj = c.mapping(name, raw, 'an object {"side": "left"|"right", "x": .., "y": ..}')
+    if obj is None:
+        return None
+    if not c.required(name, obj, ("side", "x", "y")):
+        return None
+    side = c.choice(f"{name}.side", obj["side"], SIDES)
+    x, y = c.number(f"{name}.x", obj["x"]), c.number(f"{name}.y", obj["y"])
+    if side is None or x is None or y is None:
+        return None
+    return Footstep(side, x, y)  # type: ignore[arg-type]
+
+
+def _footsteps(c: Checker, name: str, raw: Any, limits: Limits) -> tuple[Footstep, ...] | None:
+    items = c.sequence(name, raw, limits.max_footsteps, "a list of footsteps", non_empty=True)
+    if items is None:
+        return None
+    steps = [_footstep(c, f"{name}[{k}]", s) for k, s in enumerate(items)]
+    return None if any(s is None for s in steps) else tuple(steps)  # type: ignore[arg-type]
 
 
 def parse_footsteps(name: str, raw: Any) -> tuple[Footstep, ...]:
-    """A non-empty list of footsteps."""
-    if not isinstance(raw, Sequence) or isinstance(raw, (str, bytes)):
-        raise ScenarioError(name, raw, "expected a list of footsteps")
-    if len(raw) == 0:
-        raise ScenarioError(name, [], "the footstep list is empty")
-    return tuple(Footstep.parse(f"{name}[{k}]", s) for k, s in enumerate(raw))
+    """A non-empty list of footsteps (a ScenarioError naming every bad one)."""
+    c = Checker()
+    steps = _footsteps(c, name, raw, LIMITS)
+    c.done()
+    return steps  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -96,17 +93,47 @@ class Timing:
     initial_stop: float = 0.0  # standing (ZMP held at the initial ZMP) before the first transfer
 
     def __post_init__(self) -> None:
-        positive("timing.single_support", self.single_support, "s")
-        positive("timing.double_support", self.double_support, "s")
-        positive("timing.final_stop", self.final_stop, "s")
-        if self.start is not None:
-            positive("timing.start", self.start, "s")
-        if finite("timing.initial_stop", self.initial_stop) < 0.0:
-            raise ScenarioError("timing.initial_stop", self.initial_stop, "must be >= 0 s")
+        c = Checker()
+        _check_timing(c, self)
+        c.done()
 
     @property
     def first_double_support(self) -> float:
         return self.double_support if self.start is None else self.start
+
+    def sections(self) -> dict[str, float]:
+        """Every section duration by its field name [s] (``initial_stop`` if > 0)."""
+        out = {"timing.single_support": self.single_support,
+               "timing.double_support": self.double_support,
+               "timing.final_stop": self.final_stop}
+        if self.start is not None:
+            out["timing.start"] = self.start
+        if self.initial_stop > 0.0:
+            out["timing.initial_stop"] = self.initial_stop
+        return out
+
+    def landing_time(self, k: int) -> float:
+        """When footstep ``k`` (from 0) lands [s]: the initial stop, the first double support,
+        then ``k`` steps of double + single support and one single support."""
+        return (self.initial_stop + self.first_double_support + self.single_support
+                + k * (self.double_support + self.single_support))
+
+    def duration(self, steps: int) -> float:
+        """Length [s] of a walk of ``steps`` footsteps: the initial stop, every step's double
+        and single support, the final double support and ``final_stop``."""
+        return (self.initial_stop + self.first_double_support + steps * self.single_support
+                + steps * self.double_support + self.final_stop)
+
+
+def _check_timing(c: Checker, t: Any) -> bool:
+    """Timing values finite and > 0 (``initial_stop`` >= 0, ``start`` None or > 0)."""
+    ok = [c.positive("timing.single_support", t.single_support, "s"),
+          c.positive("timing.double_support", t.double_support, "s"),
+          c.positive("timing.final_stop", t.final_stop, "s"),
+          c.number("timing.initial_stop", t.initial_stop, lo=0.0, unit="s")]
+    if t.start is not None:
+        ok.append(c.positive("timing.start", t.start, "s"))
+    return all(v is not None for v in ok)
 
 
 @dataclass(frozen=True)
@@ -142,6 +169,9 @@ class Scenario:
         terminal: ``"position"`` (eq 13), ``"dcm"`` or ``"rest"`` (default).
         foot_length, foot_width: sole size for support polygons [m].
         replans, disturbances: events, in time order.
+
+    Construction checks every field against :data:`~mpcpush.limits.LIMITS` and raises one
+    ScenarioError with every error found.
     """
 
     com_height: float
@@ -164,98 +194,72 @@ class Scenario:
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        positive("com_height", self.com_height, "m")
-        positive("gravity", self.gravity, "m/s^2")
-        positive("dt", self.dt, "s")
-        positive("foot.length", self.foot_length, "m")
-        positive("foot.width", self.foot_width, "m")
-        if self.terminal not in TERMINALS:
-            raise ScenarioError("terminal", self.terminal, f"expected one of {list(TERMINALS)}")
-        if not self.footsteps:
-            raise ScenarioError("footsteps", [], "the footstep list is empty")
-        last = 0.0
-        for k, r in enumerate(self.replans):
-            if not r.t > last:
-                raise ScenarioError(f"replans[{k}].t", r.t, "replan times must increase and be > 0")
-            last = r.t
-        last = -math.inf
-        for k, d in enumerate(self.disturbances):
-            if d.t < 0.0 or not d.t > last:
-                raise ScenarioError(f"disturbances[{k}].t", d.t, "times must increase and be >= 0")
-            last = d.t
+        c = Checker()
+        check_scenario(c, self)
+        c.done()
 
     @property
     def omega(self) -> float:
         """LIPM rate ``sqrt(g / z)`` [1/s] (the paper's ``T_c``)."""
         return omega(self.com_height, self.gravity)
 
+    def size(self) -> PlanSize:
+        """Duration and samples of this scenario's plan, known before planning."""
+        return plan_size(self)
+
     @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> Scenario:
-        """Parse and validate the JSON contract."""
+    def from_dict(cls, raw: Any) -> Scenario:
+        """Parse and validate the JSON contract; one ScenarioError lists every error."""
+        limits = LIMITS
         if not isinstance(raw, Mapping):
-            raise ScenarioError("scenario", type(raw).__name__, "expected a JSON object")
-        for key in ("com_height", "initial", "feet", "footsteps", "timing"):
-            if key not in raw:
-                raise ScenarioError(key, None, "missing required key")
-        ini, feet, tim = raw["initial"], raw["feet"], raw["timing"]
-        for name, obj in (("initial", ini), ("feet", feet), ("timing", tim)):
-            if not isinstance(obj, Mapping):
-                raise ScenarioError(name, obj, "expected an object")
-        for key in ("com", "com_vel", "zmp"):
-            if key not in ini:
-                raise ScenarioError(f"initial.{key}", None, "missing")
-        for key in ("left", "right"):
-            if key not in feet:
-                raise ScenarioError(f"feet.{key}", None, "missing")
-        for key in ("single_support", "double_support", "final_stop"):
-            if key not in tim:
-                raise ScenarioError(f"timing.{key}", None, "missing")
-        timing = Timing(
-            finite("timing.single_support", tim["single_support"]),
-            finite("timing.double_support", tim["double_support"]),
-            finite("timing.final_stop", tim["final_stop"]),
-            None if tim.get("start") is None else finite("timing.start", tim["start"]),
-            finite("timing.initial_stop", tim.get("initial_stop", 0.0)),
-        )
-        foot = raw.get("foot", {})
-        replans = tuple(
-            Replan(
-                finite(f"replans[{k}].t", _get(r, "t", f"replans[{k}]")),
-                parse_footsteps(f"replans[{k}].footsteps", _get(r, "footsteps", f"replans[{k}]")),
-            )
-            for k, r in enumerate(_list(raw.get("replans", []), "replans"))
-        )
-        disturbances = tuple(
-            Disturbance(
-                finite(f"disturbances[{k}].t", _get(d, "t", f"disturbances[{k}]")),
-                vec2(f"disturbances[{k}].com_vel_delta", _get(d, "com_vel_delta", f"disturbances[{k}]")),
-            )
-            for k, d in enumerate(_list(raw.get("disturbances", []), "disturbances"))
-        )
+            raise ScenarioError("scenario", raw, "expected a JSON object (a dict)")
+        if json_depth_exceeds(raw, limits.max_json_depth):
+            raise ScenarioError("scenario", "<nested object>",
+                                f"nested deeper than {limits.max_json_depth} levels")
+        c = Checker()
+        c.required("", raw, ("com_height", "initial", "feet", "footsteps", "timing"))
+        v = _Values()
+        v.com_height = _get(c, raw, "com_height", c.number)
+        v.gravity = c.number("gravity", raw.get("gravity", GRAVITY))
+        v.dt = c.number("dt", raw.get("dt", 0.005))
+        ini = _get(c, raw, "initial", c.mapping) or {}
+        if "initial" in raw and isinstance(raw["initial"], Mapping):
+            c.required("initial", ini, ("com", "com_vel", "zmp"))
+        v.initial_com = _get(c, ini, "com", c.vec2, "initial.")
+        v.initial_com_vel = _get(c, ini, "com_vel", c.vec2, "initial.")
+        v.initial_zmp = _get(c, ini, "zmp", c.vec2, "initial.")
+        v.initial_zmp_vel = c.vec2("initial.zmp_vel", ini.get("zmp_vel", [0.0, 0.0]))
+        feet = _get(c, raw, "feet", c.mapping) or {}
+        if "feet" in raw and isinstance(raw["feet"], Mapping):
+            c.required("feet", feet, ("left", "right"))
+        v.left_foot = _get(c, feet, "left", c.vec2, "feet.")
+        v.right_foot = _get(c, feet, "right", c.vec2, "feet.")
+        foot = c.mapping("foot", raw.get("foot", {}), "an object {length, width} (or no key)") or {}
+        v.foot_length = c.number("foot.length", foot.get("length", SOLE_LENGTH))
+        v.foot_width = c.number("foot.width", foot.get("width", SOLE_WIDTH))
+        v.footsteps = _footsteps(c, "footsteps", raw["footsteps"], limits) \
+            if "footsteps" in raw else None
+        v.timing = _timing(c, raw.get("timing")) if "timing" in raw else None
+        v.zmp_velocity_conditions = c.boolean("zmp_velocity_conditions",
+                                              raw.get("zmp_velocity_conditions", True))
+        v.terminal = c.choice("terminal", raw.get("terminal", "rest"), TERMINALS)
+        v.replans = _events(c, raw, "replans", limits.max_replans, Replan, lambda p, e: (
+            _num(c, p, e, "t"), _footsteps(c, f"{p}.footsteps", e["footsteps"], limits)))
+        v.disturbances = _events(c, raw, "disturbances", limits.max_disturbances, Disturbance,
+                                 lambda p, e: (_num(c, p, e, "t"),
+                                               c.vec2(f"{p}.com_vel_delta", e["com_vel_delta"])))
+        check_scenario(c, v, limits)
+        c.done()
         known = {"com_height", "gravity", "dt", "initial", "feet", "footsteps", "timing", "foot",
                  "zmp_velocity_conditions", "terminal", "replans", "disturbances"}
-        zvc = raw.get("zmp_velocity_conditions", True)
-        if not isinstance(zvc, bool):
-            raise ScenarioError("zmp_velocity_conditions", zvc, "expected true or false")
         return cls(
-            com_height=finite("com_height", raw["com_height"]),
-            gravity=finite("gravity", raw.get("gravity", GRAVITY)),
-            dt=finite("dt", raw.get("dt", 0.005)),
-            initial_com=vec2("initial.com", ini["com"]),
-            initial_com_vel=vec2("initial.com_vel", ini["com_vel"]),
-            initial_zmp=vec2("initial.zmp", ini["zmp"]),
-            initial_zmp_vel=vec2("initial.zmp_vel", ini.get("zmp_vel", [0.0, 0.0])),
-            left_foot=vec2("feet.left", feet["left"]),
-            right_foot=vec2("feet.right", feet["right"]),
-            footsteps=parse_footsteps("footsteps", raw["footsteps"]),
-            timing=timing,
-            zmp_velocity_conditions=zvc,
-            terminal=raw.get("terminal", "rest"),
-            foot_length=finite("foot.length", foot.get("length", SOLE_LENGTH)),
-            foot_width=finite("foot.width", foot.get("width", SOLE_WIDTH)),
-            replans=replans,
-            disturbances=disturbances,
-            extra={k: v for k, v in raw.items() if k not in known},
+            com_height=v.com_height, gravity=v.gravity, dt=v.dt, initial_com=v.initial_com,
+            initial_com_vel=v.initial_com_vel, initial_zmp=v.initial_zmp,
+            initial_zmp_vel=v.initial_zmp_vel, left_foot=v.left_foot, right_foot=v.right_foot,
+            footsteps=v.footsteps, timing=v.timing,
+            zmp_velocity_conditions=v.zmp_velocity_conditions, terminal=v.terminal,
+            foot_length=v.foot_length, foot_width=v.foot_width, replans=v.replans,
+            disturbances=v.disturbances, extra={k: x for k, x in raw.items() if k not in known},
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -294,31 +298,69 @@ class Scenario:
         }
 
 
-def _get(obj: Any, key: str, name: str) -> Any:
-    if not isinstance(obj, Mapping):
-        raise ScenarioError(name, obj, "expected an object")
-    if key not in obj:
-        raise ScenarioError(f"{name}.{key}", None, "missing")
-    return obj[key]
+class _Values:
+    """The fields of a scenario being parsed (``None``: already reported as an error)."""
+
+    def __getattr__(self, name: str) -> Any:  # a field never set reads as None
+        return None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        super().__setattr__(name, value)
 
 
-def _list(obj: Any, name: str) -> Sequence[Any]:
-    if not isinstance(obj, Sequence) or isinstance(obj, (str, bytes)):
-        raise ScenarioError(name, obj, "expected a list")
-    return obj
+def _get(c: Checker, obj: Mapping[str, Any], key: str, read: Any, prefix: str = "") -> Any:
+    """``read(prefix + key, obj[key])`` if the key is there (its absence is reported apart)."""
+    return read(prefix + key, obj[key]) if key in obj else None
 
 
-def load_scenario(source: str | Path | Mapping[str, Any] | Scenario) -> Scenario:
-    """A :class:`Scenario` from a JSON file path, a dict, or a Scenario (returned as is)."""
+def _num(c: Checker, path: str, obj: Mapping[str, Any], key: str) -> float | None:
+    return c.number(f"{path}.{key}", obj[key])
+
+
+def _timing(c: Checker, raw: Any) -> Timing | None:
+    tim = c.mapping("timing", raw)
+    if tim is None or not c.required("timing", tim, ("single_support", "double_support",
+                                                     "final_stop")):
+        return None
+    start = tim.get("start")
+    values = _Values()
+    values.single_support = tim["single_support"]
+    values.double_support = tim["double_support"]
+    values.final_stop = tim["final_stop"]
+    values.start = start
+    values.initial_stop = tim.get("initial_stop", 0.0)
+    if not _check_timing(c, values):
+        return None
+    return Timing(float(values.single_support), float(values.double_support),
+                  float(values.final_stop), None if start is None else float(start),
+                  float(values.initial_stop))
+
+
+def _events(c: Checker, raw: Mapping[str, Any], key: str, max_len: int, cls: Any,
+            parts: Callable[[str, Mapping[str, Any]], tuple[Any, ...]]) -> tuple[Any, ...] | None:
+    """The ``replans`` or ``disturbances`` list (optional): each event ``cls(*parts(path, e))``
+    once every part parsed (``None`` if one did not)."""
+    items = c.sequence(key, raw.get(key, []), max_len)
+    if items is None:
+        return None
+    out: list[Any] = []
+    for k, e in enumerate(items):
+        path = f"{key}[{k}]"
+        if c.mapping(path, e) is None or not c.required(path, e, cls.__dataclass_fields__):
+            out.append(None)
+            continue
+        values = parts(path, e)
+        out.append(None if any(x is None for x in values) else cls(*values))
+    return None if any(e is None for e in out) else tuple(out)
+
+
+def load_scenario(source: Any) -> Scenario:
+    """A :class:`Scenario` from a JSON file path, the name of a bundled example
+    (``mpcpush examples``), a dict, or a Scenario (returned as is)."""
+    from .examples import resolve
+
     if isinstance(source, Scenario):
         return source
     if isinstance(source, Mapping):
         return Scenario.from_dict(source)
-    path = Path(source)
-    if not path.is_file():
-        raise ScenarioError("scenario", str(path), "no such file")
-    try:
-        raw = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ScenarioError("scenario", str(path), f"invalid JSON: {exc}") from None
-    return Scenario.from_dict(raw)
+    return Scenario.from_dict(read_json(resolve(source)))

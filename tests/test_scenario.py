@@ -58,7 +58,7 @@ def test_replan_outside_plan(replan_shorter: dict) -> None:
     """A replan time after the end of the plan is refused."""
     raw = copy.deepcopy(replan_shorter)
     raw["replans"][0]["t"] = 100.0
-    with pytest.raises(ScenarioError, match=r"replans\.t=100\.0"):
+    with pytest.raises(ScenarioError, match=r"replans\[0\]\.t=100\.0"):
         mpcpush.plan(raw)
 
 
