@@ -1,23 +1,34 @@
 """The ``mpcpush`` command line: subcommands over the one planner registry.
 
 Every subcommand maps its flags onto the library's dataclasses and calls the library; a bad
-input prints one line ``mpcpush: error: ...`` and exits with status 2.
+input prints one line ``mpcpush: error: ...`` and exits with status 2, before any work; an
+interrupt (Ctrl-C or SIGTERM) prints one line and exits 130 or 143; anything else is a bug in
+mpcpush, reported as one line with exit status 70, never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 
 from . import solvers
-from .errors import MpcpushError
+from .errors import MpcpushError, ScenarioError
+from .examples import EXAMPLES, example_path, scenario_source
+from .outputs import Interrupted, check_file_target, signals_interrupt, write_file
+
+__all__ = ["COMMANDS", "EXAMPLES", "example_path", "main", "parser", "scenario_source"]
 
 Command = Callable[[argparse.Namespace], int]
 COMMANDS: dict[str, Command] = {}
+EX_SOFTWARE = 70
+"""Exit status of an internal error (a bug), as in BSD's sysexits.h."""
 
 
 def command(name: str) -> Callable[[Command], Command]:
@@ -28,29 +39,13 @@ def command(name: str) -> Callable[[Command], Command]:
     return register
 
 
-EXAMPLES = Path(__file__).parent / "examples"
-
-
-def example_path(name: str) -> Path:
-    """Path of a bundled example scenario (``mpcpush/examples/NAME.json``)."""
-    return EXAMPLES / f"{name}.json"
-
-
-def scenario_source(arg: str) -> Path:
-    """A scenario file path, or the name of a bundled example (``mpcpush examples``)."""
-    path = Path(arg)
-    if not path.exists() and example_path(arg).is_file():
-        return example_path(arg)
-    return path
-
-
 @command("examples")
 def cmd_examples(args: argparse.Namespace) -> int:
     """List the bundled example scenarios (usable by name in place of a file)."""
-    import json
+    from .examples import description, names
 
-    for path in sorted(EXAMPLES.glob("*.json")):
-        print(f"{path.stem:18s} {json.loads(path.read_text()).get('description', '')}")
+    for name in names():
+        print(f"{name:18s} {description(name)}")
     return 0
 
 
@@ -73,6 +68,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .planning import plan
     from .scenario import load_scenario
 
+    out = None if args.out is None else check_file_target(args.out, ".npz", "--out")
+    png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
+    if out is not None and png is not None and out.resolve() == png.resolve():
+        raise ScenarioError("--plot", str(png), "is the --out file")
     sc = load_scenario(scenario_source(args.scenario))
     result = plan(sc, args.planner)
     err = np.abs(result.zmp - result.zmp_ref).max()
@@ -84,13 +83,29 @@ def cmd_plan(args: argparse.Namespace) -> int:
     t = result.timings
     print(f"build {1e3 * t['build_s']:.3f} ms, solve {1e3 * t['solve_s']:.3f} ms "
           f"over {int(t['calls'])} calls")
-    if args.out:
-        print(f"wrote {result.save(args.out)}")
-    if args.plot:
+    if out is not None:
+        print(f"wrote {result.save(out)}")
+    if png is not None:
         from .plots import plot_plan
 
-        print(f"wrote {plot_plan(result, args.plot)}")
+        print(f"wrote {write_file(png, lambda tmp: plot_plan(result, tmp))}")
     return 0
+
+
+def planner_list(arg: str) -> list[str]:
+    """The names of ``--planners``: comma-separated, each registered and available, none twice."""
+    from .validation import check_planner_names
+
+    names = [n.strip() for n in arg.split(",")]
+    if not any(names):
+        raise ScenarioError("--planners", arg, "no planner named (e.g. --planners analytic,lmpc)")
+    if "" in names:
+        raise ScenarioError("--planners", arg, "an empty name between commas")
+    return check_planner_names(names, "--planners")
+
+
+QP_PLANNERS = ("lmpc", "preview-qp")
+"""The planners that take ``--solver`` (a qpsolvers name)."""
 
 
 @command("compare")
@@ -98,20 +113,25 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Run several planners on one scenario, print their differences to the analytic plan and the
     cross-validation checks (exit 1 if one fails)."""
     from .compare import checks, compare, format_checks, format_table, plot_overlay
+    from .planning import planner_for
     from .scenario import load_scenario
 
-    sc = load_scenario(scenario_source(args.scenario))
-    names = [n.strip() for n in args.planners.split(",") if n.strip()]
+    names = planner_list(args.planners)
+    if args.solver is not None and not set(QP_PLANNERS) & set(names):
+        raise ScenarioError("--solver", args.solver, f"only {' and '.join(QP_PLANNERS)} take a QP "
+                            "solver; neither is in --planners")
+    options: dict[str, dict[str, Any]] = {name: {"solver": args.solver} for name in names
+                                          if args.solver is not None and name in QP_PLANNERS}
     for name in names:
-        solvers.planner_class(name)  # unknown or unavailable names fail before any planning
-    options = {name: {"solver": args.solver} for name in names if args.solver and
-               name in ("lmpc", "preview-qp")}
+        planner_for(name, options.get(name, {}))  # bad options fail before any planning
+    png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
+    sc = load_scenario(scenario_source(args.scenario))
     rows = compare(sc, names, options)
     print(format_table(rows))
     results = checks(rows, closed_loop=bool(sc.disturbances))
     print(format_checks(results))
-    if args.plot:
-        print(f"wrote {plot_overlay(sc, names, args.plot, options)}")
+    if png is not None:
+        print(f"wrote {write_file(png, lambda tmp: plot_overlay(sc, names, tmp, options))}")
     return 0 if all(c.passed for c in results) else 1
 
 
@@ -167,23 +187,50 @@ def cmd_push(args: argparse.Namespace) -> int:
     return 1 if s["fell"] else 0
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse whose errors are one line ``mpcpush: error: ...`` and exit 2 (no usage block)."""
+
+    def error(self, message: str) -> NoReturn:
+        msg = " ".join(message.split())
+        self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` shows each option's default, unless it has none or its help says it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default in (None, False, argparse.SUPPRESS) or "default" in text:
+            return text
+        return super()._get_help_string(action) or text
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("planners", help=cmd_planners.__doc__)
-    sub.add_parser("examples", help=cmd_examples.__doc__)
-    sp = sub.add_parser("plan", help=cmd_plan.__doc__)
+    p = ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0],
+                       formatter_class=HelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add(name: str, fn: Command) -> argparse.ArgumentParser:
+        doc = " ".join((fn.__doc__ or "").split())
+        return sub.add_parser(name, help=doc, description=doc, formatter_class=HelpFormatter)
+
+    add("planners", cmd_planners)
+    add("examples", cmd_examples)
+    sp = add("plan", cmd_plan)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
-    sp.add_argument("--out", type=Path, help="write the plan arrays to this .npz file")
-    sp.add_argument("--plot", type=Path, help="write COG, ZMP and reference per axis to this PNG")
-    sp = sub.add_parser("compare", help=cmd_compare.__doc__)
+    sp.add_argument("--out", type=Path, help="write the plan arrays to exactly this .npz file "
+                    "(its directory must exist; an existing file is replaced, atomically)")
+    sp.add_argument("--plot", type=Path, help="write COG, ZMP and reference per axis to this .png")
+    sp = add("compare", cmd_compare)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planners", default=",".join(solvers.available_planners()),
-                    help="comma-separated registry names (default: every available planner)")
-    sp.add_argument("--solver", help="QP solver of the QP-based planners (qpsolvers name)")
-    sp.add_argument("--plot", type=Path, help="overlay COG and ZMP of every planner in this PNG")
-    sp = sub.add_parser("walk", help=cmd_walk.__doc__)
+                    help="comma-separated registry names (default: every available planner, "
+                    "%(default)s)")
+    sp.add_argument("--solver", help="QP solver of lmpc and preview-qp (a qpsolvers name; "
+                    "default: the fastest installed)")
+    sp.add_argument("--plot", type=Path, help="overlay COG and ZMP of every planner in this .png")
+    sp = add("walk", cmd_walk)
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
                     "(default: a straight walk from the robot's soles)")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
@@ -194,7 +241,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
-    sp = sub.add_parser("push", help=cmd_push.__doc__)
+    sp = add("push", cmd_push)
     sp.add_argument("--mass", type=float, default=5.0, help="object mass [kg] (default 5)")
     sp.add_argument("--friction", type=float, default=0.3, help="object-floor friction (default 0.3)")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
@@ -211,17 +258,37 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mpcpush`` console script."""
-    args = parser().parse_args(argv)
+    """Entry point of the ``mpcpush`` console script: the exit status of the command (0, 1),
+    2 for bad input (one line on stderr), 130/143 for SIGINT/SIGTERM, 70 for a bug."""
     try:
-        return COMMANDS[args.command](args)
+        with signals_interrupt():
+            args = parser().parse_args(argv)
+            return COMMANDS[args.command](args)
     except MpcpushError as exc:
-        print(f"mpcpush: error: {exc}", file=sys.stderr)
+        print(f"mpcpush: error: {_line(str(exc))}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("mpcpush: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        name = exc.name if isinstance(exc, Interrupted) else "SIGINT"
+        where = getattr(exc, "output_dir", None)
+        tail = f"; {where} is incomplete (no summary.json, no partial file)" if where else ""
+        print(f"mpcpush: interrupted by {name}{tail}", file=sys.stderr)
+        return 143 if name == "SIGTERM" else 130
+    except BrokenPipeError:  # `mpcpush planners | head -1`: the reader left, nothing to say
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except OSError as exc:  # the environment (disk full, a file vanished), not the input
+        print(f"mpcpush: error: {_line(str(exc))}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # the last resort: a bug, named as one
+        print(f"mpcpush: internal error (a bug in mpcpush; please report it with the command "
+              f"line): {type(exc).__name__}: {_line(str(exc))[:300]}", file=sys.stderr)
+        return EX_SOFTWARE
 
 
 if __name__ == "__main__":

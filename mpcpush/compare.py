@@ -19,6 +19,7 @@ from .gait import FootstepTimeline
 from .planner import Plan
 from .planning import plan
 from .scenario import Scenario, load_scenario
+from .validation import check_planner_names
 
 AGREEMENT_M = 5e-3
 """Bound on |COG - analytic COG| outside the first and last ``EDGE_S`` [m] (issue's tolerance)."""
@@ -77,6 +78,7 @@ def compare(scenario: str | Path | Mapping[str, Any] | Scenario,
     The analytic plan is the baseline of the differences.
     """
     sc = load_scenario(scenario)
+    planners = check_planner_names(planners)
     options = options or {}
     final = FootstepTimeline.from_scenario(sc).final_zmp
     for r in sc.replans:

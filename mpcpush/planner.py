@@ -249,7 +249,8 @@ class Plan:
         return out
 
     def save(self, path: str | Path) -> Path:
-        """Write the arrays to an ``.npz`` file (plus planner name and omega)."""
-        path = Path(path)
-        np.savez(path, planner=self.planner, omega=self.omega, **self.arrays())
-        return path
+        """Write the arrays (plus planner name and omega) to an ``.npz`` at exactly ``path``,
+        atomically (:func:`mpcpush.outputs.write_npz_file`)."""
+        from .outputs import write_npz_file
+
+        return write_npz_file(path, {"planner": self.planner, "omega": self.omega, **self.arrays()})

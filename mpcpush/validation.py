@@ -252,6 +252,29 @@ def read_json(path: Path, field: str = "scenario", limits: Limits = LIMITS) -> A
 # --- planner options ----------------------------------------------------------------------
 
 
+def check_planner_names(names: Any, field: str = "planners") -> list[str]:
+    """A non-empty list of registered, available planner names, none twice (the names of
+    ``compare``); a ScenarioError names ``field`` otherwise."""
+    from .solvers import planner_class
+
+    if isinstance(names, str) or not _is_list(names) or not names:
+        raise ScenarioError(field, names, "expected a non-empty list of planner names")
+    bad = [n for n in names if not isinstance(n, str) or not n.strip()]
+    if bad:
+        raise ScenarioError(field, list(names), f"{show_list(bad)}: not a planner name")
+    twice = sorted({n for n in names if list(names).count(n) > 1})
+    if twice:
+        raise ScenarioError(field, list(names), f"{', '.join(twice)} listed twice")
+    for name in names:
+        planner_class(name)  # PlannerNotFound for an unknown or unavailable name
+    return list(names)
+
+
+def show_list(values: Sequence[Any]) -> str:
+    return ", ".join(repr(v) for v in values)
+
+
+
 def check_option_types(planner: str, options: Mapping[str, Any]) -> None:
     """Types of a planner's constructor options: ``solver`` a name (or None), every other one
     a finite real number. One ScenarioError names every bad ``planner.option``."""
