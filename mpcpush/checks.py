@@ -7,13 +7,13 @@ its trajectory:
 - ``conditioning``: (closed-form pieces, eq 7) the rounding error that the sum of the
   homogeneous and particular terms can carry, ``eps * sum |terms|``, within tolerance: an
   ill-posed timing (a section far shorter than ``1 / omega``) sums huge terms that cancel;
+- ``magnitude``: COG and ZMP within the box of the inputs (initial states, reference ZMP)
+  enlarged by ``MAGNITUDE_FACTOR`` times its size (a blow-up, not a walk, beyond);
 - ``lipm``: the LIPM identity, eq (6) ``zmp = x_G - x_G_ddot / omega^2``, between the returned
   ZMP and the COG, and (closed-form pieces) the ZMP spline the planner solved for;
 - ``continuity``: COG, COG velocity, ZMP and (where the planner imposes it) ZMP velocity
   continuous at every knot and connection, and equal to each problem's initial state at its
   start (the COG velocity jumps by the kick at a disturbance);
-- ``magnitude``: COG and ZMP within the box of the inputs (initial states, reference ZMP)
-  enlarged by ``MAGNITUDE_FACTOR`` times its size (a blow-up, not a walk, beyond);
 - ``terminal``: the final state meets the last problem's terminal condition (exactly for the
   closed form, within ``TRACKING_TERMINAL_M`` for the receding-horizon planners, which hold
   the reference after ``tf`` and reach it only asymptotically).
@@ -69,9 +69,9 @@ def check_plan(plan: Plan, problems: Sequence[PlanningProblem],
     starts = [p.t0 for p in pieces]
     _check_finite(plan)
     _check_conditioning(plan, pieces, tol)  # the cause first, then its symptoms
+    _check_magnitude(plan, box_lo, box_hi, size)
     _check_lipm(plan, pieces, starts, tol)
     _check_continuity(plan, pieces, problems, kicks, tol)
-    _check_magnitude(plan, box_lo, box_hi, size)
     _check_terminal(plan, pieces[-1], problems[-1], tol)
 
 

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 _repr = reprlib.Repr()
-_repr.maxstring = 60
+_repr.maxstring = 240  # file paths are values: keep them whole
 _repr.maxother = 60
 _repr.maxlong = 40
 _repr.maxlist = _repr.maxtuple = _repr.maxdict = 4
@@ -15,8 +15,8 @@ _repr.maxlevel = 3
 
 
 def show(value: Any) -> str:
-    """``repr(value)`` shortened to one line of at most ~60 characters (huge integers, deep or
-    long lists, long strings are elided with ``...``)."""
+    """``repr(value)`` shortened to one line: huge integers, deep or long lists and strings
+    over 240 characters are elided with ``...``."""
     try:
         text = _repr.repr(value)
     except Exception:  # a value whose repr fails still gets named
