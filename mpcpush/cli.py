@@ -75,11 +75,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     sc = load_scenario(scenario_source(args.scenario))
     result = plan(sc, args.planner)
     err = np.abs(result.zmp - result.zmp_ref).max()
+    margin = np.nan if result.zmp_margin is None else float(np.min(result.zmp_margin))
     print(f"planner {result.planner}: {len(result.t)} samples, t = {result.t[0]:.3f} .. "
           f"{result.t[-1]:.3f} s, {len(result.knots) - 1} sections, {len(result.events)} events")
     print(f"final COG [{result.com[-1, 0]:.4f}, {result.com[-1, 1]:.4f}] m, velocity "
           f"[{result.com_vel[-1, 0]:.2e}, {result.com_vel[-1, 1]:.2e}] m/s; max |ZMP - ref| "
-          f"{err:.4f} m; min ZMP margin {np.min(result.zmp_margin):.4f} m")
+          f"{err:.4f} m; min ZMP margin {margin:.4f} m")
     t = result.timings
     print(f"build {1e3 * t['build_s']:.3f} ms, solve {1e3 * t['solve_s']:.3f} ms "
           f"over {int(t['calls'])} calls")

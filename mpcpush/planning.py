@@ -90,7 +90,11 @@ def planner_for(planner: Any, options: Mapping[str, Any]) -> Planner:
         raise ScenarioError("planner", planner, "expected a registry name (mpcpush planners) "
                             "or a Planner instance")
     check_option_types(planner, options)
-    return get_planner(planner, **options)
+    try:
+        return get_planner(planner, **options)
+    except ScenarioError as exc:  # the options' own checks: name them `planner.option`
+        raise ScenarioError.of([e if e.field.startswith(planner) else
+                                e._replace(field=f"{planner}.{e.field}") for e in exc.errors]) from None
 
 
 @contextmanager

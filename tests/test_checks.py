@@ -128,7 +128,7 @@ def test_kick_must_match_the_disturbance() -> None:
     problems = [problem_at(sc, tl, initial_state(sc))]
     for d in sc.disturbances:
         problems.append(problem_at(sc, tl, mpcpush.planning.state_at(p.trajectory, d.t)))
-    with pytest.raises(SolverError, match="COG velocity jumps by 0.05 at the connection t = 1.2000"):
+    with pytest.raises(SolverError, match=r"COG velocity jumps by 0\.05 at the connection t = 1\.2000"):
         check_plan(p, problems)
     check_plan(p, problems, [(d.t, d.com_vel_delta) for d in sc.disturbances])
 
@@ -148,3 +148,20 @@ def test_failed_check_through_plan_is_a_solver_error() -> None:
     with pytest.raises(SolverError, match="check terminal failed") as info:
         mpcpush.plan(raw, "preview")
     assert "\n" not in str(info.value)
+
+
+def test_numerics_turn_overflow_and_warnings_into_errors() -> None:
+    """Inside planning, an overflow or a RuntimeWarning is a SolverError (never a warning printed
+    before the error line); outside, numpy's settings are as they were."""
+    import warnings
+
+    from mpcpush.planning import numerics
+
+    with pytest.raises(SolverError, match=r"^x: numerical failure while planning \(FloatingPointError"):
+        with numerics("x"):
+            np.exp(np.array([1000.0]))
+    with pytest.raises(SolverError, match="RuntimeWarning: ill-conditioned"):
+        with numerics("x"):
+            warnings.warn("ill-conditioned", RuntimeWarning, stacklevel=1)
+    with pytest.warns(RuntimeWarning, match="overflow"):
+        np.exp(np.array([1000.0]))

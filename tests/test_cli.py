@@ -63,3 +63,101 @@ def test_bad_input_exits_2_with_one_line(tmp_path: Path, args: list[str], needle
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
+
+
+def one_error_line(err: str) -> str:
+    """The single stderr line of a refused command (fails if there are more)."""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mpcpush: error: "), lines
+    return lines[0]
+
+
+@pytest.mark.parametrize(("argv", "needle"), [
+    ([], "the following arguments are required: COMMAND"),
+    (["bogus"], "invalid choice: 'bogus'"),
+    (["plan"], "the following arguments are required: scenario (see `mpcpush plan --help`)"),
+    (["plan", "three_steps", "--bogus"], "unrecognized arguments: --bogus"),
+    (["push", "--out", "x", "--mass", "heavy"], "argument --mass: invalid float value: 'heavy'"),
+])
+def test_argparse_errors_are_one_line(capsys: pytest.CaptureFixture, argv: list[str],
+                                      needle: str) -> None:
+    """Usage errors: exit 2 and one `mpcpush: error:` line, no usage block."""
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert needle in one_error_line(capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(("cmd", "needle"), [
+    ("plan", "--planner PLANNER registry name (see `mpcpush planners`) (default: analytic)"),
+    ("push", "(default: force)"),
+    ("compare", "(default: every available planner, analytic,"),
+])
+def test_help_shows_defaults(capsys: pytest.CaptureFixture, cmd: str, needle: str) -> None:
+    """`--help` shows each option's default."""
+    with pytest.raises(SystemExit) as info:
+        main([cmd, "--help"])
+    assert info.value.code == 0
+    assert needle in " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize(("planners", "reason"), [
+    (",", "no planner named"),
+    ("analytic,", "an empty name between commas"),
+    ("analytic,analytic", "analytic listed twice"),
+    ("analytic,foo", "unknown planner 'foo'"),
+])
+def test_compare_planner_lists_refused(capsys: pytest.CaptureFixture, planners: str,
+                                       reason: str) -> None:
+    """`compare --planners` with no name, an empty one, a repeated or unknown one: exit 2 before
+    planning, one line."""
+    assert main(["compare", "three_steps", "--planners", planners]) == 2
+    cap = capsys.readouterr()
+    assert cap.out == "" and reason in one_error_line(cap.err)
+
+
+def test_compare_solver_needs_a_qp_planner(capsys: pytest.CaptureFixture) -> None:
+    """`--solver` without lmpc or preview-qp in --planners would be ignored: refused."""
+    assert main(["compare", "three_steps", "--planners", "analytic,preview", "--solver", "osqp"]) == 2
+    assert "--solver='osqp': only lmpc and preview-qp take a QP solver" in one_error_line(
+        capsys.readouterr().err)
+
+
+def test_internal_error_is_one_line_exit_70(monkeypatch: pytest.MonkeyPatch,
+                                            capsys: pytest.CaptureFixture) -> None:
+    """An exception that is not an MpcpushError (a bug): exit 70, one line naming it a bug,
+    no traceback."""
+    import mpcpush.cli as cli
+
+    def buggy(args: object) -> int:
+        return 1 // 0
+
+    monkeypatch.setitem(cli.COMMANDS, "planners", buggy)
+    assert main(["planners"]) == 70
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mpcpush: internal error (a bug in mpcpush")
+    assert "ZeroDivisionError" in err[0]
+
+
+def test_examples_by_name(capsys: pytest.CaptureFixture) -> None:
+    """`mpcpush examples` lists every bundled example with its description."""
+    assert main(["examples"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out] == ["disturbed", "replan_shorter", "three_steps"]
+    assert all(len(line.split()) > 3 for line in out)
+
+
+def test_all_errors_of_a_scenario_on_one_line(tmp_path: Path) -> None:
+    """A scenario file with several bad fields: one line listing each `path=value: reason`."""
+    raw = json.loads(example_path("three_steps").read_text())
+    raw["foot"] = None
+    raw["footsteps"][1]["x"] = 1e300
+    raw["timing"]["double_support"] = 1e-7
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(raw))
+    proc = run("plan", str(bad), cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    line = one_error_line(proc.stderr)
+    for part in ("foot=None: expected an object", "footsteps[1].x=1e+300: must be in [-1000, 1000] m",
+                 "timing.double_support=1e-07: shorter than 4 dt = 0.02 s"):
+        assert part in line

@@ -101,8 +101,8 @@ def mutate(data: st.DataObject, raw: dict) -> dict:
             parent[key] = None
         elif op == "special":
             parent[key] = copy.deepcopy(data.draw(st.sampled_from(SPECIAL)))
-        elif op == "scale" and (isinstance(old, float) and math.isfinite(old) and abs(old) < 1e300
-                                or type(old) is int and abs(old) < 2**53):
+        elif op == "scale" and ((isinstance(old, float) and math.isfinite(old) and abs(old) < 1e300)
+                                or (type(old) is int and abs(old) < 2**53)):
             parent[key] = old * data.draw(factors) + data.draw(st.sampled_from([0.0, 0.0, 0.05, -0.3]))
         elif op == "random":
             parent[key] = data.draw(json_values, label="value")
@@ -238,7 +238,7 @@ option_values = st.one_of(st.sampled_from(SPECIAL).map(copy.deepcopy), st.floats
 
 
 def _options_example(data: st.DataObject) -> None:
-    name = data.draw(st.sampled_from(mpcpush.available_planners() + ["magic", ""]), label="planner")
+    name = data.draw(st.sampled_from([*mpcpush.available_planners(), "magic", ""]), label="planner")
     options = data.draw(st.dictionaries(st.sampled_from(OPTION_NAMES), option_values, max_size=3),
                         label="options")
     if name in FAST_PLANNERS:
@@ -322,7 +322,7 @@ def _cli_example(tmp: Path, data: st.DataObject) -> None:
         elif flag == "--plot" and data.draw(st.integers(0, 4)) == 0:  # a PNG costs ~0.3 s
             argv += [flag, _target(tmp, data, ".png")]
         elif flag == "--planner":
-            argv += [flag, data.draw(st.sampled_from(FAST_PLANNERS + ["magic", ""]))]
+            argv += [flag, data.draw(st.sampled_from([*FAST_PLANNERS, "magic", ""]))]
         elif flag in ("--bogus", "-h"):
             argv.append(flag)
         elif flag != "--plot":
