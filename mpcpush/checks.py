@@ -196,19 +196,29 @@ def _check_continuity(plan: Plan, pieces: list[Trajectory], problems: Sequence[P
         if not isinstance(p, ClosedFormCOG):
             continue  # a jerk grid: COG, velocity and acceleration continuous by construction
         end = pieces[k + 1].t0 if k + 1 < len(pieces) else np.inf
+        inner = p.knots[1:-1]
+        j = np.flatnonzero(inner < end)
+        if len(j) == 0:
+            continue
+        t = inner[j]  # every inner knot in force, evaluated at once from both sides
+        L, R = p.evaluate(t, side="left"), p.evaluate(t, side="right")
+        jumps = {"COG": R.com - L.com, "COG velocity": R.com_vel - L.com_vel,
+                 "ZMP": R.zmp(w) - L.zmp(w), "ZMP velocity": R.zmp_vel(w) - L.zmp_vel(w)}
+        # the ZMP follows the reference: checked where the reference is continuous; its
+        # velocity also where the planner imposes it (everywhere with the velocity conditions,
+        # else after the re-solved first section's end t_1)
         ref = pr.zmp_reference
-        for j, t in enumerate(p.knots[1:-1], start=1):
-            if t >= end:
-                break
-            L, R = _state(p.evaluate(np.array([t]), side="left"), w), \
-                _state(p.evaluate(np.array([t]), side="right"), w)
-            names = ["COG", "COG velocity"]
-            # the ZMP follows the reference: continuous where the reference is
-            if np.abs(ref(t, side="left") - ref(t, side="right")).max() <= tol:
-                names.append("ZMP")
-            if (zvc or j > 1) and np.abs(ref(t, 1, side="left") - ref(t, 1, side="right")).max() <= tol * w:
-                names.append("ZMP velocity")
-            _compare(plan, f"the knot t = {t:.4f} s", L, R, names, tol, w)
+        ref_jump = np.abs(ref(t, side="right") - ref(t, side="left")).max(axis=1)
+        ref_vjump = np.abs(ref(t, 1, side="right") - ref(t, 1, side="left")).max(axis=1)
+        checked = {"COG": np.ones(len(t), bool), "COG velocity": np.ones(len(t), bool),
+                   "ZMP": ref_jump <= tol, "ZMP velocity": (ref_vjump <= tol * w) & (zvc | (j > 0))}
+        for name, jump in jumps.items():
+            bound = tol * (w if "velocity" in name else 1.0)
+            err = np.where(checked[name], np.abs(jump).max(axis=1), 0.0)
+            if err.max() > bound:
+                i = int(np.argmax(err))
+                raise _fail(plan, "continuity", f"{name} jumps by {err[i]:.3g} at the knot "
+                            f"t = {t[i]:.4f} s (> {bound:.3g})")
 
 
 def _check_terminal(plan: Plan, last: Trajectory, problem: PlanningProblem, tol: float) -> None:

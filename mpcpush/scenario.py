@@ -67,7 +67,8 @@ def _footstep(c: Checker, name: str, raw: Any) -> Footstep | None:
 
 
 def _footsteps(c: Checker, name: str, raw: Any, limits: Limits) -> tuple[Footstep, ...] | None:
-    items = c.sequence(name, raw, limits.max_footsteps, "a list of footsteps", non_empty=True)
+    items = c.sequence(name, raw, limits.max_footsteps, "a list of footsteps", non_empty=True,
+                       why="limits.max_footsteps")
     if items is None:
         return None
     steps = [_footstep(c, f"{name}[{k}]", s) for k, s in enumerate(items)]
@@ -340,7 +341,7 @@ def _events(c: Checker, raw: Mapping[str, Any], key: str, max_len: int, cls: Any
             parts: Callable[[str, Mapping[str, Any]], tuple[Any, ...]]) -> tuple[Any, ...] | None:
     """The ``replans`` or ``disturbances`` list (optional): each event ``cls(*parts(path, e))``
     once every part parsed (``None`` if one did not)."""
-    items = c.sequence(key, raw.get(key, []), max_len)
+    items = c.sequence(key, raw.get(key, []), max_len, why=f"limits.max_{key}")
     if items is None:
         return None
     out: list[Any] = []

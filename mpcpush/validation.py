@@ -138,7 +138,7 @@ class Checker:
         return value
 
     def sequence(self, path: str, value: Any, max_len: int, what: str = "a list",
-                 non_empty: bool = False) -> Sequence[Any] | None:
+                 non_empty: bool = False, why: str = "limits") -> Sequence[Any] | None:
         if not _is_list(value):
             self.fail(path, value, f"expected {what}")
             return None
@@ -146,7 +146,7 @@ class Checker:
             self.fail(path, [], "the list is empty")
             return None
         if len(value) > max_len:
-            self.fail(path, f"<{len(value)} items>", f"at most {max_len} items (limits)")
+            self.fail(path, f"<{len(value)} items>", f"at most {max_len} items ({why})")
             return None
         return value
 

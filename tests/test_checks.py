@@ -104,8 +104,8 @@ def test_jump_at_connection_fails_continuity() -> None:
 
 
 def test_broken_section_fails_continuity() -> None:
-    """A closed-form section's P moved by 1 mm breaks COG continuity at its first knot (the
-    homogeneous part leaves eq (6)'s ZMP unchanged: only continuity sees it)."""
+    """A closed-form section's P moved by 1 mm breaks COG continuity at its knots, most (1 mm)
+    at its end (the homogeneous part leaves eq (6)'s ZMP unchanged: only continuity sees it)."""
     pr = problem()
     p = mpcpush.get_planner("analytic").plan(pr)
     traj = p.trajectory
@@ -113,9 +113,9 @@ def test_broken_section_fails_continuity() -> None:
     P[4] += 1e-3
     bad = replace(traj, P=P)
     tampered = Plan.from_trajectory("analytic", bad, pr.zmp_reference, pr.dt, {})
-    jump = 1e-3 * np.exp(-pr.omega * (traj.knots[5] - traj.knots[4]))  # P's term at tau = 0
-    with pytest.raises(SolverError, match=f"check continuity failed: COG jumps by {jump:.3g} at "
-                       f"the knot t = {traj.knots[4]:.4f} s"):
+    # P's term is 1e-3 at the section's end (tau = T), 1e-3 exp(-omega T) at its start
+    with pytest.raises(SolverError, match=f"check continuity failed: COG jumps by 0.001 at the "
+                       f"knot t = {traj.knots[5]:.4f} s"):
         check_plan(tampered, [pr])
 
 
