@@ -22,6 +22,8 @@ from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import FieldError, ScenarioError
 from .limits import LIMITS, Limits
 
@@ -109,7 +111,9 @@ class Checker:
 
     def vec2(self, path: str, value: Any, bound: float | None = None, unit: str = "",
              why: str = "") -> tuple[float, float] | None:
-        """A pair ``[x, y]`` of finite numbers, each ``|.| <= bound``."""
+        """A pair ``[x, y]`` (a list, tuple or 1-D array) of finite numbers, each ``|.| <= bound``."""
+        if isinstance(value, np.ndarray) and value.ndim == 1:
+            value = value.tolist()
         if not _is_list(value) or len(value) != 2:
             self.fail(path, value, "expected [x, y]")
             return None
