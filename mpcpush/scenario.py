@@ -198,6 +198,10 @@ class Scenario:
         c = Checker()
         check_scenario(c, self)
         c.done()
+        for name in ("initial_com", "initial_com_vel", "initial_zmp", "initial_zmp_vel",
+                     "left_foot", "right_foot"):  # arrays or lists given: stored as float pairs
+            v = getattr(self, name)
+            object.__setattr__(self, name, (float(v[0]), float(v[1])))
 
     @property
     def omega(self) -> float:

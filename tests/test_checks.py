@@ -86,7 +86,7 @@ def connected(offset: float) -> tuple[Plan, list[PlanningProblem]]:
     state = replace(state, com=state.com + offset)
     second = problem_at(sc, FootstepTimeline.from_scenario(sc), state)
     traj = ConnectedTrajectory((a, pl.trajectory(second)))
-    return Plan.from_trajectory("analytic", traj, first.zmp_reference, sc.dt, {}), [first, second]
+    return Plan.from_trajectory("analytic", traj, first.zmp_reference, sc.dt, {}), [first, second]  # type: ignore[arg-type]  # omega: a property
 
 
 def test_connection_passes() -> None:

@@ -230,17 +230,30 @@ def test_fuzz_scenario_files_slow(tmp_path_factory: pytest.TempPathFactory, cont
 
 # --- planner options -----------------------------------------------------------------------
 
-OPTION_NAMES = ["horizon", "period", "zmp_weight", "jerk_weight", "state_weight",
-                "terminal_weight", "points_per_period", "min_first_section", "solver", "bogus"]
-option_values = st.one_of(st.sampled_from(SPECIAL).map(copy.deepcopy), st.floats(), st.integers(-5, 5000),
-                          st.sampled_from([0.005, 0.01, 0.1, 0.2, 1.6, 3.0, 20.0, 1e3]),
-                          st.sampled_from(["osqp", "daqp", "quadprog", "ipopt", "clarabel", "x"]))
+PLAUSIBLE = {
+    "horizon": st.floats(0.05, 3.0), "period": st.sampled_from([0.005, 0.01, 0.05, 0.1, 0.2]),
+    "zmp_weight": st.floats(1e-3, 1e3), "jerk_weight": st.floats(1e-9, 1e-3),
+    "state_weight": st.floats(0.0, 10.0), "terminal_weight": st.floats(0.0, 100.0),
+    "points_per_period": st.integers(1, 4), "min_first_section": st.floats(0.0, 0.3),
+    "solver": st.sampled_from([None, "osqp", "daqp", "quadprog", "clarabel", "proxqp", "ipopt"]),
+    "bogus": st.just(1.0),
+}
+"""Option values a careful user gives (half the values drawn), the other half hostile."""
+MPC = ["period", "horizon", "zmp_weight", "jerk_weight", "terminal_weight", "points_per_period",
+       "solver"]
+OPTIONS = {"analytic": ["min_first_section"], "lmpc": MPC, "nmpc": MPC,
+           "preview": ["horizon", "zmp_weight", "state_weight", "jerk_weight"],
+           "preview-qp": ["horizon", "zmp_weight", "state_weight", "jerk_weight", "solver"]}
+"""Each planner's options (README), drawn three times in four; any name the fourth time."""
+option_values = st.one_of(st.sampled_from(SPECIAL).map(copy.deepcopy), st.floats(),
+                          st.integers(-5, 5000), st.sampled_from(["osqp", "x", "1.6"]))
 
 
 def _options_example(data: st.DataObject) -> None:
     name = data.draw(st.sampled_from([*mpcpush.available_planners(), "magic", ""]), label="planner")
-    options = data.draw(st.dictionaries(st.sampled_from(OPTION_NAMES), option_values, max_size=3),
-                        label="options")
+    pool = sorted(PLAUSIBLE) if data.draw(st.integers(0, 3)) == 0 else OPTIONS.get(name, ["bogus"])
+    keys = data.draw(st.lists(st.sampled_from(pool), max_size=3, unique=True), label="option names")
+    options = {k: data.draw(st.one_of(PLAUSIBLE[k], option_values), label=k) for k in keys}
     if name in FAST_PLANNERS:
         outcome("options", lambda: mpcpush.plan("three_steps", name, **options))
     else:  # slow planners: validation and construction, as plan() does before its first solve
