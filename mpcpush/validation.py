@@ -313,16 +313,17 @@ def check_planner(pl: Any, dt: float, samples: int, planned_samples: int,
             c.fail("horizon", horizon, f"must be <= {fmt(limits.max_horizon)} s (limits.max_horizon)")
         o: Any = opts
         if c.ok and hasattr(o, "period"):  # receding-horizon MPC: N periods of `period`
+            if o.period < dt * (1 - 1e-9):  # first: horizon / period is then at most 1e4
+                c.fail("period", o.period, f"must be >= the scenario dt ({fmt(dt)} s)")
+                c.done()
             n = o.periods
             if n > limits.max_mpc_periods:
                 c.fail("horizon", horizon, f"{n} periods of {fmt(o.period)} s; at most "
                        f"{limits.max_mpc_periods} (limits.max_mpc_periods)")
-            ppp = getattr(opts, "points_per_period", 1)
+            ppp = getattr(o, "points_per_period", 1)
             if ppp > limits.max_points_per_period:
                 c.fail("points_per_period", ppp, f"at most {limits.max_points_per_period}")
-            if o.period < dt * (1 - 1e-9):
-                c.fail("period", o.period, f"must be >= the scenario dt ({fmt(dt)} s)")
-            elif c.ok:
+            if c.ok:
                 steps = math.ceil(planned_samples * dt / o.period)
                 points = steps * (round(o.period / dt) + (n - 1) * ppp)
                 if points > limits.max_mpc_points:

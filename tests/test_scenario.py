@@ -166,7 +166,8 @@ def test_non_scenario_source(source: object) -> None:
     ("preview", {"horizon": 1e6}, "preview.horizon"),
     ("preview", {"zmp_weight": 1e300}, "preview.zmp_weight"),
     ("lmpc", {"period": 0.001, "horizon": 0.05}, "lmpc.period"),
-    ("lmpc", {"period": 0.001}, "lmpc.horizon"),
+    ("lmpc", {"period": 5e-324}, "lmpc.period"),  # horizon / period overflowed (found by the fuzz)
+    ("lmpc", {"period": 0.005, "horizon": 1.0}, "lmpc.horizon"),  # 200 periods > 100
 ])
 def test_bad_planner_or_options(planner: object, options: dict, field: str) -> None:
     """A planner that is not a name or a Planner, options of the wrong type or beyond the
