@@ -180,9 +180,14 @@ class Planner(ABC):
         return traj
 
     def plan(self, problem: PlanningProblem) -> Plan:
-        """Solve ``problem`` and sample the result into a :class:`Plan`."""
-        return Plan.from_trajectory(self.name, self.trajectory(problem), problem.zmp_reference,
-                                    problem.dt, self.timings())
+        """Solve ``problem`` and sample the result into a :class:`Plan`, checked
+        (:func:`~mpcpush.checks.check_plan`: a SolverError names a failed check)."""
+        from .checks import check_plan
+
+        result = Plan.from_trajectory(self.name, self.trajectory(problem), problem.zmp_reference,
+                                      problem.dt, self.timings())
+        check_plan(result, (problem,))
+        return result
 
     def timings(self) -> dict[str, float]:
         return {"build_s": self.build_time, "solve_s": self.solve_time, "calls": float(self.calls)}
@@ -244,7 +249,8 @@ class Plan:
         return out
 
     def save(self, path: str | Path) -> Path:
-        """Write the arrays to an ``.npz`` file (plus planner name and omega)."""
-        path = Path(path)
-        np.savez(path, planner=self.planner, omega=self.omega, **self.arrays())
-        return path
+        """Write the arrays (plus planner name and omega) to an ``.npz`` at exactly ``path``,
+        atomically (:func:`mpcpush.outputs.write_npz_file`)."""
+        from .outputs import write_npz_file
+
+        return write_npz_file(path, {"planner": self.planner, "omega": self.omega, **self.arrays()})

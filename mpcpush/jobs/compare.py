@@ -20,6 +20,7 @@ from mpcpush.gait import FootstepTimeline
 from mpcpush.planner import Plan
 from mpcpush.planning import plan
 from mpcpush.scenario import Scenario, load_scenario
+from mpcpush.validation import check_planner_names
 
 AGREEMENT_M = 5e-3
 """Bound on |COG - analytic COG| outside the first and last ``EDGE_S`` [m] (issue's tolerance)."""
@@ -78,6 +79,7 @@ def compare(scenario: str | Path | Mapping[str, Any] | Scenario,
     The analytic plan is the baseline of the differences.
     """
     sc = load_scenario(scenario)
+    planners = check_planner_names(planners)
     options = options or {}
     final = FootstepTimeline.from_scenario(sc).final_zmp
     for r in sc.replans:
