@@ -43,6 +43,7 @@ from .description import (
     forward_kinematics,
 )
 from .mjcf import SceneOptions, to_mjcf
+from .profile import FOOT_FRAMES, HAND_FRAMES, TRUNK_FRAME, LinkFrame, ModelSource, RobotProfile, ServoGains
 from .urdf import to_urdf
 
 SOLE_LENGTH = 0.22
@@ -64,10 +65,6 @@ HIP_OFFSET_Y = 0.09
 HIP_OFFSET_Z = -0.08
 """Hip joints below the waist origin [m]."""
 
-TRUNK_FRAME = "trunk"
-FOOT_FRAMES = ("left_foot", "right_foot")
-HAND_FRAMES = ("left_hand", "right_hand")
-
 LEG_GAINS = (3000.0, 60.0)
 """Leg position servo (kp [N m/rad], kv [N m s/rad])."""
 CHEST_GAINS = (2000.0, 40.0)
@@ -76,6 +73,7 @@ ARM_GAINS = (400.0, 10.0)
 """Arm position servo (kp [N m/rad], kv [N m s/rad])."""
 
 _LEG_EFFORT, _CHEST_EFFORT, _ARM_EFFORT = 300.0, 200.0, 80.0  # [N m]
+_ARMATURE = 0.1  # [kg m^2]
 _VELOCITY = 6.0  # [rad/s]
 _SKIN = (0.75, 0.75, 0.8, 1.0)
 _DARK = (0.25, 0.27, 0.32, 1.0)
@@ -90,7 +88,8 @@ def _joint(name: str, axis: str, origin: tuple[float, float, float], lower: floa
            upper: float, group: str) -> Joint:
     effort, (kp, kv) = {"leg": (_LEG_EFFORT, LEG_GAINS), "chest": (_CHEST_EFFORT, CHEST_GAINS),
                         "arm": (_ARM_EFFORT, ARM_GAINS)}[group]
-    return Joint(name, axis, origin, lower, upper, effort, _VELOCITY, kp, kv)  # type: ignore[arg-type]
+    return Joint(name, axis, origin, lower, upper, effort, _VELOCITY, kp, kv,  # type: ignore[arg-type]
+                 _ARMATURE)
 
 
 def _leg(side: str) -> tuple[Joint, Link]:
@@ -212,6 +211,34 @@ def home_base_position() -> np.ndarray:
     poses = forward_kinematics(humanoid_description(), humanoid_description().home)
     sole_z = min(poses[f][2, 3] for f in FOOT_FRAMES)
     return np.array([0.0, 0.0, -sole_z])
+
+
+@lru_cache(maxsize=1)
+def humanoid_profile() -> RobotProfile:
+    """The built-in humanoid as a :class:`~models.profile.RobotProfile`, read off its tree.
+
+    Frames are the tree's (sole centres, palm centres, waist); the sole box is
+    ``SOLE_LENGTH`` x ``SOLE_WIDTH`` x ``SOLE_THICKNESS``, the palm pad the ``left_palm`` geom;
+    servo gains are ``LEG_GAINS``, ``CHEST_GAINS`` and ``ARM_GAINS`` with the joints' own
+    effort limits and armature. Walking, pushing and fall limits are the profile defaults
+    (they are this robot's), the COM range and step limit are derived from its legs.
+    """
+    tree = humanoid_description()
+    frames = {f.name: LinkFrame(link.name, f.pos) for _, link in tree.links() for f in link.frames}
+    palm = next(g for _, link in tree.links() for g in link.geoms if g.name == "left_palm")
+    legs = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+    arms = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_yaw")
+    limbs = {f"{side}_{limb}": tuple(f"{side}_{j}" for j in joints) for side in ("left", "right")
+             for limb, joints in (("leg", legs), ("arm", arms))}
+    limbs["chest"] = ("chest_yaw", "chest_pitch")
+    gains = {group: ServoGains(kp, kv, _ARMATURE) for group, (kp, kv) in
+             (("legs", LEG_GAINS), ("arms", ARM_GAINS), ("chest", CHEST_GAINS))}
+    return RobotProfile(
+        name="builtin", model=ModelSource("builtin"), limbs=limbs,
+        frames={n: frames[n] for n in (TRUNK_FRAME, *FOOT_FRAMES, *HAND_FRAMES)},
+        sole=(SOLE_LENGTH, SOLE_WIDTH, SOLE_THICKNESS), palm=palm.size, home=dict(tree.home),
+        gains=gains | {"other": gains["arms"]},
+        summary="the built-in primitive-geometry humanoid (HRP-2 scale, 1.54 m, 58 kg, 24 DoF)")
 
 
 def humanoid_urdf() -> str:

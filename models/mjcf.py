@@ -23,6 +23,10 @@ from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
 
 ROOT_JOINT = "root"
 """Name of the MJCF free joint of the root link."""
+FLOOR_GEOM = "floor"
+"""Name of the floor plane geom."""
+TRACK_CAMERA = "track"
+"""Name of the camera that follows the robot's COM."""
 
 
 @dataclass(frozen=True)
@@ -123,18 +127,38 @@ def to_mjcf(robot: RobotDescription, base_pos: Sequence[float],
     if len(base_pos) != 3:
         raise ModelError(f"base_pos={base_pos!r} must have 3 coordinates [m]")
     home = [robot.home.get(name, 0.0) for name in robot.joint_names()]
-    d = opt.camera_distance
+    pos, xyaxes = track_camera(opt)
     body: list[str] = []
-    camera = (f'<camera name="track" mode="trackcom" pos="{fmt(0.6 * d, -0.8 * d, 0.3)}" '
-              f'xyaxes="0.8 0.6 0 -0.1 0.1 0.99"/>')
+    axes = " ".join(f"{v:g}" for v in xyaxes)
+    camera = f'<camera name="{TRACK_CAMERA}" mode="trackcom" pos="{fmt(*pos)}" xyaxes="{axes}"/>'
     _body(robot.root, base_pos, f'<freejoint name="{ROOT_JOINT}"/>\n      ' + camera,
           "    ", body)
     sensors = [s for site in force_sensor_sites for s in (
         f"    <force name={quoteattr(site + '_force')} site={quoteattr(site)}/>",
         f"    <torque name={quoteattr(site + '_torque')} site={quoteattr(site)}/>")]
     sensors += ["    " + s for s in extra_sensors]
+    key = f'    <key name="home" qpos="{fmt(*base_pos, 1.0, 0.0, 0.0, 0.0, *home)}" ctrl="{fmt(*home)}"/>'
+    return scene_mjcf(robot.name, opt, [*body, *("    " + b for b in extra_bodies)],
+                      _actuators(robot), sensors, [key], extra_assets)
+
+
+def track_camera(options: SceneOptions) -> tuple[tuple[float, float, float], tuple[float, ...]]:
+    """Position (in the robot root body) and ``xyaxes`` of the ``"track"`` camera."""
+    d = options.camera_distance
+    return (0.6 * d, -0.8 * d, 0.3), (0.8, 0.6, 0.0, -0.1, 0.1, 0.99)
+
+
+def scene_mjcf(model: str, options: SceneOptions, bodies: Sequence[str] = (),
+               actuators: Sequence[str] = (), sensors: Sequence[str] = (),
+               keys: Sequence[str] = (), extra_assets: Sequence[str] = ()) -> str:
+    """The MJCF text of the scene around a robot: compiler, physics options, visual, floor,
+    lights, and the given worldbody, actuator, sensor and keyframe lines (indented as written).
+
+    Every robot's scene is this one (:mod:`models.spec` attaches other robots to it).
+    """
+    opt = options
     out = [
-        f"<mujoco model={quoteattr(robot.name)}>",
+        f"<mujoco model={quoteattr(model)}>",
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
         f'  <option timestep="{fmt(opt.timestep)}" integrator="implicitfast" '
         f'gravity="0 0 {fmt(opt.gravity)}"/>',
@@ -151,23 +175,17 @@ def to_mjcf(robot: RobotDescription, base_pos: Sequence[float],
         'diffuse="0.6 0.6 0.6"/>',
         '    <light name="spot" mode="trackcom" pos="0 -2 4" dir="0 0.5 -1" '
         'diffuse="0.4 0.4 0.4"/>',
-        f'    <geom name="floor" type="plane" size="{fmt(opt.floor_half_size)} '
+        f'    <geom name="{FLOOR_GEOM}" type="plane" size="{fmt(opt.floor_half_size)} '
         f'{fmt(opt.floor_half_size)} 0.1" friction="{fmt(opt.floor_friction)} 0.005 0.0001" '
         'material="grid" contype="1" conaffinity="1"/>',
-        *body,
-        *("    " + b for b in extra_bodies),
+        *bodies,
         "  </worldbody>",
-        "  <actuator>",
-        *_actuators(robot),
-        "  </actuator>",
     ]
+    if actuators:
+        out += ["  <actuator>", *actuators, "  </actuator>"]
     if sensors:
         out += ["  <sensor>", *sensors, "  </sensor>"]
-    out += [
-        "  <keyframe>",
-        f'    <key name="home" qpos="{fmt(*base_pos, 1.0, 0.0, 0.0, 0.0, *home)}" '
-        f'ctrl="{fmt(*home)}"/>',
-        "  </keyframe>",
-        "</mujoco>",
-    ]
+    if keys:
+        out += ["  <keyframe>", *keys, "  </keyframe>"]
+    out.append("</mujoco>")
     return "\n".join(out) + "\n"

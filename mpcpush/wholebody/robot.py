@@ -1,4 +1,5 @@
-"""Load the humanoid into placo (pinocchio underneath) from the generated URDF."""
+"""Load a humanoid into placo (pinocchio underneath): the built-in one from its generated URDF,
+any robot profile from its URDF with the canonical frames added (:func:`load_profile_robot`)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,9 @@ from pathlib import Path
 import placo
 
 from mpcpush.models import humanoid
+from mpcpush.models.profile import FOOT_FRAMES, RobotProfile
+from mpcpush.models.robots import robot_profile
+from mpcpush.models.source import placo_urdf
 
 
 @contextmanager
@@ -48,3 +52,27 @@ def load_robot(urdf: str | None = None) -> placo.HumanoidRobot:
     robot.state.q = q
     robot.update_kinematics()
     return robot
+
+
+def load_profile_robot(robot: str | RobotProfile = "builtin") -> placo.HumanoidRobot:
+    """A placo ``HumanoidRobot`` of a robot profile (name, TOML path or profile) at its home pose.
+
+    Joints at ``home`` (others 0), base upright above the origin, the lower sole on the floor
+    plane. The built-in robot is :func:`load_robot`'s.
+    """
+    profile = robot_profile(robot)
+    if profile.model.kind == "builtin":
+        return load_robot()
+    text = placo_urdf(profile)
+    with _quiet_stderr():
+        robot_ = placo.HumanoidRobot(str(Path(profile.model.base)), placo.Flags.ignore_collisions, text)
+    q = robot_.state.q.copy()
+    q[0:7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    for name, value in profile.home.items():
+        q[robot_.get_joint_offset(name)] = value
+    robot_.state.q = q
+    robot_.update_kinematics()
+    q[2] = -min(float(robot_.get_T_world_frame(f)[2, 3]) for f in FOOT_FRAMES)
+    robot_.state.q = q
+    robot_.update_kinematics()
+    return robot_

@@ -1,0 +1,213 @@
+"""The URDF of a robot profile: locate it (``package://`` without downloading), check the
+profile's names against it, and write the texts placo and MuJoCo load.
+
+``package://NAME/rest`` resolves, in order, from the profile's ``model.packages`` table, from an
+installed Python distribution that ships the ROS package under ``cmeel.prefix/share/NAME`` (as
+``example-robot-data`` does), and from the directories of ``ROS_PACKAGE_PATH``. Neither placo
+nor MuJoCo resolves such URIs, so :func:`urdf_text` rewrites every mesh path to an absolute one.
+
+:func:`placo_urdf` adds the canonical frames (``trunk``, ``left_foot``, ... see
+:mod:`models.profile`) as massless links on fixed joints, so that pinocchio and placo's
+``HumanoidRobot`` see them under those names; MuJoCo gets them as sites (:mod:`models.spec`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from mpcpush.errors import MpcpushError
+
+from .profile import FRAMES, LinkFrame, ProfileError, RobotProfile
+
+PACKAGE_HINTS = {"example-robot-data": 'pip install ".[robots]"'}
+"""Install command of the Python distributions known to ship ROS packages."""
+
+
+class RobotNotFound(MpcpushError, KeyError):
+    """An unknown robot name, or a robot whose model files are not installed here."""
+
+    def __init__(self, name: str, reason: str) -> None:
+        self.name, self.reason = name, reason
+        super().__init__(f"robot {name!r}: {reason}")
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+def package_root(package: str, profile: RobotProfile | None = None) -> Path | None:
+    """Directory of ROS package ``package``, or ``None`` if it is not installed (no download)."""
+    if profile is not None and package in profile.model.packages:
+        return (Path(profile.model.base) / profile.model.packages[package]).resolve()
+    for entry in sys.path:
+        candidate = Path(entry or ".") / "cmeel.prefix" / "share" / package
+        if candidate.is_dir():
+            return candidate
+    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
+        if entry and (Path(entry) / package).is_dir():
+            return Path(entry) / package
+    return None
+
+
+def resolve(uri: str, profile: RobotProfile, key: str = "model.urdf") -> Path:
+    """Absolute path of a file URI of ``profile`` (``package://``, absolute or relative path).
+
+    Raises :class:`RobotNotFound` (with the install command when known) if the package is not
+    installed, a :class:`ProfileError` naming ``key`` if the file does not exist.
+    """
+    if uri.startswith("package://"):
+        package, _, rest = uri[len("package://"):].partition("/")
+        root = package_root(package, profile)
+        if root is None:
+            hint = PACKAGE_HINTS.get(package)
+            raise RobotNotFound(profile.name, f"its model needs the package {package!r}"
+                                + (f": {hint}" if hint else " (set model.packages in the profile)"))
+        path = root / rest
+    else:
+        path = Path(uri) if Path(uri).is_absolute() else Path(profile.model.base) / uri
+    if not path.is_file():
+        raise ProfileError(key, uri, f"no such file ({path})")
+    return path.resolve()
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """A URDF joint: ``kind`` (revolute, continuous, fixed...), limits [rad] and effort [N m]."""
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    lower: float
+    upper: float
+    effort: float
+
+
+@dataclass(frozen=True)
+class UrdfInfo:
+    """Names and limits read from a URDF text."""
+
+    name: str
+    links: frozenset[str]
+    joints: dict[str, UrdfJoint]
+    root: str
+
+    @property
+    def actuated(self) -> list[str]:
+        """Revolute and continuous joints, in file order."""
+        return [j.name for j in self.joints.values() if j.kind in ("revolute", "continuous")]
+
+
+def urdf_info(text: str) -> UrdfInfo:
+    """Parse link and joint names, joint kinds and limits of a URDF text."""
+    root = ET.fromstring(text)
+    links = frozenset(e.get("name", "") for e in root.findall("link"))
+    joints: dict[str, UrdfJoint] = {}
+    for e in root.findall("joint"):
+        limit = e.find("limit")
+        bounds = {} if limit is None else limit.attrib
+        kind = e.get("type", "")
+        lo, hi = ((float(bounds.get("lower", 0.0)), float(bounds.get("upper", 0.0)))
+                  if kind == "revolute" else (-math.inf, math.inf))
+        parent, child = e.find("parent"), e.find("child")
+        joints[e.get("name", "")] = UrdfJoint(
+            e.get("name", ""), kind, "" if parent is None else parent.get("link", ""),
+            "" if child is None else child.get("link", ""), lo, hi, float(bounds.get("effort", 0.0)))
+    children = {j.child for j in joints.values()}
+    roots = sorted(links - children)
+    if len(roots) != 1:
+        raise ProfileError("model.urdf", root.get("name"), f"expected one root link, found {roots}")
+    return UrdfInfo(root.get("name", ""), links, joints, roots[0])
+
+
+_PACKAGE_URI = re.compile(r'filename="package://([^/"]+)/')
+
+
+@lru_cache(maxsize=8)
+def _read_urdf(path: str, roots: tuple[tuple[str, str], ...]) -> str:
+    text = Path(path).read_text()
+    table = dict(roots)
+    text = _PACKAGE_URI.sub(lambda m: f'filename="{table[m.group(1)]}/', text)
+    folder = Path(path).parent
+    # remaining relative mesh paths are relative to the URDF file
+    return re.sub(r'filename="(?![/]|[a-z]+://)([^"]+)"',
+                  lambda m: f'filename="{(folder / m.group(1)).resolve()}"', text)
+
+
+def urdf_text(profile: RobotProfile) -> str:
+    """The profile's URDF with absolute mesh paths (``package://`` resolved), checked."""
+    path = resolve(profile.model.urdf, profile)
+    packages = sorted(set(_PACKAGE_URI.findall(path.read_text())))
+    roots = []
+    for package in packages:
+        root = package_root(package, profile)
+        if root is None:
+            hint = PACKAGE_HINTS.get(package)
+            raise RobotNotFound(profile.name, f"its meshes need the package {package!r}"
+                                + (f": {hint}" if hint else " (set model.packages in the profile)"))
+        roots.append((package, str(root)))
+    text = _read_urdf(str(path), tuple(roots))
+    check_names(profile, urdf_info(text))
+    return text
+
+
+def check_names(profile: RobotProfile, info: UrdfInfo) -> None:
+    """Raise a :class:`ProfileError` naming the profile key whose joint or link is not in the model."""
+    actuated = set(info.actuated)
+    for limb, names in profile.limbs.items():
+        for name in names:
+            if name not in actuated:
+                raise ProfileError(f"joints.{limb}", name,
+                                   f"not a revolute joint of {info.name!r}")
+    for frame, where in profile.frames.items():
+        if where.link not in info.links:
+            raise ProfileError(f"frames.{frame}.link", where.link, f"no link of that name in {info.name!r}")
+    taken = sorted(set(FRAMES) & (info.links | set(info.joints)))
+    if taken:
+        raise ProfileError("model.urdf", taken[0], "a link or joint already has this canonical frame name")
+    for name, value in profile.home.items():
+        joint = info.joints.get(name)
+        if joint is None or name not in actuated:
+            raise ProfileError(f"home.{name}", value, f"not a revolute joint of {info.name!r}")
+        if not joint.lower <= value <= joint.upper:
+            raise ProfileError(f"home.{name}", value,
+                               f"outside the joint range [{joint.lower}, {joint.upper}] rad")
+    for name in actuated:
+        effort = profile.servo(name).effort
+        if effort is None and not info.joints[name].effort > 0.0:
+            raise ProfileError(f"gains.{profile.group_of(name)}.effort", None,
+                               f"the URDF gives joint {name!r} no effort limit: state one [N m]")
+
+
+def _fmt(values: tuple[float, ...]) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+def frame_links(frames: Mapping[str, LinkFrame]) -> str:
+    """URDF elements of frames: a massless link on a fixed joint each, named like the frame."""
+    out = []
+    for name, f in frames.items():
+        out.append(f"  <link name={quoteattr(name)}/>\n"
+                   f"  <joint name={quoteattr(name + '_fixed')} type=\"fixed\">"
+                   f"<parent link={quoteattr(f.link)}/><child link={quoteattr(name)}/>"
+                   f"<origin xyz=\"{_fmt(f.xyz)}\" rpy=\"{_fmt(f.rpy)}\"/></joint>\n")
+    return "".join(out)
+
+
+_GEOMETRY = re.compile(r"<(visual|collision)\b.*?</\1>|<(visual|collision)\b[^>]*/>", re.DOTALL)
+
+
+def placo_urdf(profile: RobotProfile) -> str:
+    """URDF text for placo / pinocchio: :func:`urdf_text` without its visual and collision
+    elements (placo needs neither; loading meshes takes seconds), plus the canonical frames."""
+    text = _GEOMETRY.sub("", urdf_text(profile))
+    end = text.rindex("</robot>")
+    return text[:end] + frame_links(profile.frames) + text[end:]
