@@ -9,6 +9,8 @@ nor MuJoCo resolves such URIs, so :func:`urdf_text` rewrites every mesh path to 
 :func:`placo_urdf` adds the canonical frames (``trunk``, ``left_foot``, ... see
 :mod:`models.profile`) as massless links on fixed joints, so that pinocchio and placo's
 ``HumanoidRobot`` see them under those names; MuJoCo gets them as sites (:mod:`models.spec`).
+A URDF that already has a link of a canonical name is used as it is (the profile's frame must
+then be that link, without offset).
 """
 
 from __future__ import annotations
@@ -170,9 +172,11 @@ def check_names(profile: RobotProfile, info: UrdfInfo) -> None:
     for frame, where in profile.frames.items():
         if where.link not in info.links:
             raise ProfileError(f"frames.{frame}.link", where.link, f"no link of that name in {info.name!r}")
-    taken = sorted(set(FRAMES) & (info.links | set(info.joints)))
-    if taken:
-        raise ProfileError("model.urdf", taken[0], "a link or joint already has this canonical frame name")
+    for name in sorted(set(FRAMES) & (info.links | set(info.joints))):
+        if profile.frames[name] != LinkFrame(name):
+            raise ProfileError(f"frames.{name}", profile.frames[name],
+                               f"the model already has a link or joint {name!r}: use it (link = "
+                               f"{name!r}, no xyz/rpy) or rename it")
     for name, value in profile.home.items():
         joint = info.joints.get(name)
         if joint is None or name not in actuated:
@@ -210,4 +214,5 @@ def placo_urdf(profile: RobotProfile) -> str:
     elements (placo needs neither; loading meshes takes seconds), plus the canonical frames."""
     text = _GEOMETRY.sub("", urdf_text(profile))
     end = text.rindex("</robot>")
-    return text[:end] + frame_links(profile.frames) + text[end:]
+    missing = {n: f for n, f in profile.frames.items() if f.link != n}  # others are links already
+    return text[:end] + frame_links(missing) + text[end:]

@@ -110,6 +110,9 @@ def _contacts(spec: mujoco.MjSpec, profile: RobotProfile) -> None:
                 spec.delete(g)
             else:  # a link drawn by its collision geoms only: keep them, as visuals
                 g.contype, g.conaffinity, g.group = 0, 0, 1
+    for g in spec.geoms:  # the names of the contact geoms added below are reserved
+        if g.name in SOLE_GEOMS + PALM_GEOMS:
+            g.name = ""
     used = {g.meshname for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH}
     for mesh in list(spec.meshes):
         if mesh.name not in used:
