@@ -158,15 +158,28 @@ class PushLimits:
 
     Attributes:
         hand_height: palm centre height while pushing [m].
+        hand_y: lateral offset of each palm from the feet's middle [m].
         distance: object's near face ahead of the sole centres at the start [m].
         object_mass: default pushed mass [kg].
+        object_width: box extent along y [m]. object_height: box extent along z [m].
+        desired_force: desired pushing force ``f_xd`` of the arm impedance (eq 3) [N].
+        max_push: cap of the hand travel in one pushing phase [m].
+        step_time: duration of one step of a stepping phase [s], of which
+            ``step_double_support`` [s] in double support.
         arm_reach: shoulder to palm centre, arm stretched [m]; ``None``: the length of the
             arm chain at zero angles (sum of the joint-to-joint distances, an upper bound).
     """
 
     hand_height: float = 0.95
+    hand_y: float = 0.2
     distance: float = 0.28
     object_mass: float = 5.0
+    object_width: float = 0.7
+    object_height: float = 1.0
+    desired_force: float = 70.0
+    max_push: float = 0.17
+    step_time: float = 0.8
+    step_double_support: float = 0.2
     arm_reach: float | None = None
 
 
@@ -373,10 +386,12 @@ def profile_from_dict(raw: Mapping[str, Any], name: str = "", base: str | Path =
                       w.number("double_support", wd.double_support, unit="s"),
                       w.optional("max_step_length", "m"))
     u, ud = top.sub("push"), PushLimits()
-    u.keys(("hand_height", "distance", "object_mass", "arm_reach"))
-    push = PushLimits(u.number("hand_height", ud.hand_height, unit="m"),
-                      u.number("distance", ud.distance, unit="m"),
-                      u.number("object_mass", ud.object_mass, unit="kg"), u.optional("arm_reach", "m"))
+    numbers = {"hand_height": "m", "hand_y": "m", "distance": "m", "object_mass": "kg",
+               "object_width": "m", "object_height": "m", "desired_force": "N", "max_push": "m",
+               "step_time": "s", "step_double_support": "s"}
+    u.keys((*numbers, "arm_reach"))
+    push = PushLimits(**{k: u.number(k, getattr(ud, k), unit=unit) for k, unit in numbers.items()},
+                      arm_reach=u.optional("arm_reach", "m"))
     fl, fd = top.sub("fall", required=True), FallLimits()
     fl.keys(("min_base_height", "max_tilt"))
     fall = FallLimits(fl.number("min_base_height", strict=False, unit="m"),
@@ -403,6 +418,13 @@ def check_profile(profile: RobotProfile, where: str = "") -> None:
                                ("max_height", com.max_height, lambda b: com.height <= b)):
             if bound is not None and not ok(bound):
                 raise ProfileError(f"{where}com.height", com.height, f"outside com.{key}={bound}")
+    push = profile.push
+    if push.step_double_support >= push.step_time:
+        raise ProfileError(f"{where}push.step_double_support", push.step_double_support,
+                           f"must be shorter than push.step_time={push.step_time} s")
+    if 2.0 * push.hand_y >= push.object_width:
+        raise ProfileError(f"{where}push.object_width", push.object_width,
+                           f"the palms are 2 hand_y = {2.0 * push.hand_y:.3f} m apart: the box must be wider")
     walk = profile.walk
     if walk.max_step_length is not None and walk.step_length > walk.max_step_length:
         raise ProfileError(f"{where}walk.step_length", walk.step_length,

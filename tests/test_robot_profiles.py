@@ -3,6 +3,7 @@ the known robots' registry."""
 
 from __future__ import annotations
 
+import inspect
 import sys
 from dataclasses import fields
 
@@ -124,18 +125,32 @@ def test_builtin_profile_reads_the_humanoid():
 
 def test_builtin_profile_limits_are_the_jobs_defaults():
     """Until the jobs read the profile, its walk, push and fall numbers are their defaults."""
+    from mpcpush.control.cycle import PushingTiming
+    from mpcpush.control.impedance import ImpedanceParams
     from mpcpush.push import PushOptions
     from mpcpush.sim.fall import FallThresholds
+    from mpcpush.sim.pushing import PushingSetup
     from mpcpush.sim.walk import WalkOptions
+    from mpcpush.sim.walkable import generated_walk
 
     profile = robot_profile("builtin")
     assert profile.fall.min_base_height == FallThresholds().min_base_height
     assert profile.fall.max_tilt == FallThresholds().max_tilt
     assert profile.walk.step_length == WalkOptions().step_length
     assert profile.walk.step_height == WalkOptions().step_height
+    defaults = inspect.signature(generated_walk).parameters
+    assert profile.walk.single_support == defaults["single_support"].default
+    assert profile.walk.double_support == defaults["double_support"].default
     push = {f.name: f.default for f in fields(PushOptions)}
     assert (profile.push.hand_height, profile.push.distance, profile.push.object_mass) == (
         push["hand_height"], push["distance"], push["mass"])
+    assert profile.push.hand_y == PushingSetup.hand_y
+    assert (profile.push.object_width, profile.push.object_height) == (PushedObject.width,
+                                                                       PushedObject.height)
+    assert (profile.push.desired_force, profile.push.max_push) == (
+        ImpedanceParams.desired_force, ImpedanceParams.max_push)
+    assert (profile.push.step_time, profile.push.step_double_support) == (
+        PushingTiming.step, PushingTiming.step_double_support)
 
 
 def test_toml_profile_loads(user_toml):
