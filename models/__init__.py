@@ -1,4 +1,6 @@
-"""Robot and scene models: the humanoid described once in Python, exported to URDF and MJCF."""
+"""Robot and scene models: the built-in humanoid described once in Python (exported to URDF and
+MJCF), and robot profiles (TOML) for other robots, built for MuJoCo with ``MjSpec``
+(:mod:`models.spec`, imported on demand: it needs MuJoCo)."""
 
 from .description import ModelError, RobotDescription, forward_kinematics
 from .humanoid import (
@@ -14,6 +16,9 @@ from .humanoid import (
     write_models,
 )
 from .mjcf import SceneOptions
+from .profile import ProfileError, RobotProfile, load_profile_file
+from .robots import KnownRobot, known_robots, robot_profile
+from .source import RobotNotFound
 
 __all__ = [
     "FOOT_FRAMES",
@@ -21,13 +26,20 @@ __all__ = [
     "SOLE_LENGTH",
     "SOLE_WIDTH",
     "TRUNK_FRAME",
+    "KnownRobot",
     "ModelError",
+    "ProfileError",
     "RobotDescription",
+    "RobotNotFound",
+    "RobotProfile",
     "SceneOptions",
     "forward_kinematics",
     "home_base_position",
     "humanoid_description",
     "humanoid_mjcf",
     "humanoid_urdf",
+    "known_robots",
+    "load_profile_file",
+    "robot_profile",
     "write_models",
 ]

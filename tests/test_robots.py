@@ -173,3 +173,36 @@ def test_hand_force_sensors(robot):
         for kind in ("force", "torque"):
             sensor = robot.model.sensor(f"{site}_{kind}")
             assert robot.model.site(int(sensor.objid[0])).name == site
+
+
+def test_limb_lengths_of_the_builtin_robot():
+    """The built-in robot's leg length, hip width and arm reach are its 0.6, 0.18 and 0.51 m,
+    the numbers the walking and pushing reach checks use today."""
+    from mpcpush.models import humanoid
+    from mpcpush.models.description import forward_kinematics
+
+    from mpcpush.sim.walkable import LegReach
+    from mpcpush.wholebody.limbs import limb_lengths
+
+    robot = load_profile_robot("builtin")
+    limbs = limb_lengths(robot, robot_profile("builtin"))
+    reach = LegReach.of(robot)
+    assert limbs.leg_length == pytest.approx(humanoid.THIGH_LENGTH + humanoid.SHANK_LENGTH, abs=1e-12)
+    assert limbs.leg_length == pytest.approx(reach.leg_length, abs=1e-12)
+    assert limbs.hip_width == pytest.approx(reach.hip_width, abs=1e-12)
+    zero = forward_kinematics(humanoid.humanoid_description(), {})
+    arm = np.linalg.norm(zero["left_hand"][:3, 3] - zero["left_shoulder_pitch_link"][:3, 3])
+    assert limbs.arm_reach == pytest.approx(arm, abs=1e-12)
+
+
+def test_arm_reach_bounds_the_palm(robot):
+    """No arm configuration puts the palm farther from the shoulder than the arm reach."""
+    from mpcpush.wholebody.limbs import limb_lengths
+
+    limbs = limb_lengths(robot.placo, robot.profile)
+    arm = robot.profile.limbs["left_arm"]
+    for q in robot.configurations(200, seed=5):
+        robot.at(q)
+        shoulder = robot.placo.get_T_world_frame(arm[0])[:3, 3]
+        palm = robot.placo.get_T_world_frame("left_hand")[:3, 3]
+        assert np.linalg.norm(palm - shoulder) <= limbs.arm_reach + 1e-12
