@@ -57,7 +57,9 @@ TRUNK_FRAME = "trunk"
 FOOT_FRAMES = ("left_foot", "right_foot")
 """Canonical sole frames: at the sole centre, on the floor plane when standing, z up."""
 HAND_FRAMES = ("left_hand", "right_hand")
-"""Canonical palm frames: at the palm pad centre; the contact face points along -z."""
+"""Canonical palm frames: at the palm pad centre; the contact face points along -z. Oriented
+like the world (x forward, z up) when the arm hangs straight down, so that the pushing pose
+(palm facing forward) has x up and y to the left."""
 FRAMES = (TRUNK_FRAME, *FOOT_FRAMES, *HAND_FRAMES)
 GROUPS: tuple[Group, ...] = ("legs", "arms", "chest", "other")
 LIMBS = ("left_leg", "right_leg", "left_arm", "right_arm", "chest")

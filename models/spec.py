@@ -148,7 +148,10 @@ def _servos(spec: mujoco.MjSpec, profile: RobotProfile) -> None:
             continue
         servo = profile.servo(joint.name)
         joint.armature = servo.armature
-        joint.damping = [servo.damping, 0.0, 0.0]
+        try:
+            joint.damping = servo.damping
+        except TypeError:  # MuJoCo 4 takes a 3-vector whose first entry is the linear damping
+            joint.damping = [servo.damping, 0.0, 0.0]
         joint.frictionloss = servo.frictionloss
         joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
         effort = servo.effort if servo.effort is not None else efforts.get(joint.name)

@@ -206,3 +206,18 @@ def test_arm_reach_bounds_the_palm(robot):
         shoulder = robot.placo.get_T_world_frame(arm[0])[:3, 3]
         palm = robot.placo.get_T_world_frame("left_hand")[:3, 3]
         assert np.linalg.norm(palm - shoulder) <= limbs.arm_reach + 1e-12
+
+
+def test_scene_is_the_builtin_scene(robot):
+    """Every robot stands in the built-in robot's scene: physics options, floor, lights, camera."""
+    from mpcpush.sim.scene import Scene
+
+    old, new = Scene.humanoid().model, robot.model
+    assert (new.opt.timestep, new.opt.integrator) == (old.opt.timestep, old.opt.integrator)
+    np.testing.assert_array_equal(new.opt.gravity, old.opt.gravity)
+    for field in ("size", "friction", "contype", "conaffinity"):
+        np.testing.assert_array_equal(getattr(new.geom("floor"), field), getattr(old.geom("floor"), field))
+    for light in ("sun", "spot"):
+        np.testing.assert_array_equal(new.light(light).pos, old.light(light).pos)
+    assert new.camera("track").bodyid[0] == robot.jmap.root_body
+    np.testing.assert_allclose(new.camera("track").pos, old.camera("track").pos, atol=1e-15)
