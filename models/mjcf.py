@@ -1,6 +1,6 @@
 """MJCF export of a :class:`~models.description.RobotDescription` inside a scene (for MuJoCo).
 
-Choices that keep MuJoCo equal to the URDF (see SIM-NOTES): ``inertiafromgeom="false"`` with an
+Choices that keep MuJoCo equal to the URDF: ``inertiafromgeom="false"`` with an
 explicit ``<inertial>`` per body (``pos`` always set), no joint origin rotation, robot geoms
 ``contype=1 conaffinity=0`` (no self-collision, contacts with the floor and with objects), one
 ``<position>`` actuator per joint named like the joint, integrator ``implicitfast``.
