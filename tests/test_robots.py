@@ -179,7 +179,6 @@ def test_limb_lengths_of_the_builtin_robot():
     """The built-in robot's leg length, hip width and arm reach are its 0.6, 0.18 and 0.51 m,
     the numbers the walking and pushing reach checks use today."""
     from mpcpush.jobs.reach import LegReach
-
     from mpcpush.models import humanoid
     from mpcpush.models.description import forward_kinematics
     from mpcpush.wholebody.limbs import limb_lengths

@@ -25,8 +25,11 @@ from typing import Any, TextIO
 import placo
 
 from mpcpush.control.references import Controller
+from mpcpush.errors import ScenarioError
 from mpcpush.jobs.log import RunLog
+from mpcpush.limits import LIMITS
 from mpcpush.lipm import dcm
+from mpcpush.models.mjcf import SceneOptions
 from mpcpush.sim.fall import FallThresholds
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.perturbations import Perturbation
@@ -79,6 +82,12 @@ class LoopOptions:
     def __post_init__(self) -> None:
         self.plant()  # validates control_every
         self.whole_body(None)
+        lo, hi = LIMITS.control_dt
+        period = self.control_every * SceneOptions().timestep
+        if not lo <= period <= hi:
+            raise ScenarioError("loop.control_every", self.control_every,
+                                f"a control period of {1e3 * period:g} ms; must be in "
+                                f"[{1e3 * lo:g}, {1e3 * hi:g}] ms (limits.control_dt)")
 
     def plant(self) -> PlantOptions:
         """The plant's part."""

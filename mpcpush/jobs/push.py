@@ -32,6 +32,7 @@ from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import loaded_support_margin
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
+from mpcpush.limits import LIMITS
 from mpcpush.models import humanoid
 from mpcpush.models.description import forward_kinematics
 from mpcpush.scenario import positive_fields
@@ -98,8 +99,16 @@ class PushOptions:
     def __post_init__(self) -> None:
         positive_fields(self, {"mass": "kg", "friction": "-", "duration": "s", "hand_height": "m",
                                "position_step": "m"})
+        lo, hi = LIMITS.sim_duration
+        if not lo <= self.duration <= hi:
+            raise ScenarioError("duration", self.duration, f"must be in [{lo:g}, {hi:g}] s "
+                                "(limits.sim_duration)")
         if self.mode not in MODES:
             raise ScenarioError("mode", self.mode, f"expected one of {list(MODES)}")
+        d = self.disturbance
+        if d is not None and d.t0 >= self.duration:
+            raise ScenarioError("disturb", f"{d.t0:g}:{d.t1:g}:{d.force:g}",
+                                f"starts after the run ends ({self.duration:g} s)")
         from mpcpush.solvers import planner_class
 
         planner_class(self.planner)  # PlannerNotFound for unknown or unavailable names

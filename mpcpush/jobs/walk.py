@@ -31,6 +31,7 @@ from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
+from mpcpush.limits import LIMITS
 from mpcpush.models import humanoid
 from mpcpush.planner import Plan
 from mpcpush.planning import event_timelines
@@ -73,10 +74,14 @@ class WalkOptions:
     plots: bool = True
 
     def __post_init__(self) -> None:
-        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or self.steps < 1:
-            raise ScenarioError("steps", self.steps, "need at least 1 step")
+        most = LIMITS.max_walk_steps
+        if isinstance(self.steps, bool) or not isinstance(self.steps, int) or not 1 <= self.steps <= most:
+            raise ScenarioError("steps", self.steps, f"need 1 to {most} steps (limits.max_walk_steps)")
         positive_fields(self, {n: u for n, u in (("step_length", "m"), ("dt", "s"))
                                if getattr(self, n) is not None})
+        lo, hi = LIMITS.planner_dt
+        if self.dt is not None and not lo <= self.dt <= hi:
+            raise ScenarioError("dt", self.dt, f"must be in [{lo:g}, {hi:g}] s (limits.dt)")
         for name in ("step_height", "settle"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
@@ -129,6 +134,11 @@ def prepare(scenario: str | Path | Mapping[str, Any] | Scenario | None,
     if options.dt is not None:
         sc = replace(sc, dt=options.dt)
     reach.check(sc)
+    hi = LIMITS.sim_duration[1]
+    duration = FootstepTimeline.from_scenario(sc).tf + options.settle
+    if duration > hi:
+        raise ScenarioError("scenario", f"{duration:g} s", f"a walk of at most {hi:g} s can be "
+                            "simulated (limits.sim_duration)")
     return sc, robot
 
 
