@@ -21,6 +21,8 @@ from mpcpush.lipm import GRAVITY
 
 from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
 
+CONES = ("pyramidal", "elliptic")
+"""MuJoCo friction cone types."""
 ROOT_JOINT = "root"
 """Name of the MJCF free joint of the root link."""
 
@@ -36,6 +38,20 @@ class SceneOptions:
         floor_half_size: half side of the floor plane [m].
         gravity: gravity along z [m/s^2] (negative: downwards).
         camera_distance: distance of the tracking camera from the robot [m].
+        cone: friction cone, ``"elliptic"`` (default here) or ``"pyramidal"`` (MuJoCo's).
+        impratio: ratio of the frictional to the normal constraint impedance [-] (elliptic
+            cones only; MuJoCo's default is 1).
+        noslip_iterations: iterations of MuJoCo's no-slip post-solver [-] (0: off).
+
+    Why not MuJoCo's defaults: its contacts are soft, and a friction constraint holding a steady
+    tangential force ``f`` slides at a speed proportional to ``f`` divided by the friction
+    impedance. With the defaults (pyramidal, impratio 1) the standing humanoid's soles creep at
+    3.3 mm/s under a 70 N horizontal push on the pelvis (the reaction of a push on an object
+    that does not move: 4 cm in a 20 s run), and a 30 kg box held below its Coulomb limit creeps
+    as well. An elliptic cone with ``impratio = 100`` (as MuJoCo Menagerie's legged robots use)
+    makes friction 100 times stiffer: 0.015 mm/s at 70 N, at no measurable cost per step,
+    with the Coulomb limit unchanged. The no-slip solver (``noslip_iterations`` 3) also stops
+    the soles but let the 30 kg box creep 2 cm in 20 s and costs ~30 % of ``mj_step``.
     """
 
     timestep: float = 0.002
@@ -43,6 +59,9 @@ class SceneOptions:
     floor_half_size: float = 10.0
     gravity: float = -GRAVITY
     camera_distance: float = 3.0
+    cone: str = "elliptic"
+    impratio: float = 100.0
+    noslip_iterations: int = 0
 
     def __post_init__(self) -> None:
         if not self.timestep > 0.0:
@@ -50,6 +69,14 @@ class SceneOptions:
         if not self.floor_friction > 0.0:
             raise ModelError(f"SceneOptions.floor_friction={self.floor_friction!r} must be "
                              "positive")
+        if self.cone not in CONES:
+            raise ModelError(f"SceneOptions.cone={self.cone!r} must be one of {CONES}")
+        if not self.impratio >= 1.0:
+            raise ModelError(f"SceneOptions.impratio={self.impratio!r} must be >= 1")
+        if isinstance(self.noslip_iterations, bool) or not isinstance(self.noslip_iterations, int) \
+                or self.noslip_iterations < 0:
+            raise ModelError(f"SceneOptions.noslip_iterations={self.noslip_iterations!r} must be an "
+                             "integer >= 0")
         if not self.floor_half_size > 0.0:
             raise ModelError(f"SceneOptions.floor_half_size={self.floor_half_size!r} m must be "
                              "positive")
@@ -137,7 +164,8 @@ def to_mjcf(robot: RobotDescription, base_pos: Sequence[float],
         f"<mujoco model={quoteattr(robot.name)}>",
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
         f'  <option timestep="{fmt(opt.timestep)}" integrator="implicitfast" '
-        f'gravity="0 0 {fmt(opt.gravity)}"/>',
+        f'gravity="0 0 {fmt(opt.gravity)}" cone="{opt.cone}" impratio="{fmt(opt.impratio)}" '
+        f'noslip_iterations="{opt.noslip_iterations}"/>',
         '  <visual><headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>'
         '<global offwidth="1280" offheight="720"/></visual>',
         "  <asset>",

@@ -68,7 +68,9 @@ def hold(scene: Scene, steps: int) -> None:
 
 def test_wrist_sensor_matches_palm_contact():
     """A palm resting on a fixed block: the weight-compensated wrist sensor equals the palm
-    contact force on the block (to 1 N), and reads ~0 (0.5 N) on free hands."""
+    contact force on the block (to 1 N) once the robot has settled on it (1 s: while it
+    sways onto the block the hand's own inertia differs by up to 10 N), and reads ~0 (0.5 N)
+    on free hands."""
     probe = Scene.humanoid()
     hold(probe, 150)
     assert np.abs(HandForceSensor(probe.model).measure(probe.data)).max() < 0.5
@@ -79,7 +81,7 @@ def test_wrist_sensor_matches_palm_contact():
     scene = Scene.humanoid(extra_bodies=[block])
     model, data = scene.model, scene.data
     sensor = HandForceSensor(model)
-    hold(scene, 149)
+    hold(scene, 499)
     mujoco.mj_step1(model, data)
     measured = sensor.measure(data)  # the sensor of the last step, as the controller reads it
     mujoco.mj_step2(model, data)
