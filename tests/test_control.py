@@ -106,3 +106,39 @@ def test_cycle_lean_follows_force() -> None:
     t = np.linspace(c.push_begin, c.push_end, 200)
     lean = c.timeline.zmp_reference()(t)[:, 0] - 0.5 * (c.left[0] + c.right[0])
     np.testing.assert_allclose(lean, 0.12 * c.force(t)[:, 0] / 70.0, atol=1e-12)
+
+
+def test_hand_yields_when_the_object_pushes_back() -> None:
+    """A contact pushing with 120 N drives the hand back at (f - f_xd) / c = 0.1 m/s (1e-6)."""
+    p = ImpedanceParams()
+    arm = ArmImpedance(p, DT)
+    for _ in range(1000):
+        arm.step(120.0)
+    assert arm.velocity == pytest.approx(-(120.0 - p.desired_force) / p.damping, abs=1e-6)
+    assert arm.travel < -0.09
+
+
+def test_reach_is_the_hard_limit_of_yielding() -> None:
+    """Yielding stops at the reach's lower end (exactly), at rest."""
+    arm = ArmImpedance(ImpedanceParams(), DT, 0.3, reach=(0.25, 0.6))
+    for _ in range(2000):
+        arm.step(200.0)
+    assert arm.x == 0.25 and arm.velocity == 0.0
+
+
+def test_reach_must_hold_the_start() -> None:
+    """A phase that starts outside the reach is refused, naming the reach."""
+    with pytest.raises(ScenarioError, match="reach"):
+        ArmImpedance(ImpedanceParams(), DT, 0.7, reach=(0.25, 0.6))
+
+
+def test_hand_backs_off_to_zero_force_when_the_force_ramps_down() -> None:
+    """Pressing an immovable object then ramping f_xd to 0 (eq 3 two-sided) leaves below 0.1 N."""
+    arm = ArmImpedance(ImpedanceParams(), DT)
+    k = 5000.0  # arm and contact compliance [N/m]: 70 N at 14 mm
+    f = 0.0
+    for i in range(900):  # 1 s at 70 N, 0.3 s ramp to 0, 0.5 s at 0
+        fd = 70.0 if i < 500 else max(0.0, 70.0 * (1.0 - (i - 500) / 150.0))
+        arm.step(f, fd)
+        f = max(0.0, k * arm.x)
+    assert f < 0.1 and abs(arm.travel) < 2e-5
