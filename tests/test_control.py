@@ -90,7 +90,7 @@ def test_cycle_feet_side_by_side_after_stepping() -> None:
     c = cycle(0.13)
     assert c.left == (0.13, 0.1) and c.right == (0.13, -0.1)
     assert c.push_end - c.push_begin == pytest.approx(2.7)
-    assert c.push_begin == pytest.approx(1.6)
+    assert c.push_begin == pytest.approx(PushingTiming().stepping) == pytest.approx(1.8)
 
 
 def test_cycle_without_step_is_a_push_only() -> None:

@@ -26,8 +26,8 @@ lift-off with 0.998 N left on the sole)."""
 
 @pytest.fixture(scope="module")
 def light():
-    """5 kg, mu = 0.3, 9.7 s: the first push, two steps, the second push, two more steps."""
-    return run_push(PushOptions(mass=5.0, duration=9.7))
+    """5 kg, mu = 0.3, 10.1 s: the first push, two steps, the second push, two more steps."""
+    return run_push(PushOptions(mass=5.0, duration=10.1))
 
 
 @pytest.fixture(scope="module")
