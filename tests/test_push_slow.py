@@ -80,7 +80,7 @@ def test_position_baseline_fails_where_force_mode_holds():
 def test_every_planner_pushes(planner):
     """Each registered planner drives two push/step cycles of 5 kg: no fall, steps taken,
     COG and ZMP commands continuous at each replan (1e-6)."""
-    s = run_push(PushOptions(mass=5.0, duration=9.7, planner=planner)).summary
+    s = run_push(PushOptions(mass=5.0, duration=10.1, planner=planner)).summary
     assert not s["fell"], s["fall_reason"]
     assert s["planner"] == planner
     assert len(s["step_lengths"]) == 2
