@@ -146,6 +146,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
     walk.png (exit 1 if it falls)."""
     from .errors import ScenarioError
+    from .jobs.outcome import describe, exit_code
+    from .jobs.push import parse_pelvis_push
     from .jobs.walk import WalkOptions, walk
 
     given = {k: v for k, v in (("steps", args.steps), ("step_length", args.step_length),
@@ -154,43 +156,55 @@ def cmd_walk(args: argparse.Namespace) -> int:
         raise ScenarioError("--steps/--step-length", args.scenario,
                             "generate a walk only without a SCENARIO")
     solvers.planner_class(args.planner)  # an unknown planner fails before anything runs
+    push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
-                          **given)
+                          push_robot=push, **given)
     source = None if args.scenario is None else scenario_source(args.scenario)
     result = walk(source, options, args.out)
     s = result.summary
-    outcome = f"FELL at {s.fell_at:.2f} s ({s.fall_reason})" if s.fell else "no fall"
-    print(f"planner {s.planner}: {outcome}, walked {s.distance:.3f} m (planned "
+    summary = s.to_dict()
+    print(f"planner {s.planner}: {describe(summary)}, walked {s.distance:.3f} m (planned "
           f"{s.planned_distance:.3f} m) in {s.sim_time:.2f} s")
     print(f"COG error max {1e3 * s.com_tracking_error_max:.1f} mm, rms "
           f"{1e3 * s.com_tracking_error_rms:.1f} mm; min ZMP margin {1e3 * s.min_zmp_margin:.1f} mm; "
           f"max tilt {s.max_tilt_deg:.1f} deg; real-time factor {s.real_time_factor:.2f}")
     for path in result.files.values():
         print(f"wrote {path}")
-    return 1 if s.fell else 0
+    return exit_code(summary)
 
 
 @command("push")
 def cmd_push(args: argparse.Namespace) -> int:
     """Push an object in MuJoCo, replanning the gait from the hand force (the main job); write
     summary.json, log.npz and plots of Figs 7-10 (exit 1 if the robot falls)."""
-    from .jobs.push import PushOptions, parse_disturbance, run_push, write_outputs
+    from .jobs.outcome import describe, exit_code
+    from .jobs.push import (
+        PushOptions,
+        parse_disturbance,
+        parse_hold,
+        parse_pelvis_push,
+        run_push,
+        write_outputs,
+    )
 
+    hold = None if args.hold is None else parse_hold(args.hold, PushOptions().impedance.desired_force)
     options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
                           planner=args.planner, mode=args.mode, distance=args.distance,
-                          disturbance=None if args.disturb is None else parse_disturbance(args.disturb))
+                          disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
+                          hold=hold,
+                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot))
     result = run_push(options, progress=not args.quiet, viewer=args.viewer)
     s = result.summary
-    outcome = f"FELL at {s['fell_at']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall"
     steps = ", ".join(f"{x:.3f}" for x in s["step_lengths"]) or "none"
-    print(f"{s['mode']} mode, {s['object_mass']:g} kg, mu = {s['friction']:g}, planner {s['planner']}: "
-          f"{outcome}; object moved {s['object_displacement']:.3f} m, steps [{steps}] m, "
+    what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
+    print(f"{s['mode']} mode, {what}, planner {s['planner']}: "
+          f"{describe(s)}; object moved {s['object_displacement']:.3f} m, steps [{steps}] m, "
           f"walking {s['mean_walking_speed']:.3f} m/s")
     print(f"min ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt {s['max_tilt_deg']:.1f} deg, "
           f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
     for path in write_outputs(result, args.out):
         print(f"wrote {path}")
-    return 1 if s["fell"] else 0
+    return exit_code(s)
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -244,11 +258,15 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--step-length", type=float, help="step length of the generated walk [m] "
                     "(default 0.17, at most the legs' reach, about 0.28)")
     sp.add_argument("--dt", type=float, help="planner period [s] (default: the scenario's)")
+    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
+                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
+                    "from T for DURATION [s]")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
     sp = add("push", cmd_push)
-    sp.add_argument("--mass", type=float, default=5.0, help="object mass [kg] (default 5)")
+    sp.add_argument("--mass", type=float, default=5.0,
+                    help="object mass [kg] (default 5; 0: no object, the hands push air)")
     sp.add_argument("--friction", type=float, default=0.3, help="object-floor friction (default 0.3)")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
     sp.add_argument("--mode", default="force", help="force (impedance, replanned steps) or position "
@@ -257,7 +275,17 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--distance", type=float, default=0.28,
                     help="object's near face ahead of the soles [m] (default 0.28, within the arms' reach)")
     sp.add_argument("--disturb", metavar="T0:T1:FORCE",
-                    help="hold the object back with FORCE [N] between T0 and T1 [s]")
+                    help="a constant FORCE >= 0 [N] on the object toward the robot (-x) between T0 "
+                    "and T1 [s], whatever the object does: above the floor friction mu m g it "
+                    "drives the object into the robot, also while the hands are off it (a person "
+                    "holding the object is --hold)")
+    sp.add_argument("--hold", metavar="T0:T1[:FMAX]",
+                    help="a person holds the object between T0 and T1 [s]: it resists motion with "
+                    "up to FMAX [N] (default: the desired pushing force, which stops the push) and "
+                    "never pushes it toward the robot")
+    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
+                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
+                    "from T for DURATION [s]")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from mpcpush.models.mjcf import SceneOptions
 
 from mpcpush.lipm import GRAVITY
-from mpcpush.sim.pushed import OBJECT_BODY, PushedObject
+from mpcpush.models.mjcf import SceneOptions
+from mpcpush.sim.objects import OBJECT_BODY, PushedObject
 from mpcpush.sim.scene import Scene
 
 BOX = PushedObject(mass=30.0, friction=0.3, near_face=2.0)  # far from the robot
@@ -60,19 +60,16 @@ def test_bad_contact_options_are_refused() -> None:
 
 def test_standing_soles_hold_a_push_reaction() -> None:
     """Standing with 70 N pushing the pelvis back (a push's reaction) for 3 s, the soles move < 0.5 mm."""
-    from mpcpush.sim.loop import FeetTarget, WholeBodySimulation
+    from mpcpush.control.references import FeetTarget
+    from mpcpush.control.scripted import ScriptedController
+    from mpcpush.jobs.harness import ClosedLoop
+    from mpcpush.sim.perturbations import PelvisPush
 
-    sim = WholeBodySimulation()
-    robot, data = sim.robot, sim.scene.data
+    sim = ClosedLoop.humanoid(perturbations=[PelvisPush(0.5, 3.0, -70.0, 0.0)])
+    robot = sim.robot
     feet = FeetTarget(robot.get_T_world_left().copy(), robot.get_T_world_right().copy(), 0.5)
     com = robot.com_world()[:2].copy()
-    pelvis = sim.jmap.root_body
-
-    def hands(t: float) -> dict:
-        data.xfrc_applied[pelvis, 0] = -70.0 if t >= 0.5 else 0.0
-        return {}
-
-    log = sim.run(3.5, lambda t: (com, np.zeros(2)), lambda t: feet, hands)
+    log = sim.run(ScriptedController(lambda t: (com, np.zeros(2)), lambda t: feet), 3.5)
     assert not log.fell
     t = log["t"]
     for side in ("left", "right"):

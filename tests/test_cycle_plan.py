@@ -7,8 +7,6 @@ from itertools import pairwise
 
 import numpy as np
 import pytest
-from mpcpush.models import humanoid
-from mpcpush.solvers import get_planner
 
 from mpcpush.control.cycle import (
     PushingCycle,
@@ -19,6 +17,8 @@ from mpcpush.control.cycle import (
     pushing_cycle,
 )
 from mpcpush.lipm import LIPMState, omega
+from mpcpush.models import humanoid
+from mpcpush.solvers import get_planner
 from mpcpush.trajectory import Trajectory, state_at
 
 OMEGA = omega(0.744)  # the humanoid's COM height [m]

@@ -107,7 +107,7 @@ def test_outputs_written(light, tmp_path):
     assert {p.name for p in paths} >= {"positions.png", "force.png", "zmp.png", "cog.png"}
 
 
-@pytest.mark.parametrize("field, value", [("mass", 0.0), ("mass", -5.0), ("friction", 0.0),
+@pytest.mark.parametrize("field, value", [("mass", -5.0), ("mass", float("nan")), ("friction", 0.0),
                                           ("duration", -1.0), ("mode", "hybrid")])
 def test_bad_options_are_refused(field, value):
     """Non-positive mass, friction or duration and an unknown mode raise, naming the field."""
@@ -153,7 +153,7 @@ def test_disturbance_holds_the_object_back_only_in_its_window():
 NO_DISPLAY = [["--viewer"]] if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) else []
 
 
-@pytest.mark.parametrize("args", [*NO_DISPLAY, ["--mass", "0"], ["--friction", "-0.1"], ["--duration", "0"],
+@pytest.mark.parametrize("args", [*NO_DISPLAY, ["--mass", "-1"], ["--friction", "-0.1"], ["--duration", "0"],
                                   ["--planner", "nope"], ["--mode", "x"], ["--disturb", "1:2"],
                                   ["--mass", "5", "--disturb", "3:2:1"], ["--distance", "0.9"]])
 def test_cli_bad_input_exits_2(args, tmp_path, capsys):

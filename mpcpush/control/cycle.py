@@ -184,24 +184,28 @@ def pushing_cycle(t0: float, left: Point, right: Point, zmp_start: Point, step_l
                         feet["left"], feet["right"], lean, desired_force)
 
 
-def cycle_problem(cycle: PushingCycle, state: LIPMState, omega: float, dt: float,
-                  terminal: str = "dcm") -> PlanningProblem:
-    """The planning problem that connects ``cycle`` to ``state`` (Section V).
-
-    ``state`` is the plan state at the connection, normally at the cycle's start (the end of
-    the previous pushing phase); a state earlier than the cycle (the first cycle, planned while
-    the robot stands and its palms reach the object) holds the ZMP where it is until then, in
-    double support on the cycle's initial feet.
-    """
+def plan_timeline(cycle: PushingCycle, state: LIPMState) -> PhaseTimeline:
+    """The phases a plan of ``cycle`` from ``state`` covers: the cycle's, preceded by a standing
+    phase when the state is earlier than the cycle (the first cycle, planned while the robot
+    stands and its palms reach the object), which holds the ZMP where it is until then, in
+    double support on the cycle's initial feet."""
     timeline = cycle.timeline
     if state.t < timeline.t0 - 1e-12:
         first = timeline.phases[0]
         zmp = (float(state.zmp[0]), float(state.zmp[1]))
-        stand = Phase("double", state.t, timeline.t0, first.left, first.right, zmp, zmp,
+        stand = Phase("stop", state.t, timeline.t0, first.left, first.right, zmp, zmp,
                       double_support_polygon(first.left, first.right, timeline.foot_length,
                                              timeline.foot_width))
         timeline = PhaseTimeline((stand, *timeline.phases), timeline.foot_length,
                                  timeline.foot_width)
+    return timeline
+
+
+def cycle_problem(cycle: PushingCycle, state: LIPMState, omega: float, dt: float,
+                  terminal: str = "dcm") -> PlanningProblem:
+    """The planning problem that connects ``cycle`` to ``state`` (Section V), normally at the
+    cycle's start (the end of the previous pushing phase); see :func:`plan_timeline`."""
+    timeline = plan_timeline(cycle, state)
     return PlanningProblem(initial=state, zmp_reference=timeline.zmp_reference(), omega=omega,
                            dt=dt, supports=timeline.supports(), terminal=terminal)
 

@@ -28,19 +28,25 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from mpcpush.control.cycle import PushingCycle, PushingTiming, pushing_cycle
+from mpcpush.control.cycle import (
+    PushingCycle,
+    PushingTiming,
+    cycle_problem,
+    plan_timeline,
+    planned_zmp_margin,
+    pushing_cycle,
+)
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.lean import lean_offset
 from mpcpush.control.reference import PlanReference
 from mpcpush.control.references import Controller, References, Replan
-from mpcpush.gait import Phase, PhaseTimeline
+from mpcpush.errors import ScenarioError
 from mpcpush.lipm import LIPMState, hand_force_zmp_shift
 from mpcpush.models import humanoid
-from mpcpush.planner import Planner, PlanningProblem
+from mpcpush.planner import Planner
+from mpcpush.scenario import positive_fields
 from mpcpush.sim.measurement import Measurement
-from mpcpush.sim.objects import PushedObject
-from mpcpush.support import double_support_polygon
 from mpcpush.trajectory import Trajectory, state_at
 
 PALM_REACH = 0.02
@@ -51,14 +57,18 @@ PALM_FORWARD = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
 
 @dataclass(frozen=True)
 class PushingSetup:
-    """What the controller needs besides the simulation and the planner.
+    """What the controller needs besides the robot's start pose and the planner.
 
     Attributes:
-        obj: the pushed object.
+        near_face: x of the object's face the palms push, at the start [m] (the palms go there
+            even without an object: then they push air).
         mode: ``"force"`` (impedance, steps = push amounts) or ``"position"`` (fixed steps).
         impedance: eqs 3-4 parameters (``f_xd``, cap).
-        timing: cycle durations (Tp, Ts).
+        timing: cycle durations (Tp, Ts, the release).
         hand_height: palm centre height [m]. hand_y: lateral palm offset from the feet [m].
+        hand_reach: the hand frame's x range relative to the middle of the feet [m]: from the
+            chest (closer, the leaning chest would touch the hands) to the arms' reach at the
+            push height (the lean added while pushing); the only hard limits of eq (3).
         approach: time to bring the palms onto the object before the first push [s].
         position_step: step length and hand travel of the position baseline [m].
         plan_dt: control period given to the planners [s].
@@ -67,14 +77,22 @@ class PushingSetup:
         terminal: terminal condition of each cycle's plan (``"dcm"``: converges after the
             push end without the ZMP bump that ``"rest"`` needs in the short final ramp).
         lean_margin: distance the planned lean keeps from the toes [m] (see :attr:`lean`).
+        back_off_gap: how far the hands back off from the object before a foot lifts [m].
+        back_off_time: time of the back-off, inside the release double support [s].
+        hand_weight: IK weight of the hands while they touch the object [-].
+        free_hand_weight: IK weight of the hands while they are off the object (stepping) [-]:
+            held in the world at full weight while the feet move, the arms' reaction flexes the
+            leg servos and the feet land 6-12 mm off.
+        robot_mass: the robot's mass [kg] (eq 1).
     """
 
-    obj: PushedObject
+    near_face: float
     mode: str = "force"
     impedance: ImpedanceParams = field(default_factory=ImpedanceParams)
     timing: PushingTiming = field(default_factory=PushingTiming)
     hand_height: float = 0.95
     hand_y: float = 0.2
+    hand_reach: tuple[float, float] = (0.14, 0.4075)
     approach: float = 1.0
     position_step: float = 0.17
     plan_dt: float = 0.01
@@ -82,6 +100,24 @@ class PushingSetup:
     approach_gap: float = 0.0
     terminal: str = "dcm"
     lean_margin: float = 0.03
+    back_off_gap: float = 0.05
+    back_off_time: float = 0.3
+    hand_weight: float = 30.0
+    free_hand_weight: float = 6.0
+    robot_mass: float = field(default_factory=lambda: humanoid.humanoid_description().total_mass())
+
+    def __post_init__(self) -> None:
+        positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
+                               "plan_dt": "s", "back_off_time": "s", "hand_weight": "-",
+                               "free_hand_weight": "-", "robot_mass": "kg"}, "setup.")
+        if self.mode not in ("force", "position"):
+            raise ScenarioError("mode", self.mode, "expected 'force' or 'position'")
+        if self.back_off_time > self.timing.release:
+            raise ScenarioError("setup.back_off_time", self.back_off_time,
+                                f"must fit in the release double support ({self.timing.release} s)")
+        lo, hi = self.hand_reach
+        if not lo < hi:
+            raise ScenarioError("setup.hand_reach", self.hand_reach, "needs lower < upper [m]")
 
     @property
     def lean(self) -> float:
@@ -91,8 +127,7 @@ class PushingSetup:
         (an object that does not move): with f_xd = 70 N at 0.95 m, eq (1) asks 0.117 m, the
         sole reaches 0.11 m ahead of the feet's middle; 0.08 m leaves the ZMP in
         [-0.037, 0.08] m."""
-        mass = humanoid.humanoid_description().total_mass()
-        full = lean_offset(self.impedance.desired_force, self.hand_height, mass)
+        full = lean_offset(self.impedance.desired_force, self.hand_height, self.robot_mass)
         return min(full, 0.5 * humanoid.SOLE_LENGTH - self.lean_margin)
 
 
@@ -119,7 +154,22 @@ class StartPose(NamedTuple):
 
 
 class PushingController(Controller):
-    """COG, feet and hand references of the push/step cycles, replanned at each push end."""
+    """COG, feet and hand references of the push/step cycles, replanned at each push end.
+
+    The hands per phase of a cycle (Section III: the robot steps *without* pushing):
+
+    - release (the first double support of a stepping phase): the desired force is already
+      zero; the hands back off from the object by ``back_off_gap`` (minimum jerk over
+      ``back_off_time``) and their IK weight falls to ``free_hand_weight``;
+    - stepping: the hands are held off the object, in the world;
+    - transfer (the first double support of the pushing phase): the hands return to where they
+      left the object, weight back to ``hand_weight``;
+    - pushing: eq (4) from the measured force, from that contact point, within the arms'
+      reach (:attr:`PushingSetup.hand_reach`); the forward hand travel, capped at 0.17 m, is
+      the push amount and the next step (negative: the object pushed the hands back).
+
+    A cycle without a step (an object too heavy to move) keeps the hands on the object.
+    """
 
     channels: ClassVar[Mapping[str, tuple[int, ...]]] = {
         "hand_force": (3,), "desired_force": (), "zmp_expected": (2,), "hand_target_x": (),
@@ -129,22 +179,23 @@ class PushingController(Controller):
                  omega: float) -> None:
         """Args:
             planner: the COG planner of every cycle.
-            setup: pushing parameters (object, mode, impedance, timing, hand placement).
+            setup: pushing parameters (object face, mode, impedance, timing, hand placement).
             pose: the robot's starting posture.
             dt: control period [s] (the impedance's sampling period, eq 4).
             omega: LIPM rate of the robot [1/s].
         """
         super().__init__()
         self.planner, self.setup, self.omega = planner, setup, omega
-        self.mass = humanoid.humanoid_description().total_mass()
         self.lean = setup.lean
         self.feet_xy = (pose.left_foot, pose.right_foot)
         self.com0 = np.asarray(pose.com, dtype=float)
-        self.x_contact = setup.obj.near_face - PALM_REACH - setup.approach_gap
+        self.x_contact = setup.near_face - PALM_REACH - setup.approach_gap
         self.impedance = ArmImpedance(setup.impedance, dt, self.x_contact)
         self.hand_x = self.x_contact
+        self.contact = self.x_contact  # hand target x at the last push end (touching the object)
         self.dt = dt
         self.pieces: list[Trajectory] = []
+        self.starts: list[float] = []  # connection time of each piece
         self.reference: PlanReference | None = None  # the last piece on the control grid
         self.cycles: list[PushingCycle] = []
         self.push_amounts: list[float] = []
@@ -172,30 +223,27 @@ class PushingController(Controller):
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, self.lean,
                               s.impedance.desired_force, s.timing, humanoid.SOLE_LENGTH,
                               humanoid.SOLE_WIDTH)
-        timeline = cycle.timeline
-        if first:  # standing while the palms reach the object: the first connection has time
-            size = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
-            zmp = (float(state.zmp[0]), float(state.zmp[1]))
-            stand = Phase("stop", state.t, t0, left, right, zmp, zmp,
-                          double_support_polygon(left, right, *size))
-            timeline = PhaseTimeline((stand, *timeline.phases), *size)
-        problem = PlanningProblem(initial=state, zmp_reference=timeline.zmp_reference(),
-                                  omega=self.omega, dt=s.plan_dt,
-                                  supports=timeline.supports(), terminal=s.terminal)
+        problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal)
         wall = time.perf_counter()
         piece = self.planner.trajectory(problem)
         solve = time.perf_counter() - wall
         self.pieces.append(piece)
+        self.starts.append(state.t)
         self.reference = PlanReference(piece, self.dt)
         self.cycles.append(cycle)
-        self.feet_schedule = TimelineFeet(timeline, s.step_height)
+        self.feet_schedule = TimelineFeet(plan_timeline(cycle, state), s.step_height)
         return solve
 
     def replan(self, t: float) -> Replan:
         """End the pushing phase at ``t`` [s]: the push amount is known, plan the next cycle and
         connect it to the current plan at ``t`` (logged in :attr:`replans`)."""
         s = self.setup
+        cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
+        amount = min(max(amount, -cap), cap)
+        # the hand target at the push end carries the arm's compression under the force left
+        # then (15-20 N); the hands come back to it, so that the step equals the object's motion
+        self.contact = self.hand_x
         self.push_amounts.append(amount)
         old = self.pieces[-1]
         solve = self._new_cycle(state_at(old, t), amount)
@@ -207,6 +255,16 @@ class PushingController(Controller):
                        float(np.abs(before.zmp(w) - after.zmp(w)).max()), amount)
         self.replans.append(event)
         return event
+
+    def planned_margin(self, t_end: float) -> float:
+        """The smallest planned ZMP margin [m] of the connected plans up to ``t_end`` [s], each
+        from its connection to the next, against the real support (moved by the lean while
+        pushing: :func:`~mpcpush.control.cycle.planned_zmp_margin`)."""
+        ends = [*self.starts[1:], t_end]
+        margins = [planned_zmp_margin(c, p, a, min(b, c.push_end))
+                   for c, p, a, b in zip(self.cycles, self.pieces, self.starts, ends, strict=True)
+                   if min(b, c.push_end) > a]
+        return min(margins) if margins else float("nan")
 
     # --- one control step -----------------------------------------------------------------
     def start(self) -> References:
@@ -222,32 +280,44 @@ class PushingController(Controller):
         assert self.reference is not None
         com, com_vel, zmp = self.reference.sample(t)
         feet = self.feet_schedule(t)
-        desired = self._impedance_step(t, force)
+        desired, contact = self._hand_step(t, force)
         hands = self._hand_targets(t)
-        shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.mass)
+        shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
         self.row = (force if force is not None else np.zeros(3), desired, expected, self.hand_x,
                     float(self._pushing), float(len(self.cycles) - 1))
-        phase = self.feet_schedule.phase_at(t).kind
-        return References(t, com, com_vel, zmp, feet, hands, phase)
+        s = self.setup
+        weight = s.free_hand_weight + (s.hand_weight - s.free_hand_weight) * contact
+        return References(t, com, com_vel, zmp, feet, hands, self.feet_schedule.phase_at(t).kind,
+                          weight)
 
-    def _impedance_step(self, t: float, force: np.ndarray | None) -> float:
-        """Eq (4) in force mode, the scripted hand travel in position mode; the desired force."""
+    def _hand_step(self, t: float, force: np.ndarray | None) -> tuple[float, float]:
+        """The hand target x of this step; returns the desired force [N] and how much the
+        hands are in contact, from 0 (backed off) to 1 (on the object)."""
         s, cycle = self.setup, self.cycles[-1]
-        pushing = force is not None and cycle.pushing(t) and t >= cycle.push_begin + s.timing.transfer
+        begin = cycle.push_begin + s.timing.transfer
+        pushing = force is not None and cycle.pushing(t) and t >= begin
         desired = cycle.desired_force(t) if pushing else 0.0
         if pushing and not self._pushing:
-            self.impedance.reset(self.hand_x)
+            mid = 0.5 * (cycle.left[0] + cycle.right[0])
+            lower, upper = s.hand_reach
+            self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean))
         self._pushing = pushing
+        contact = 1.0
         if pushing:
             assert force is not None
             if s.mode == "force":
                 self.hand_x = self.impedance.step(float(force[0]), desired)
             else:
-                begin = cycle.push_begin + s.timing.transfer
                 span = cycle.push_end - s.timing.force_ramp - begin
                 self.hand_x = self.impedance.x_start + s.position_step * cubic_blend((t - begin) / span)
-        return desired
+        elif cycle.step_length != 0.0 and t < begin:
+            if t < cycle.push_begin:  # release and stepping: off the object
+                contact = 1.0 - min_jerk((t - cycle.timeline.t0) / s.back_off_time)
+            else:  # transfer: back onto the object
+                contact = min_jerk((t - cycle.push_begin) / s.timing.transfer)
+            self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
+        return desired, contact
 
     def _hand_targets(self, t: float) -> dict[str, np.ndarray | None]:
         s = self.setup
@@ -256,11 +326,11 @@ class PushingController(Controller):
         for frame, start, y, rot0, rotvec in self._hands:
             goal = (self.hand_x, y, s.hand_height)
             x, y, z = (a + (b - a) * blend for a, b in zip(start, goal, strict=True))
-            pos = [x, y, z]
             if blend < 1.0:
                 pose = _hand_pose(x, y, z, (rot0 * Rotation.from_rotvec(rotvec * blend)).as_matrix())
             else:
                 pose = self._palm_pose.copy()
-                pose[:3, 3] = pos
+                pose[:3, 3] = (x, y, z)
             targets[frame] = pose
         return targets
+

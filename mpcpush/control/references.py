@@ -39,6 +39,7 @@ class References:
         hands: hand frame → 4x4 target pose, ``None`` to release a hand task; ``None`` for
             no hand tasks.
         phase: the gait phase (``"stop"``, ``"double"``, ``"single"``, ``"push"``).
+        hand_weight: IK weight of the hand position tasks [-]; ``None`` keeps the IK's.
     """
 
     t: float
@@ -48,6 +49,7 @@ class References:
     feet: FeetTarget
     hands: Mapping[str, np.ndarray | None] | None = None
     phase: str = ""
+    hand_weight: float | None = None
 
 
 @dataclass(frozen=True)

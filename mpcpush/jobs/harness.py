@@ -51,9 +51,10 @@ LOOP_CHANNELS: dict[str, tuple[int, ...]] = {
     "right_force_z": (), "left_target": XYZ, "right_target": XYZ, "left_share": (),
     "left_foot": XYZ, "right_foot": XYZ, "support_drift": XY, "q_target": (0,), "base_tilt": ()}
 """The channels of every run, in row order (``q_target`` has one column per joint)."""
-OBJECT_CHANNELS: dict[str, tuple[int, ...]] = {"left_hand": XYZ, "right_hand": XYZ,
-                                                "object_pos": XYZ}
-"""Measured in scenes with hands and a pushed object."""
+HAND_CHANNELS: dict[str, tuple[int, ...]] = {"left_hand": XYZ, "right_hand": XYZ}
+"""Measured in scenes whose robot has wrist force sensors."""
+OBJECT_CHANNELS: dict[str, tuple[int, ...]] = {"object_pos": XYZ}
+"""Measured in scenes with a pushed object."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,8 @@ class LoopOptions:
         init_iterations: IK iterations that bring the robot onto the references at t = 0.
         feet_relative: the stabilizer compares the COM with the measured soles (see
             :meth:`~mpcpush.wholebody.controller.WholeBody.drift`).
+        anchor_feet: planted feet are held where they landed
+            (:class:`~mpcpush.wholebody.anchors.FootAnchors`).
     """
 
     control_every: int = 1
@@ -78,6 +81,7 @@ class LoopOptions:
     moment_scale: float = 0.11
     init_iterations: int = 300
     feet_relative: bool = True
+    anchor_feet: bool = True
 
     def __post_init__(self) -> None:
         self.plant()  # validates control_every
@@ -96,7 +100,7 @@ class LoopOptions:
     def whole_body(self, com_height: float | None) -> WholeBodyOptions:
         """The whole body's part, for a COG height [m] (the home one if ``None``)."""
         return WholeBodyOptions(com_height, self.stabilizer, self.feedforward, self.moment_scale,
-                                self.init_iterations, self.feet_relative)
+                                self.init_iterations, self.feet_relative, self.anchor_feet)
 
 
 def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: float,
@@ -107,7 +111,9 @@ def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: fl
     steps = round(duration / plant.dt_control)
     log = RunLog(joint_names=list(plant.jmap.names), dt=plant.dt_control)
     shapes = dict(LOOP_CHANNELS, q_target=(len(plant.jmap.names),))
-    objects = plant.hand_sensor is not None and plant.object_body >= 0
+    hands, objects = plant.hand_sensor is not None, plant.object_body >= 0
+    if hands:
+        shapes |= HAND_CHANNELS
     if objects:
         shapes |= OBJECT_CHANNELS
     shapes |= controller.channels
@@ -126,8 +132,10 @@ def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: fl
                (dcm(cx, vx, w), dcm(cy, vy, w)), f.zmp, f.force, f.left_force_z, f.right_force_z,
                feet.left[:3, 3], feet.right[:3, 3], feet.left_share, m.left_sole, m.right_sole,
                cmd.drift, q_target, m.base_tilt)
+        if hands:
+            row += (m.left_hand, m.right_hand)
         if objects:
-            row += (m.left_hand, m.right_hand, m.object_pos)
+            row += (m.object_pos,)
         log.add(*row, *controller.row)
         if hooks:
             now, data = plant.time, plant.scene.data

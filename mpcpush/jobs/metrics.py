@@ -58,6 +58,8 @@ class WalkSummary:
         steps: footsteps taken. sim_time, wall_time [s]; real_time_factor: their ratio [-].
         plan_solve_s: time the planner spent solving [s].
         outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s].
+        tracking_ok: the largest and the final COG error are within ``tracking_bound_m``
+            [m] (:func:`tracking_ok`); final_com_error [m].
         options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the
             scenario walked: the run is reproducible from them.
         versions: Python and package versions.
@@ -82,6 +84,9 @@ class WalkSummary:
     plan_solve_s: float
     outcome: str = "ok"
     diverged_at: float | None = None
+    tracking_ok: bool = True
+    tracking_bound_m: float = float("nan")
+    final_com_error: float = float("nan")
     options: Mapping[str, Any] = field(default_factory=dict)
     versions: Mapping[str, Any] = field(default_factory=dict)
 
@@ -92,9 +97,12 @@ class WalkSummary:
 
 
 def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.ndarray,
-              planned_margin: float, steps: int, plan_solve_s: float) -> WalkSummary:
-    """The :class:`WalkSummary` of a run, its loaded-sole ZMP ``margins`` and its plan."""
+              planned_margin: float, steps: int, plan_solve_s: float,
+              tracking_bound: float) -> WalkSummary:
+    """The :class:`WalkSummary` of a run, its loaded-sole ZMP ``margins``, its plan and the COG
+    tracking bound [m] of a success."""
     error = log.com_error()
+    final = float(np.linalg.norm(log["com"][-1, :2] - log["com_ref"][-1]))
     com = log["com"][:, :2]
     finite = margins[np.isfinite(margins)]
     return WalkSummary(
@@ -117,4 +125,62 @@ def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.nd
         plan_solve_s=float(plan_solve_s),
         outcome=log.outcome,
         diverged_at=log.diverged_at,
+        tracking_ok=tracking_ok(float(error.max()), final, tracking_bound),
+        tracking_bound_m=tracking_bound,
+        final_com_error=final,
     )
+
+
+CARRYING = 50.0
+"""[N]: a planted sole carrying more than this holds the robot (its slip is measured)."""
+
+
+def sole_slip(arrays: Mapping[str, np.ndarray], carrying: float = CARRYING) -> float:
+    """The largest horizontal distance of a planted, loaded sole from its planned target [m].
+
+    Planted: the sole's target is on the floor; loaded: it carries more than ``carrying`` [N].
+    A foot that lands off its target, or slides once down, counts; a swinging foot does not.
+    """
+    worst = 0.0
+    for side in ("left", "right"):
+        foot, target = arrays[f"{side}_foot"], arrays[f"{side}_target"]
+        planted = (target[:, 2] < 1e-9) & (arrays[f"{side}_force_z"] > carrying)
+        if planted.any():
+            error = np.linalg.norm(foot[planted, :2] - target[planted, :2], axis=1)
+            worst = max(worst, float(error.max()))
+    return worst
+
+
+def single_support_hand_force(arrays: Mapping[str, np.ndarray], loaded: float = LOADED,
+                              settle: float = SETTLE) -> float:
+    """The largest hand force magnitude (wrist sensors) while one sole carries less than
+    ``loaded`` [N]: the paper's robot steps without pushing [N]."""
+    one = (arrays["left_force_z"] < loaded) | (arrays["right_force_z"] < loaded)
+    one &= arrays["t"] >= settle
+    force = np.linalg.norm(arrays["hand_force"], axis=1)
+    return float(force[one].max()) if one.any() else 0.0
+
+
+def stepping_object_motion(arrays: Mapping[str, np.ndarray]) -> float:
+    """The largest motion of the object along x within one stretch without pushing (a
+    stepping phase, or a release and transfer), after the first push [m]."""
+    pushing = arrays["pushing"] > 0.5
+    x = arrays["object_pos"][:, 0]
+    started = np.flatnonzero(pushing)
+    if not started.size:
+        return 0.0
+    off = ~pushing
+    off[: started[0]] = False
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(np.int8), [0]])))
+    return max((float(np.ptp(x[a:b])) for a, b in zip(edges[::2], edges[1::2], strict=True)),
+               default=0.0)
+
+
+def final_com_error(arrays: Mapping[str, np.ndarray]) -> float:
+    """Horizontal distance of the measured COG from the planned one at the end of the run [m]."""
+    return float(np.linalg.norm(arrays["com"][-1, :2] - arrays["com_ref"][-1]))
+
+
+def tracking_ok(error_max: float, error_final: float, bound: float) -> bool:
+    """A run tracked its plan: its largest and its final COG error are within ``bound`` [m]."""
+    return bool(error_max <= bound and error_final <= bound)

@@ -29,6 +29,7 @@ from mpcpush.gait import FootstepTimeline
 from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
+from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
 from mpcpush.limits import LIMITS
@@ -37,7 +38,7 @@ from mpcpush.planner import Plan
 from mpcpush.planning import event_timelines
 from mpcpush.planning import plan as plan_scenario
 from mpcpush.scenario import Scenario, load_scenario, positive_fields
-from mpcpush.sim.perturbations import VelocityKick
+from mpcpush.sim.perturbations import PelvisPush, Perturbation, VelocityKick
 from mpcpush.sim.viewer import check_display, passive_viewer
 from mpcpush.wholebody.robot import load_robot
 
@@ -56,6 +57,7 @@ class WalkOptions:
         settle: simulated time after the end of the plan [s].
         loop: closed-loop options (control period, stabilizer, feed-forward, fall limits);
             the COG height is the scenario's.
+        push_robot: a force on the robot's pelvis during the walk.
         progress: print the simulated time on stderr (carriage-return updates).
         viewer: show the run in MuJoCo's passive viewer, paced to real time (needs a display).
         plots: write ``walk.png`` next to the summary.
@@ -69,6 +71,7 @@ class WalkOptions:
     step_height: float = 0.05
     settle: float = 0.5
     loop: LoopOptions = field(default_factory=LoopOptions)
+    push_robot: PelvisPush | None = None
     progress: bool = True
     viewer: bool = False
     plots: bool = True
@@ -159,8 +162,12 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
     timeline = timelines[-1][1]
-    kicks = [VelocityKick([(d.t, d.com_vel_delta) for d in sc.disturbances])] if sc.disturbances else []
-    loop = ClosedLoop.humanoid(robot=robot, loop=options.loop, perturbations=kicks,
+    perturbations: list[Perturbation] = []
+    if sc.disturbances:
+        perturbations.append(VelocityKick([(d.t, d.com_vel_delta) for d in sc.disturbances]))
+    if options.push_robot is not None:
+        perturbations.append(options.push_robot)
+    loop = ClosedLoop.humanoid(robot=robot, loop=options.loop, perturbations=perturbations,
                                com_height=sc.com_height)
     z = float(robot.get_T_world_left()[2, 3])
     feet = SwitchedFeet([(t, TimelineFeet(tl, options.step_height, z)) for t, tl in timelines])
@@ -178,7 +185,8 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     margins = loaded_support_margin(log, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
     summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
-                        len(timeline.footsteps), plan.timings.get("solve_s", math.nan))
+                        len(timeline.footsteps), plan.timings.get("solve_s", math.nan),
+                        TRACKING_BOUND)
     summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
                       versions=versions())
     result = WalkResult(sc, plan, timeline, log, margins, summary)

@@ -15,8 +15,17 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ModelError, ScenarioError
+from mpcpush.models.mjcf import ROOT_JOINT
 from mpcpush.sim.objects import OBJECT_BODY
 from mpcpush.sim.scene import Scene
+
+
+def root_joint(model: mujoco.MjModel) -> int:
+    """The robot's free joint (named ``root``, :data:`mpcpush.models.mjcf.ROOT_JOINT`)."""
+    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, ROOT_JOINT)
+    if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
+        raise ModelError(f"the scene has no free joint named {ROOT_JOINT!r} (the robot's root)")
+    return joint
 
 
 class Perturbation:
@@ -34,11 +43,12 @@ class Perturbation:
 
 @dataclass(frozen=True)
 class ObjectForce(Perturbation):
-    """A constant force holding the pushed object back: ``force`` [N] along -x (towards the
-    robot) between ``t0`` and ``t1`` [s], applied at the object's centre of mass.
+    """A constant force on the pushed object: ``force`` [N] along -x (towards the robot) between
+    ``t0`` and ``t1`` [s], applied at the object's centre of mass.
 
-    It acts whether or not the object moves: released on an object that is not pushed, it
-    pushes the object towards the robot.
+    It acts whether or not the object moves: above the floor friction ``mu m g`` it drives the
+    object back into the robot, also while the robot steps with its hands off it. A person
+    holding the object is :class:`ObjectHold`.
     """
 
     t0: float
@@ -78,15 +88,85 @@ class VelocityKick(Perturbation):
         self._dof = -1
 
     def bind(self, scene: Scene) -> None:
-        model = scene.model
-        root = int(model.jnt_bodyid[0]) if model.njnt else -1
-        joint = int(model.body_jntadr[root]) if root >= 0 else -1
-        if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
-            raise ModelError("VelocityKick: the robot's root body has no free joint")
-        self._dof = int(model.jnt_dofadr[joint])
+        self._dof = int(scene.model.jnt_dofadr[root_joint(scene.model)])
 
     def impulse(self, data: mujoco.MjData, t: float) -> None:
         while self.pending and t >= self.pending[0][0] - 1e-9:
             when, delta = self.pending.pop(0)
             data.qvel[self._dof:self._dof + 2] += delta
             self.applied.append(when)
+
+
+@dataclass(frozen=True)
+class ObjectHold(Perturbation):
+    """A person holds the pushed object between ``t0`` and ``t1`` [s]: dry friction of up to
+    ``max_force`` [N] on the object's x translation.
+
+    Implemented as MuJoCo's joint friction loss on the x degree of freedom of the object's free
+    joint (an implicit, dissipative constraint: it opposes the motion and the net load that
+    would cause it, up to ``max_force``, and never exceeds that load), so the hold stops or
+    slows a push but never pushes the object toward the robot, and leaves nothing stored when
+    it ends. ``solref = (2 timestep, 1)`` and ``solimp[:2] = 0.99`` make it stiff.
+    """
+
+    t0: float
+    t1: float
+    max_force: float
+    _dof: int = field(default=-1, init=False, repr=False, compare=False)
+    _model: list[mujoco.MjModel] = field(default_factory=list, init=False, repr=False,
+                                         compare=False)
+
+    def __post_init__(self) -> None:
+        values = (self.t0, self.t1, self.max_force)
+        if not all(math.isfinite(v) for v in values):
+            raise ScenarioError("hold", values, "values must be finite")
+        if self.t0 < 0.0 or self.t1 <= self.t0:
+            raise ScenarioError("hold", values, "needs 0 <= T0 < T1 [s]")
+        if self.max_force <= 0.0:
+            raise ScenarioError("hold", values, "FMAX must be > 0 N")
+
+    def bind(self, scene: Scene) -> None:
+        model = scene.model
+        body = scene.body_id(OBJECT_BODY)
+        object.__setattr__(self, "_dof", int(model.jnt_dofadr[model.body_jntadr[body]]))
+        self._model[:] = [model]
+        model.dof_frictionloss[self._dof] = 0.0
+
+    def apply(self, data: mujoco.MjData, t: float) -> None:
+        model, dof = self._model[0], self._dof
+        loss = self.max_force if self.t0 <= t < self.t1 else 0.0
+        if model.dof_frictionloss[dof] != loss:
+            model.dof_frictionloss[dof] = loss
+            model.dof_solref[dof] = (2.0 * model.opt.timestep, 1.0)
+            model.dof_solimp[dof, :2] = 0.99
+
+
+@dataclass(frozen=True)
+class PelvisPush(Perturbation):
+    """A push on the robot: the horizontal force ``(fx, fy)`` [N, world axes] on the root body
+    (the pelvis) between ``t`` and ``t + duration`` [s], through ``xfrc_applied``."""
+
+    t: float
+    duration: float
+    fx: float
+    fy: float
+    _body: int = field(default=-1, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        values = (self.t, self.duration, self.fx, self.fy)
+        if not all(math.isfinite(v) for v in values):
+            raise ScenarioError("push_robot", values, "values must be finite")
+        if self.t < 0.0 or self.duration <= 0.0:
+            raise ScenarioError("push_robot", values, "needs T >= 0 and DURATION > 0 [s]")
+
+    @property
+    def impulse_ns(self) -> float:
+        """The impulse of the push [N s]."""
+        return math.hypot(self.fx, self.fy) * self.duration
+
+    def bind(self, scene: Scene) -> None:
+        object.__setattr__(self, "_body", int(scene.model.jnt_bodyid[root_joint(scene.model)]))
+
+    def apply(self, data: mujoco.MjData, t: float) -> None:
+        on = self.t <= t < self.t + self.duration
+        data.xfrc_applied[self._body, :2] = (self.fx, self.fy) if on else (0.0, 0.0)

@@ -19,6 +19,7 @@ from mpcpush.control.references import FeetTarget, References
 from mpcpush.errors import ControlError
 from mpcpush.lipm import omega
 from mpcpush.sim.measurement import JointCommand, Measurement
+from mpcpush.wholebody.anchors import FootAnchors
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.ik import IKWeights, WholeBodyIK
 from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer
@@ -38,6 +39,9 @@ class WholeBodyOptions:
         feet_relative: the stabilizer measures the COM relative to the measured support
             point (share-weighted soles) instead of in the world, so that feet landing off
             their targets do not bias the DCM feedback.
+        anchor_feet: the IK holds each planted foot where it really landed
+            (:class:`~mpcpush.wholebody.anchors.FootAnchors`), so that a landing error is not
+            inherited by the next step.
     """
 
     com_height: float | None = None
@@ -46,6 +50,7 @@ class WholeBodyOptions:
     moment_scale: float = 0.11
     init_iterations: int = 300
     feet_relative: bool = True
+    anchor_feet: bool = True
 
     def __post_init__(self) -> None:
         if self.com_height is not None and not self.com_height > 0.0:
@@ -88,15 +93,18 @@ class WholeBody:
         self.com_height = float(robot.com_world()[2]) if o.com_height is None else o.com_height
         self.stabilizer = DCMStabilizer(self.com_height, o.stabilizer)
         self.feedforward = GravityFeedForward(robot, o.moment_scale)
+        self.anchors = FootAnchors(dt) if o.anchor_feet else None
 
     @property
     def omega(self) -> float:
         """LIPM rate of the COG height ``sqrt(g / z_c)`` [1/s]."""
         return omega(self.com_height)
 
-    def _targets(self, com_xy: np.ndarray, refs: References) -> None:
+    def _targets(self, com_xy: np.ndarray, refs: References, feet: FeetTarget) -> None:
         self.ik.set_com(np.array([com_xy[0], com_xy[1], self.com_height]))
-        self.ik.set_feet(refs.feet.left, refs.feet.right)
+        self.ik.set_feet(feet.left, feet.right)
+        if refs.hand_weight is not None:
+            self.ik.set_hand_weight(refs.hand_weight)
         for frame, pose in (refs.hands or {}).items():
             self.ik.set_hand(frame, pose)
 
@@ -108,7 +116,7 @@ class WholeBody:
 
     def start(self, refs: References) -> JointCommand:
         """Bring the IK onto ``refs`` (``init_iterations`` steps); the initial command."""
-        self._targets(np.asarray(refs.com), refs)
+        self._targets(np.asarray(refs.com), refs, refs.feet)
         for _ in range(self.options.init_iterations):
             self.ik.solve()
         return self._joints(refs.feet.left_share)
@@ -132,6 +140,7 @@ class WholeBody:
         drift = self.drift(refs.feet, m)
         com_meas = m.com[:2] - drift if self.options.feet_relative else m.com[:2]
         com_cmd = self.stabilizer.command(refs.com, refs.com_vel, com_meas, m.com_vel[:2])
-        self._targets(com_cmd, refs)
+        feet = refs.feet if self.anchors is None else self.anchors.update(refs.feet, m)
+        self._targets(com_cmd, refs, feet)
         self.ik.solve()
         return Command(self._joints(refs.feet.left_share), com_cmd, drift)

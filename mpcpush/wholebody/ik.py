@@ -102,6 +102,7 @@ class WholeBodyIK:
         self.regularization = solver.add_regularization_task(w.regularization)
         self.solver = solver
         self._hands: dict[str, placo.FrameTask] = {}
+        self._hand_weight = w.hand_position
 
     @property
     def q(self) -> np.ndarray:
@@ -132,10 +133,19 @@ class WholeBodyIK:
             if frame not in self.robot.frame_names():
                 raise ControlError(f"WholeBodyIK.set_hand: no frame named {frame!r}")
             task = self.solver.add_frame_task(frame, pose)
-            task.configure(frame, "soft", self.weights.hand_position,
-                           self.weights.hand_orientation)
+            task.configure(frame, "soft", self._hand_weight, self.weights.hand_orientation)
             self._hands[frame] = task
         task.T_world_frame = pose
+
+    def set_hand_weight(self, weight: float) -> None:
+        """Weight of every hand position task [-] (``IKWeights.hand_position`` by default)."""
+        if weight == self._hand_weight:
+            return
+        if not weight >= 0.0:
+            raise ControlError(f"WholeBodyIK.set_hand_weight: weight={weight!r} must be >= 0")
+        self._hand_weight = float(weight)
+        for frame, task in self._hands.items():
+            task.configure(frame, "soft", self._hand_weight, self.weights.hand_orientation)
 
     def solve(self) -> np.ndarray:
         """One IK step: solve the QP, integrate the robot state, update its kinematics."""
