@@ -23,15 +23,8 @@ import numpy as np
 from common import Column, Stats, header, parser, pyplot, save_figure, table, time_interleaved, walk_scenario
 from common import machine as machine_report
 from common import write_json as write_results
-from mpcpush.solvers.analytic import (
-    AnalyticPlanner,
-    ConnectionSystem,
-    build_connection,
-    connect,
-    dgbtrs,
-    right_hand_side,
-    trajectory_from_solution,
-)
+from mpcpush.solvers.analytic import AnalyticPlanner, connect_banded, trajectory_from_solution
+from mpcpush.solvers.connection import ConnectionSystem, build_connection, dgbtrs, right_hand_side
 from scipy.linalg import lapack
 
 from mpcpush.gait import FootstepTimeline
@@ -84,7 +77,7 @@ def groups(c: ReplanCase) -> dict[str, dict[str, Callable[[], Any]]]:
     the dense inverse.
     """
     Z, ref, state, Zd = c.Z, c.ref, c.state, c.dense
-    b, G = right_hand_side(Z, ref, state)
+    b, G = right_hand_side(Z, ref.coeffs, state)
     y, _ = dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv)
     G_work = G.copy()  # trajectory_from_solution consumes G; its values do not change the time
     rows, cols, vals = Z.triplets
@@ -94,14 +87,14 @@ def groups(c: ReplanCase) -> dict[str, dict[str, Callable[[], Any]]]:
 
     def dense(solve: Callable[[FloatArray], FloatArray]) -> Callable[[], Any]:
         def run() -> Any:
-            b, G = right_hand_side(Z, ref, state)
-            return trajectory_from_solution(Z, ref, solve(b), G)
+            b, G = right_hand_side(Z, ref.coeffs, state)
+            return trajectory_from_solution(Z, ref.knots, solve(b), G)
         return run
 
     planner = AnalyticPlanner()
     planner.built_for(c.problem)
     problems = itertools.cycle([replace(c.problem), replace(c.problem)])  # new problem each call
-    banded = lambda: connect(Z, ref, state)  # noqa: E731
+    banded = lambda: connect_banded(Z, ref, state)  # noqa: E731
     return {
         "replan": {
             "banded": banded,
@@ -111,9 +104,9 @@ def groups(c: ReplanCase) -> dict[str, dict[str, Callable[[], Any]]]:
         },
         "profile": {
             "banded_profiled": banded,
-            "rhs": lambda: right_hand_side(Z, ref, state),
+            "rhs": lambda: right_hand_side(Z, ref.coeffs, state),
             "solve": lambda: dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv),
-            "trajectory": lambda: trajectory_from_solution(Z, ref, y, G_work),
+            "trajectory": lambda: trajectory_from_solution(Z, ref.knots, y, G_work),
         },
         "algebra": {
             "solve_banded": lambda: dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv),
@@ -132,11 +125,11 @@ def groups(c: ReplanCase) -> dict[str, dict[str, Callable[[], Any]]]:
 def agreement(c: ReplanCase) -> dict[str, float]:
     """Max differences between banded and dense unknowns, and between the two COG trajectories."""
     Z, ref, state = c.Z, c.ref, c.state
-    b, _ = right_hand_side(Z, ref, state)
+    b, _ = right_hand_side(Z, ref.coeffs, state)
     y, _ = dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv)
-    banded = connect(Z, ref, state)
-    b2, G2 = right_hand_side(Z, ref, state)
-    dense = trajectory_from_solution(Z, ref, np.linalg.solve(c.dense, b2), G2)
+    banded = connect_banded(Z, ref, state)
+    b2, G2 = right_hand_side(Z, ref.coeffs, state)
+    dense = trajectory_from_solution(Z, ref.knots, np.linalg.solve(c.dense, b2), G2)
     t = np.linspace(ref.t0, ref.tf, 400)
     eb, ed = banded.evaluate(t), dense.evaluate(t)
     scale = float(np.abs(y).max())

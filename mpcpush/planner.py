@@ -108,12 +108,6 @@ class PlanningProblem:
     def final_zmp(self) -> FloatArray:
         return self.zmp_reference(self.tf)
 
-    def support_at(self, t: FloatArray) -> list[SupportPolygon] | None:
-        if self.supports is None:
-            return None
-        idx = self.zmp_reference.section_index(t)
-        return [self.supports[i] for i in idx]
-
 
 KEY_SCALE = 1e9
 """Section durations are rounded to 1 ns (``1 / KEY_SCALE`` s) in build keys: knots placed at
@@ -224,7 +218,7 @@ class Plan:
                         dt: float, timings: Mapping[str, float],
                         events: tuple[float, ...] = ()) -> Plan:
         n = math.floor((traj.tf - traj.t0) / dt + 1e-9)
-        t = traj.t0 + dt * np.arange(n + 1)
+        t = traj.t0 + dt * np.arange(n + 1, dtype=float)
         if t[-1] < traj.tf - 1e-9:
             t = np.append(t, traj.tf)
         s = traj.evaluate(t)
@@ -246,5 +240,6 @@ class Plan:
     def save(self, path: str | Path) -> Path:
         """Write the arrays to an ``.npz`` file (plus planner name and omega)."""
         path = Path(path)
-        np.savez(path, planner=self.planner, omega=self.omega, **self.arrays())
+        payload: dict[str, Any] = {"planner": self.planner, "omega": self.omega, **self.arrays()}
+        np.savez(path, **payload)
         return path

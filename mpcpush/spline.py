@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from math import comb
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -19,6 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ScenarioError
 
 FloatArray = NDArray[np.float64]
+Side = Literal["left", "right"]
+"""Which section holds an inner knot: the later (``"right"``) or the earlier (``"left"``)."""
 
 
 def check_knots(knots: ArrayLike, field: str = "knots") -> FloatArray:
@@ -64,17 +67,6 @@ class PiecewisePolynomial:
         object.__setattr__(self, "knots", knots)
         object.__setattr__(self, "coeffs", coeffs)
 
-    @classmethod
-    def trusted(cls, knots: FloatArray, coeffs: FloatArray) -> PiecewisePolynomial:
-        """A spline from arrays already known valid (float, ordered, finite): no checks.
-
-        For the real-time connection, which builds them from validated inputs.
-        """
-        obj = object.__new__(cls)
-        object.__setattr__(obj, "knots", knots)
-        object.__setattr__(obj, "coeffs", coeffs)
-        return obj
-
     @property
     def sections(self) -> int:
         """Number of sections ``m``."""
@@ -103,7 +95,7 @@ class PiecewisePolynomial:
     def tf(self) -> float:
         return float(self.knots[-1])
 
-    def section_index(self, t: ArrayLike, side: str = "right") -> NDArray[np.intp]:
+    def section_index(self, t: ArrayLike, side: Side = "right") -> NDArray[np.intp]:
         """Index of the section holding each time; at an inner knot the later section
         (``side="right"``) or the earlier one (``side="left"``, for left limits)."""
         t = np.asarray(t, dtype=float)
@@ -112,7 +104,7 @@ class PiecewisePolynomial:
             idx = np.where(t <= self.knots[0], 0, idx)
         return np.clip(idx, 0, self.sections - 1)
 
-    def __call__(self, t: ArrayLike, derivative: int = 0, side: str = "right") -> FloatArray:
+    def __call__(self, t: ArrayLike, derivative: int = 0, side: Side = "right") -> FloatArray:
         """Evaluate the spline (or its ``derivative``-th derivative): shape ``t.shape + (dim,)``.
 
         Times outside ``[t_0, t_m]`` extrapolate the first or last section; ``side="left"``
@@ -136,7 +128,7 @@ class PiecewisePolynomial:
         """Knots and coefficients as Python lists (the arrays are never modified in place)."""
         return self.knots.tolist(), self.coeffs.tolist()
 
-    def index_at(self, t: float, side: str = "right") -> int:
+    def index_at(self, t: float, side: Side = "right") -> int:
         """:meth:`section_index` of one time ``t`` [s], without numpy."""
         knots = self._lists[0]
         if side == "left":
@@ -145,7 +137,7 @@ class PiecewisePolynomial:
             idx = bisect_right(knots, t) - 1
         return min(max(idx, 0), len(knots) - 2)
 
-    def at(self, t: float, derivative: int = 0, side: str = "right") -> list[float]:
+    def at(self, t: float, derivative: int = 0, side: Side = "right") -> list[float]:
         """The spline (or its ``derivative``-th derivative) at one time ``t`` [s], one float per
         axis: :meth:`__call__`'s Horner steps on floats, so the same bits at a fraction of the
         cost."""
@@ -153,7 +145,7 @@ class PiecewisePolynomial:
         idx = self.index_at(t, side)
         return _horner(coeffs[idx], t - knots[idx], derivative)
 
-    def derivatives_at(self, t: float, order: int, side: str = "right") -> list[list[float]]:
+    def derivatives_at(self, t: float, order: int, side: Side = "right") -> list[list[float]]:
         """:meth:`at` for the derivatives 0 to ``order`` at once (one section lookup)."""
         knots, coeffs = self._lists
         idx = self.index_at(t, side)
@@ -235,7 +227,7 @@ def hermite_cubic(p0: ArrayLike, p1: ArrayLike, duration: float) -> FloatArray:
     return np.stack([p0, zero, 3.0 * d / duration**2, -2.0 * d / duration**3])
 
 
-def from_sections(knots: Sequence[float], sections: Sequence[ArrayLike]) -> PiecewisePolynomial:
+def from_sections(knots: ArrayLike, sections: Sequence[ArrayLike]) -> PiecewisePolynomial:
     """Build a spline from per-section coefficient arrays of possibly different degrees."""
     arrs = [np.atleast_2d(np.asarray(s, dtype=float)) for s in sections]
     n = max(a.shape[0] for a in arrs)

@@ -42,9 +42,6 @@ class SupportPolygon:
         p = np.asarray(p, dtype=float)
         return np.min(self.b - p @ self.A.T, axis=-1)
 
-    def contains(self, p: ArrayLike, tol: float = 0.0) -> bool:
-        return bool(np.all(self.margin(p) >= -tol))
-
     @property
     def centroid(self) -> FloatArray:
         return self.vertices.mean(axis=0)

@@ -15,8 +15,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .lipm import LIPMState, zmp_from_cog
-from .spline import FloatArray, PiecewisePolynomial
+from .lipm import LIPMState, particular_to_zmp, zmp_from_cog
+from .spline import FloatArray, PiecewisePolynomial, Side
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,8 @@ class COGSamples:
 class Trajectory(Protocol):
     """What a planner returns: a COG trajectory on ``[t0, tf]`` for the LIPM of rate ``omega``."""
 
-    omega: float
+    @property
+    def omega(self) -> float: ...
 
     @property
     def t0(self) -> float: ...
@@ -72,12 +73,11 @@ class ClosedFormCOG:
 
     which is the paper's ``V cosh + W sinh`` with ``V = P e^{-omega T} + Q`` and
     ``W = P e^{-omega T} - Q``; both exponentials are <= 1 on the section, so long sections
-    do not lose precision (SPEC-NOTES, conditioning).
+    do not lose precision (the connection matrix keeps entries bounded by 1 and omega).
 
     Attributes:
         knots: (m + 1,) [s]. P, Q: (m, 2) [m].
         particular: the COG polynomial ``sum_i A_i tau^i`` per section (eqs 8-9).
-        zmp_plan: the planned ZMP spline (eq 5) that this COG realises through eq (6).
     """
 
     omega: float
@@ -85,7 +85,13 @@ class ClosedFormCOG:
     P: FloatArray
     Q: FloatArray
     particular: PiecewisePolynomial
-    zmp_plan: PiecewisePolynomial
+
+    @cached_property
+    def zmp_plan(self) -> PiecewisePolynomial:
+        """The planned ZMP spline (eq 5) that this COG realises through eq (6): eq (8) applied
+        to the particular polynomial of each section (the homogeneous part has no ZMP)."""
+        M = particular_to_zmp(self.particular.degree, self.omega)
+        return PiecewisePolynomial(self.knots, np.matmul(M, self.particular.coeffs))
 
     @property
     def t0(self) -> float:
@@ -109,14 +115,16 @@ class ClosedFormCOG:
     def _lists(self) -> tuple[list[float], list[list[float]], list[list[float]]]:
         return self.knots.tolist(), self.P.tolist(), self.Q.tolist()
 
-    def evaluate(self, t: ArrayLike, side: str = "right") -> COGSamples:
+    def evaluate(self, t: ArrayLike, side: Side = "right") -> COGSamples:
         """COG derivatives at ``t``; ``side="left"`` takes left limits at inner knots.
 
         A scalar ``t`` takes a float path (:meth:`PiecewisePolynomial.at`) with the same
         operations, hence the same bits, as the array path.
         """
+        if isinstance(t, float):
+            return self._evaluate_one(t, side)
         if np.ndim(t) == 0:
-            return self._evaluate_one(float(t), side)  # type: ignore[arg-type]
+            return self._evaluate_one(float(np.asarray(t)), side)
         t = np.atleast_1d(np.asarray(t, dtype=float))
         w = self.omega
         idx = self.particular.section_index(t, side)
@@ -133,7 +141,7 @@ class ClosedFormCOG:
             w**3 * (eu - es) + derivs[3],
         )
 
-    def _evaluate_one(self, t: float, side: str) -> COGSamples:
+    def _evaluate_one(self, t: float, side: Side) -> COGSamples:
         """:meth:`evaluate` at one time, in floats (numpy's exp: the same bits as the array path)."""
         knots, P, Q = self._lists
         idx = self.particular.index_at(t, side)
@@ -223,12 +231,12 @@ class ConnectedTrajectory:
 
     @property
     def knots(self) -> FloatArray:
-        out = []
+        out: list[FloatArray] = []
         for k, p in enumerate(self.pieces):
             end = self.pieces[k + 1].t0 if k + 1 < len(self.pieces) else np.inf
             kn = p.knots
             out.append(kn[(kn >= p.t0) & (kn < end)])
-        out.append([self.tf])
+        out.append(np.array([self.tf]))
         return np.unique(np.concatenate(out))
 
     def evaluate(self, t: ArrayLike) -> COGSamples:

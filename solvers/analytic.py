@@ -1,231 +1,44 @@
-"""The analytic COG planner: closed-form LIPM sections connected by one linear system.
+"""The analytic COG planner: closed-form LIPM sections connected to the current state.
 
-Harada et al. 2004, Section V. The reference ZMP is a spline (eq 5); on every section the COG
-is the polynomial particular solution (eqs 8-9) plus a homogeneous part (eq 7). The first
-section's ZMP is re-solved (degree 2, or degree 4 with the ZMP velocity conditions of the
-paper's simulation) so that the new trajectory connects to the current state with continuous
-COG position and velocity and ZMP position (and velocity). The unknowns and the rows of
-eq (17), in the order used here::
+Harada et al. 2004, eqs 5-17. A replan (Section V) solves eq (17) for the new reference and
+state (:mod:`.connection`: Z assembled and factored once per timing) and returns the
+closed-form COG of every section (:class:`~mpcpush.trajectory.ClosedFormCOG`).
 
-    y = [A_0..A_n1 (first section's COG polynomial), P_1, Q_1, ..., P_m, Q_m, (b)]
-
-    row  COG position at t0            eq (10)
-    row  COG velocity at t0            eq (16)
-    row  ZMP position at t0            eq (14)
-    row  ZMP velocity at t0            (zmp_velocity_conditions)
-    row  ZMP position at t1            eq (15)
-    row  ZMP velocity at t1            (zmp_velocity_conditions)
-    rows COG position, velocity continuity at t_1..t_{m-1}   eqs (11), (12)
-    rows terminal: "position" x(tf) = final ZMP (eq 13); "dcm" x + x'/omega = final ZMP;
-         "rest" x(tf) = final ZMP and x'(tf) = 0, with ``b`` the amplitude of a ZMP bump
-         ``16 tau^2 (T - tau)^2 / T^4`` added to the final section (zero value and slope at
-         both of its ends), the freedom that SPEC-NOTES asks to place near the end.
-
-The homogeneous part uses ``P e^{omega(tau - T)} + Q e^{-omega tau}`` instead of
-``V cosh + W sinh`` (same space, see :class:`~mpcpush.trajectory.ClosedFormCOG`), so every
-matrix entry is bounded by 1 and omega. Z depends only on the section durations, omega and the
-variant: it is LU-factored once in LAPACK band storage (``dgbtrf``) and every replan with the
-same timing is one banded back-substitution (``dgbtrs``) for both axes at once: O(m).
+For a fixed timing the whole connection is linear in the state and the reference
+coefficients. The first connection of a timing is banded (:func:`connect_banded`: O(m), a
+dozen numpy and LAPACK calls whose fixed overhead dominates short plans). When a timing of at
+most :data:`MAP_SECTIONS` sections is connected again (a push cycle replanned with the same
+durations), its linear map is computed once (:func:`~.connection.solution_map`) and each
+replan is one matrix product (:func:`connect_mapped`): for short plans that O(m^2) product
+beats the banded path (``bench/replan.py``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from math import isfinite
 
 import numpy as np
-from scipy.linalg import lapack
 
 from mpcpush.errors import ScenarioError, SolverError
-from mpcpush.lipm import particular_to_zmp, zmp_to_particular
 from mpcpush.planner import Planner, PlanningProblem, durations_key
 from mpcpush.spline import FloatArray, PiecewisePolynomial, taylor_shift
 from mpcpush.trajectory import ClosedFormCOG
 
-dgbtrs = lapack.dgbtrs
-RCOND_MIN = 1e-14  # below this reciprocal condition number the connection is refused
+from .connection import (
+    ConnectionSystem,
+    StateRows,
+    build_connection,
+    complete_sections,
+    right_hand_side,
+    solution_map,
+    solve_banded,
+)
 
-
-def bump(duration: float) -> FloatArray:
-    """ZMP coefficients of ``16 tau^2 (T - tau)^2 / T^4`` (peak 1 at mid-section), degree 4."""
-    T = duration
-    return np.array([0.0, 0.0, 16.0 / T**2, -32.0 / T**3, 16.0 / T**4])
-
-
-@dataclass(frozen=True)
-class ConnectionSystem:
-    """Z of eq (17) for one timing, factored in band storage.
-
-    Attributes:
-        durations: (m,) section durations [s]. omega: [1/s].
-        first_degree: degree of the re-solved first-section ZMP (2 or 4).
-        degree: degree of the output polynomials. terminal: terminal condition.
-        kl, ku: band widths. lu, piv: ``dgbtrf`` factors. rcond: 1-norm reciprocal condition.
-    """
-
-    durations: FloatArray
-    omega: float
-    first_degree: int
-    degree: int
-    terminal: str
-    kl: int
-    ku: int
-    lu: FloatArray
-    piv: np.ndarray
-    rcond: float
-    triplets: tuple[np.ndarray, np.ndarray, FloatArray]  # rows, columns, values of Z's nonzeros
-    # precomputed per-section data
-    N: FloatArray  # (D+1, D+1) ZMP -> COG particular coefficients (eqs 8-9)
-    M: FloatArray  # (D+1, D+1) COG particular -> ZMP coefficients (eq 8)
-    powers: FloatArray  # (m, D+1): T_j^i
-    dpowers: FloatArray  # (m, D+1): i T_j^(i-1)
-    section_ops: FloatArray  # a_j -> [A_j (eqs 8-9); a_j; x_p(T_j); x_p'(T_j); terminal rows]
-    bump_zmp: FloatArray  # (D+1,)
-    bump_particular: FloatArray  # (D+1,)
-    first_map: FloatArray  # (2D+2, n1+1): first section's A -> [A padded to D+1; its ZMP (eq 8)]
-    bump_rows: FloatArray  # (2D+2, 1): [bump_particular; bump_zmp] as a column
-
-    @property
-    def size(self) -> int:
-        return self.lu.shape[1]
-
-    @property
-    def sections(self) -> int:
-        return len(self.durations)
-
-    def dense(self) -> FloatArray:
-        """Z as a dense matrix (for inspection and the dense reference benchmark)."""
-        Z = np.zeros((self.size, self.size))
-        rows, cols, vals = self.triplets
-        Z[rows, cols] = vals
-        return Z
-
-
-def section_operators(N: FloatArray, powers: FloatArray, dpowers: FloatArray, omega: float,
-                      terminal: str, ref_degree: int) -> FloatArray:
-    """Per section, one linear map from the reference ZMP coefficients ``a_j`` to everything
-    the connection needs: the COG particular coefficients ``A_j`` (eqs 8-9), ``a_j`` itself
-    padded to the output degree (the planned ZMP), the particular polynomial's value and slope
-    at the section end, and the terminal rows (used on the last section only): ``zf - x_p(T)``
-    and ``-x_p'(T)`` (rest), or the eq (13) / DCM residual. Shape
-    ``(m, 2(D + 1) + 2 + rows, ref_degree + 1)``. The first section's map is zero: its COG
-    polynomial is unknown (solved for) and its end value and slope are in Z.
-    """
-    pN, dN = powers @ N, dpowers @ N
-    if terminal == "position":
-        term = [powers - pN]
-    elif terminal == "dcm":
-        term = [powers - pN - dN / omega]
-    else:
-        term = [powers - pN, -dN]
-    m, D1 = len(powers), len(N)
-    ops = np.empty((m, 2 * D1 + 2 + len(term), D1))
-    ops[:, :D1] = N
-    ops[:, D1 : 2 * D1] = np.eye(D1)
-    ops[:, 2 * D1] = pN
-    ops[:, 2 * D1 + 1] = dN
-    for k, t in enumerate(term):
-        ops[:, 2 * D1 + 2 + k] = t
-    ops = np.ascontiguousarray(ops[:, :, : ref_degree + 1])
-    ops[0] = 0.0
-    return ops
-
-
-def connection_entries(T: FloatArray, w: float, n1: int, terminal: str, M1: FloatArray,
-                       powers: FloatArray, dpowers: FloatArray, bp: FloatArray, E: FloatArray
-                       ) -> tuple[np.ndarray, np.ndarray, FloatArray]:
-    """The nonzeros of Z (eq 17) as ``rows, cols, vals`` (one entry per row and column).
-
-    ``E = exp(-omega T)``, ``M1`` maps the first section's COG coefficients to its ZMP (eq 8),
-    ``bp`` is the particular COG of the ZMP bump (``rest``). Exact zeros are left out.
-    """
-    m = len(T)
-    cb = n1 + 1 + 2 * m  # column of the bump amplitude
-    head: list[dict[int, float]] = [
-        {0: 1.0, n1 + 1: E[0], n1 + 2: 1.0},  # (10)
-        {1: 1.0, n1 + 1: w * E[0], n1 + 2: -w},  # (16)
-        {k: M1[0, k] for k in range(n1 + 1)},  # (14)
-    ]
-    if n1 == 4:
-        head.append({k: M1[1, k] for k in range(n1 + 1)})
-    head.append(dict(enumerate(powers[0, : n1 + 1] @ M1)))  # (15): ZMP at t1 from the A^(1)
-    if n1 == 4:
-        head.append(dict(enumerate(dpowers[0, : n1 + 1] @ M1)))
-    h, last = len(head), n1 + 1 + 2 * (m - 1)
-    tail = h + 2 * (m - 1)  # first terminal row
-    if terminal == "position":  # (13)
-        term = [{last: 1.0, last + 1: E[-1]}]
-    elif terminal == "dcm":
-        term = [{last: 2.0}]
-    elif terminal == "rest":
-        term = [{last: 1.0, last + 1: E[-1], cb: powers[-1] @ bp},
-                {last: w, last + 1: -w * E[-1], cb: dpowers[-1] @ bp}]
-    else:
-        raise ValueError(f"unknown terminal condition {terminal!r}")
-    small = [(r, c, v) for r, d in [*enumerate(head), *enumerate(term, tail)] for c, v in d.items()]
-    # (11), (12) at the inner knot t_{j+1}: P_j, Q_j of section j and P_{j+1}, Q_{j+1} of the next
-    k = m - 1
-    knot = np.empty((2, k, 4))  # position row, velocity row; columns P_j, Q_j, P_{j+1}, Q_{j+1}
-    knot[0, :, 0], knot[0, :, 1], knot[0, :, 2], knot[0, :, 3] = 1.0, E[:-1], -E[1:], -1.0
-    knot[1, :, 0], knot[1, :, 1], knot[1, :, 2], knot[1, :, 3] = w, -w * E[:-1], -w * E[1:], w
-    knot_rows = h + 2 * np.arange(k)[:, None] + np.zeros(4, dtype=int)
-    knot_cols = n1 + 1 + 2 * np.arange(k)[:, None] + np.arange(4)
-    small += [(h, c, powers[0, c]) for c in range(n1 + 1)]  # the first section's end value
-    small += [(h + 1, c, dpowers[0, c]) for c in range(1, n1 + 1)]  # and slope (knot t_1)
-    if terminal == "rest":  # the bump moves the final section's start: last inner knot
-        small += [(tail - 2, cb, -bp[0]), (tail - 1, cb, -bp[1])]
-    r, c, v = zip(*small, strict=True)
-    rows = np.concatenate([knot_rows.ravel(), knot_rows.ravel() + 1, r])
-    cols = np.concatenate([knot_cols.ravel(), knot_cols.ravel(), c])
-    vals = np.concatenate([knot[0].ravel(), knot[1].ravel(), v])
-    keep = np.flatnonzero(vals)
-    return rows[keep], cols[keep], vals[keep]
-
-
-def build_connection(durations: FloatArray, omega: float, zmp_velocity_conditions: bool,
-                     terminal: str, ref_degree: int = 3) -> ConnectionSystem:
-    """Assemble and factor Z (eq 17) for ``durations`` (m >= 2 sections)."""
-    T = np.asarray(durations, dtype=float)
-    m, w = len(T), float(omega)
-    if m < 2:
-        raise ValueError("the connection needs at least two sections")
-    n1 = 4 if zmp_velocity_conditions else 2
-    rest = terminal == "rest"
-    D = max(ref_degree, n1, 4 if rest else 0)
-    E = np.exp(-w * T)
-    M1 = particular_to_zmp(n1, w)
-    N = zmp_to_particular(D, w)
-    i = np.arange(D + 1)
-    powers = T[:, None] ** i
-    dpowers = np.zeros_like(powers)
-    dpowers[:, 1:] = i[1:] * T[:, None] ** (i[1:] - 1)
-    bz = np.zeros(D + 1)
-    if rest:
-        bz[:5] = bump(T[-1])
-    bp = N @ bz
-
-    rows, cols, vals = connection_entries(T, w, n1, terminal, M1, powers, dpowers, bp, E)
-    n = int(rows.max()) + 1
-    kl, ku = int(np.max(rows - cols)), int(np.max(cols - rows))
-    ab = np.zeros((2 * kl + ku + 1, n))
-    ab[kl + ku + rows - cols, cols] = vals  # one entry per (row, column)
-    anorm = float(np.max(np.abs(ab[kl:]).sum(axis=0)))
-    lu, piv, info = lapack.dgbtrf(ab, kl, ku)
-    if info != 0:
-        raise SolverError("analytic", f"Z (eq 17) is singular (dgbtrf info={info})",
-                          {"durations": T, "omega": w})
-    rcond, info = lapack.dgbcon(kl, ku, lu, piv, anorm)
-    if info != 0 or rcond < RCOND_MIN:
-        raise SolverError("analytic", f"Z (eq 17) is ill-conditioned (rcond={rcond:.2e}) for "
-                          f"section durations {T.min():.3g}..{T.max():.3g} s", {"durations": T, "omega": w})
-    M = particular_to_zmp(D, w)
-    first_map = np.zeros((2 * D + 2, n1 + 1))
-    first_map[: n1 + 1] = np.eye(n1 + 1)
-    first_map[D + 1 :] = M[:, : n1 + 1]
-    return ConnectionSystem(T, w, n1, D, terminal, kl, ku, lu, piv, float(rcond),
-                            (rows, cols, vals), N, M, powers, dpowers,
-                            section_operators(N, powers, dpowers, w, terminal, ref_degree), bz, bp,
-                            first_map, np.concatenate([bp, bz])[:, None])
+MAP_SECTIONS = 48
+"""Timings of at most this many sections (23 steps) are connected by their precomputed
+:func:`solution_map` from their second connection on; longer ones, where its O(m^2) product
+costs more than the banded solve, always by the banded path. Crossover measured in
+``bench/replan.py``."""
 
 
 def prepare_reference(ref: PiecewisePolynomial, min_first_section: float) -> PiecewisePolynomial:
@@ -233,7 +46,7 @@ def prepare_reference(ref: PiecewisePolynomial, min_first_section: float) -> Pie
 
     A first section shorter than ``min_first_section`` [s] (a replan just before a knot) is
     merged into the next one, since the re-solved first section absorbs the whole state error
-    and a short one makes that correction large (SPEC-NOTES). A single section is cut in two.
+    and a short one makes that correction large. A single section is cut in two.
     """
     if ref.sections >= 2 and ref.knots[1] - ref.knots[0] < min_first_section:
         keep = np.ones(ref.sections + 1, dtype=bool)
@@ -255,7 +68,7 @@ class AnalyticPlanner(Planner):
     """
 
     name = "analytic"
-    description = "closed-form COG (eqs 5-17), banded connection solve"
+    description = "closed-form COG (eqs 5-17), banded connection solve or its precomputed map"
 
     def __init__(self, min_first_section: float = 0.05) -> None:
         super().__init__()
@@ -288,90 +101,73 @@ class AnalyticPlanner(Planner):
                                 problem.terminal, ref.degree)
 
     def solve(self, problem: PlanningProblem, built: ConnectionSystem) -> ClosedFormCOG:
-        ref = self.reference(problem)
         s = problem.initial
-        return connect(built, ref, np.array((s.com, s.com_vel, s.zmp, s.zmp_vel), dtype=float))
-
-
-def right_hand_side(Z: ConnectionSystem, ref: PiecewisePolynomial, state: FloatArray
-                    ) -> tuple[FloatArray, FloatArray]:
-    """``w`` of eq (17) for both axes (rows x 2) and the section products ``G``.
-
-    ``state`` is (4, 2): COG position, COG velocity, ZMP position, ZMP velocity at t0.
-    ``G = section_ops @ a`` (see :func:`section_operators`), all sections in one product.
-    """
-    a = ref.coeffs
-    ops = Z.section_ops
-    if a.shape[1] != ops.shape[2]:  # a reference of another degree than the build's
-        ops = zmp_ops_for_degree(Z, a.shape[1] - 1)
-    G = ops @ a
-    b = np.empty((Z.lu.shape[1], 2))
-    D1 = 2 * Z.degree + 2  # rows of G before the section end value and slope
-    if Z.first_degree == 4:
-        b[:4] = state
-        b[4:6] = a[1, :2]  # ZMP position and velocity at t1 (15)
-        h = 6
-    else:
-        b[:3] = state[:3]
-        b[3] = a[1, 0]  # (15)
-        h = 4
-    k = h + 2 * len(a) - 2
-    # rows (11), (12) per inner knot: A_0, A_1 of the next section minus the end value and
-    # slope of the previous particular polynomial (zero for the first: it is in Z)
-    np.subtract(G[1:, :2], G[:-1, D1 : D1 + 2], out=b[h:k].reshape(-1, 2, 2))
-    b[k:] = G[-1, D1 + 2 :]  # terminal rows
-    return b, G
-
-
-def zmp_ops_for_degree(Z: ConnectionSystem, degree: int) -> FloatArray:
-    """Section operators for a reference of ``degree`` (<= the output degree)."""
-    if degree > Z.degree:
-        raise ValueError(f"reference degree {degree} > connection degree {Z.degree}")
-    return section_operators(Z.N, Z.powers, Z.dpowers, Z.omega, Z.terminal, degree)
-
-
-def trajectory_from_solution(Z: ConnectionSystem, ref: PiecewisePolynomial, y: FloatArray,
-                             G: FloatArray) -> ClosedFormCOG:
-    """The COG of eq (7) on every section from the unknowns ``y`` of eq (17).
-
-    ``G`` holds the section products of :func:`right_hand_side`; it is consumed: its first
-    ``D + 1`` rows per section become the COG particular polynomials, the next ``D + 1`` the
-    planned ZMP spline (the first section's from ``y``, the last one's plus the ZMP bump).
-    """
-    n1, D1 = Z.first_degree + 1, Z.degree + 1
-    np.matmul(Z.first_map, y[:n1], out=G[0, : 2 * D1])
-    if Z.terminal == "rest":
-        G[-1, : 2 * D1] += Z.bump_rows * y[-1]
-    knots = ref.knots
-    end = n1 + 2 * len(knots) - 2
-    return _closed_form(Z.omega, knots, y[n1:end:2], y[n1 + 1 : end : 2],
-                        _spline(knots, G[:, :D1]), _spline(knots, G[:, D1 : 2 * D1]))
+        return connect(built, self.reference(problem), (s.com, s.com_vel, s.zmp, s.zmp_vel))
 
 
 def _spline(knots: FloatArray, coeffs: FloatArray) -> PiecewisePolynomial:
-    """:meth:`PiecewisePolynomial.trusted` without its call overhead (hot path)."""
+    """A :class:`PiecewisePolynomial` from validated arrays, bypassing its checks (hot path)."""
     obj = object.__new__(PiecewisePolynomial)
     obj.__dict__.update(knots=knots, coeffs=coeffs)
     return obj
 
 
 def _closed_form(omega: float, knots: FloatArray, P: FloatArray, Q: FloatArray,
-                 particular: PiecewisePolynomial, zmp_plan: PiecewisePolynomial) -> ClosedFormCOG:
+                 particular: FloatArray) -> ClosedFormCOG:
     """A :class:`ClosedFormCOG` from validated parts, bypassing the dataclass ``__init__``."""
     obj = object.__new__(ClosedFormCOG)
-    obj.__dict__.update(omega=omega, knots=knots, P=P, Q=Q, particular=particular, zmp_plan=zmp_plan)
+    obj.__dict__.update(omega=omega, knots=knots, P=P, Q=Q, particular=_spline(knots, particular))
     return obj
 
 
-def connect(Z: ConnectionSystem, ref: PiecewisePolynomial, state: FloatArray) -> ClosedFormCOG:
-    """Solve eq (17) for both axes: the COG that follows ``ref`` from ``state`` at t0.
+def trajectory_from_solution(Z: ConnectionSystem, knots: FloatArray, y: FloatArray,
+                             G: FloatArray) -> ClosedFormCOG:
+    """The COG of eq (7) on every section from the unknowns ``y`` of eq (17) and the section
+    products ``G`` of :func:`right_hand_side` (consumed: they become the particular spline)."""
+    P, Q = Z.homogeneous_rows
+    return _closed_form(Z.omega, knots, y[P], y[Q], complete_sections(Z, y, G))
 
-    ``state`` is (4, 2): COG position, COG velocity, ZMP position, ZMP velocity. This is the
-    real-time core: one batched product for the right-hand side, one banded back-substitution
-    with two columns (x and y), and the closed-form trajectory.
+
+def connect_banded(Z: ConnectionSystem, ref: PiecewisePolynomial, state: StateRows
+                   ) -> ClosedFormCOG:
+    """Solve eq (17) for both axes: the COG that follows ``ref`` from ``state`` at t0, O(m).
+
+    ``state`` (:data:`StateRows`) at t0. One batched product for the right-hand side, one
+    banded back-substitution with two columns (x and y), the first and last sections
+    completed, the closed-form trajectory.
     """
-    b, G = right_hand_side(Z, ref, state)
-    y, info = dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv)
-    if info != 0 or not isfinite(y.sum()):
-        raise SolverError("analytic", f"back-substitution failed (info={info})", {"rhs": b})
-    return trajectory_from_solution(Z, ref, y, G)
+    b, G = right_hand_side(Z, ref.coeffs, state)
+    return trajectory_from_solution(Z, ref.knots, solve_banded(Z, b), G)
+
+
+def connect_mapped(Z: ConnectionSystem, W: FloatArray, ref: PiecewisePolynomial,
+                   state: StateRows) -> ClosedFormCOG:
+    """:func:`connect_banded` by the :func:`solution_map` ``W`` of ``Z``: one product (equal
+    to rounding: the sums run in another order)."""
+    u = np.empty((W.shape[1], 2))
+    u[:4] = state
+    u[4:] = ref.coeffs.reshape(-1, 2)
+    Y = W @ u
+    if not isfinite(Y.sum()):
+        raise SolverError("analytic", "non-finite connection (non-finite state?)", {"input": u})
+    m, D1 = Z.sections, Z.degree + 1
+    p = m * D1
+    return _closed_form(Z.omega, ref.knots, Y[p : p + m], Y[p + m :], Y[:p].reshape(m, D1, 2))
+
+
+def connect(Z: ConnectionSystem, ref: PiecewisePolynomial, state: StateRows) -> ClosedFormCOG:
+    """The real-time core of a replan: the COG that follows ``ref`` from ``state`` at t0.
+
+    The first connection of a timing is banded (:func:`connect_banded`: a new timing pays no
+    more than its factorisation); from the second on, a timing of at most
+    :data:`MAP_SECTIONS` sections is connected by its :func:`solution_map`, computed then.
+    """
+    memo = Z.memo
+    W = memo.get("map")
+    if W is not None and ref.coeffs.shape[1] == Z.ref_degree + 1:
+        return connect_mapped(Z, W, ref, state)
+    if memo.get("used") and Z.sections <= MAP_SECTIONS and ref.coeffs.shape[1] == Z.ref_degree + 1:
+        memo["map"] = solution_map(Z)
+        return connect_mapped(Z, memo["map"], ref, state)
+    memo["used"] = True
+    return connect_banded(Z, ref, state)

@@ -88,10 +88,6 @@ class Prediction:
         """``(Dx, Du)`` for the divergent component ``c + c'/omega`` [m]."""
         return self._combine(np.array([1.0, 1.0 / self.omega, 0.0]))
 
-    def component(self, k: int) -> tuple[FloatArray, FloatArray]:
-        """Rows of the position (0), velocity (1) or acceleration (2)."""
-        return self.Sx[:, k], self.Su[:, k]
-
 
 def cart_table_prediction(omega: float, period: float, N: int,
                           points: Sequence[tuple[int, float]]) -> Prediction:
@@ -156,7 +152,7 @@ def reference(problem: PlanningProblem, t: FloatArray) -> FloatArray:
 def control_grid(problem: PlanningProblem, period: float) -> FloatArray:
     """Control instants ``t0 + k period`` up to tf, then tf (a last, shorter period if needed)."""
     n = int(np.ceil((problem.tf - problem.t0) / period - 1e-9))
-    t = problem.t0 + period * np.arange(n + 1)
+    t = problem.t0 + period * np.arange(n + 1, dtype=float)
     t[-1] = problem.tf
     return t
 

@@ -26,12 +26,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from mpcpush.errors import ScenarioError
 from mpcpush.planner import Planner, PlanningProblem
-from mpcpush.spline import FloatArray
+from mpcpush.spline import FloatArray, Side
 from mpcpush.trajectory import JerkTrajectory
 
 from .condensed import (
@@ -127,7 +128,8 @@ def inner_boxes(problem: PlanningProblem, t: FloatArray) -> tuple[FloatArray, Fl
     c_all = reference(problem, tc)
     lo = np.full((len(t), 2), -np.inf)
     hi = np.full((len(t), 2), np.inf)
-    for side in ("left", "right"):
+    sides: tuple[Side, ...] = ("left", "right")
+    for side in sides:
         idx = problem.zmp_reference.section_index(tc, side=side)
         for j in np.unique(idx):
             sel = idx == j
@@ -235,7 +237,7 @@ class LinearMPCPlanner(Planner):
     name = "lmpc"
     description = "linear MPC (Wieber 2006), ZMP constraints, qpsolvers or osqp direct"
 
-    def __init__(self, solver: str | None = None, **options: float) -> None:
+    def __init__(self, solver: str | None = None, **options: Any) -> None:
         super().__init__()
         self.options = MPCOptions(**options)
         self.solver = check_solver("solver", solver)
@@ -249,5 +251,23 @@ class LinearMPCPlanner(Planner):
 
     def solve(self, problem: PlanningProblem, built: tuple[MPCMatrices, FixedQP]) -> JerkTrajectory:
         m, qp = built
+        if qp.solver != "osqp":
+            return receding_horizon(problem, m, lambda k, vec, x: qp.solve(*vec.at(k, x)))
+        previous: list[FloatArray] = []
 
-        return receding_horizon(problem, m, lambda k, vec, x: qp.solve(*vec.at(k, x)))
+        def warm(k: int, vec: StepVectors, x: FloatArray) -> FloatArray:
+            guess = shifted(previous[0], m.layout.N) if previous else None
+            previous[:] = [qp.solve(*vec.at(k, x), initial=guess)]
+            return previous[0]
+
+        return receding_horizon(problem, m, warm)
+
+
+def shifted(U: FloatArray, N: int) -> FloatArray:
+    """The jerks ``U = [U_x; U_y]`` (2N,) of the last step one period on, the last one held:
+    the warm start of the next step's QP (its first period is the last step's second)."""
+    out = np.empty_like(U)
+    prev, nxt = U.reshape(2, N), out.reshape(2, N)
+    nxt[:, :-1] = prev[:, 1:]
+    nxt[:, -1] = prev[:, -1]
+    return out

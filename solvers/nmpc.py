@@ -64,7 +64,7 @@ def build_program(lay: MPCLayout, options: MPCOptions, solver: str) -> OptiProgr
     P = len(lay.constrained.times)
     lo, hi, shift = opti.parameter(P, 2), opti.parameter(P, 2), opti.parameter(2)
     pts = [(round((t - s) / T), s) for t, s in _split(lay.constrained.times, T)]
-    cost = 0
+    cost = ca.MX(0)
     Xs, Us = [], []
     for d in range(2):
         X, U = opti.variable(3, N + 1), opti.variable(N)
@@ -101,7 +101,7 @@ class NonlinearMPCPlanner(Planner):
     name = "nmpc"
     description = "casadi Opti MPC (ipopt), hand force of eq (1) as a parameter"
 
-    def __init__(self, solver: str = "ipopt", **options: float) -> None:
+    def __init__(self, solver: str = "ipopt", **options: Any) -> None:
         super().__init__()
         self.options = MPCOptions(**options)
         if solver not in NLP_SOLVERS:

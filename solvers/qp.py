@@ -1,16 +1,26 @@
 """Dense QPs with a fixed Hessian and constraint matrix, re-solved with new vectors.
 
-``minimize 1/2 x' P x + q' x  subject to  lower <= G x <= u``: :class:`FixedQP` takes ``P`` and
-``G`` once (built with the planner) and each :meth:`FixedQP.solve` only changes ``q, lower, u``.
-With ``solver="osqp"`` the osqp package is used directly: set up once, then ``update`` of the
-vectors and a warm-started solve. Every other solver goes through qpsolvers
-(``G x <= h`` stacked as ``[G; -G] x <= [u; -l]``). A failure raises
-:class:`~mpcpush.errors.SolverError` carrying the QP (a :class:`qpsolvers.Problem`).
+``minimize 1/2 x' P x + q' x  subject to  lower <= G x <= upper``: :class:`FixedQP` takes ``P``
+and ``G`` once (built with the planner) and each :meth:`FixedQP.solve` only changes ``q``,
+``lower`` and ``upper``. Two solvers are called directly, set up once, in their own two-sided
+form:
+
+- ``daqp``: a ``daqp.Model`` (H factored once), vectors updated, solved from an empty active
+  set every time (so a solution does not depend on the previous solves).
+- ``osqp``: an ``osqp.OSQP`` set up once, vectors updated, warm-started from the previous
+  solution or from the caller's guess (``initial``: lmpc passes the previous jerks shifted by
+  one period).
+
+Every other solver goes through qpsolvers (``G x <= h`` stacked as ``[G; -G] x <= [u; -l]``),
+which is also how the tests cross-check the direct calls. A failed solve raises
+:class:`~mpcpush.errors.SolverError` naming the solver and the check that failed, carrying the
+QP (a :class:`qpsolvers.Problem`).
 """
 
 from __future__ import annotations
 
 import importlib.util
+from ctypes import c_int
 from typing import Any
 
 import numpy as np
@@ -29,8 +39,10 @@ INSTALL: dict[str, str] = {
 }
 
 SETTINGS: dict[str, dict[str, Any]] = {
+    # eps 1e-8 on the residuals, checked every 5 iterations (default 25: the solve then runs
+    # to the next multiple of 25, 50 iterations where 15 suffice when warm-started)
     "osqp": {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iter": 20000, "polishing": False,
-             "verbose": False},
+             "check_termination": 5, "verbose": False},
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
     "daqp": {},
@@ -42,6 +54,13 @@ INFINITY = 1e20
 
 SPARSE: tuple[str, ...] = ("clarabel",)
 """Solvers that take CSC matrices (given so, qpsolvers does not convert them at every solve)."""
+
+DAQP_EXIT: dict[int, str] = {
+    -1: "infeasible", -2: "cycling", -3: "unbounded", -4: "iteration limit",
+    -5: "Hessian not positive definite", -6: "inconsistent initial working set",
+    -7: "time limit",
+}
+"""daqp's failure exit flags (1: optimal, 2: optimal with soft constraints relaxed)."""
 
 
 def available_qp_solvers() -> list[str]:
@@ -73,57 +92,106 @@ class FixedQP:
         self.G = None if G is None or len(G) == 0 else np.asarray(G, dtype=float)
         self.solver = solver
         self.n = self.P.shape[0]
+        m = 0 if self.G is None else self.G.shape[0]
+        self._unbounded = (np.full(m, -INFINITY), np.full(m, INFINITY))
+        G_ = self.G if self.G is not None else np.zeros((0, self.n))
+        self._daqp: Any = None
         self._osqp: Any = None
-        if solver == "osqp":
+        self._osqp_raw: Any = None
+        if solver == "daqp" and self.G is not None:
+            import daqp
+
+            self._sense = np.zeros(m, dtype=c_int)  # every row an inequality, inactive
+            self._daqp = daqp.Model()
+            self._daqp.setup(self.P, np.zeros(self.n), G_, self._unbounded[1], self._unbounded[0],
+                             self._sense)
+        elif solver == "osqp":
             import osqp
 
-            m = 0 if self.G is None else self.G.shape[0]
-            A = sp.csc_matrix(self.G if self.G is not None else np.zeros((0, self.n)))
             self._osqp = osqp.OSQP()
-            self._osqp.setup(sp.triu(sp.csc_matrix(self.P), format="csc"), np.zeros(self.n), A,
-                             -INFINITY * np.ones(m), INFINITY * np.ones(m), **SETTINGS["osqp"])
+            self._osqp.setup(sp.triu(sp.csc_matrix(self.P), format="csc"), np.zeros(self.n),
+                             sp.csc_matrix(G_), *self._unbounded, **SETTINGS["osqp"])
+            # the compiled solver behind the wrapper: its update and solve are the wrapper's
+            # without a per-call lookup of OSQP_INFTY and the namespace of every info field
+            # it builds (28 us of a 45 us warm solve, bench/planners.py); bounds are clipped
+            # to +-INFINITY here, as the wrapper would clip them to its larger infinity
+            self._osqp_raw = getattr(self._osqp, "_solver", None)
         self._GG = None if self.G is None else np.vstack([self.G, -self.G])
-        self._P = self.P
+        self._P: Any = self.P
         if solver in SPARSE:
             self._P = sp.csc_matrix(self.P)
             self._GG = None if self._GG is None else sp.csc_matrix(self._GG)
 
     def problem(self, q: FloatArray, lower: FloatArray | None = None,
-                u: FloatArray | None = None) -> qpsolvers.Problem:
-        """The qpsolvers form of the QP with vectors ``q, lower, u`` (what a SolverError carries)."""
-        if self.G is None:
+                upper: FloatArray | None = None) -> qpsolvers.Problem:
+        """The qpsolvers form of the QP with vectors ``q, lower, upper`` (what a SolverError
+        carries); missing bounds are unbounded."""
+        if self._GG is None:
             return qpsolvers.Problem(self._P, q)
-        return qpsolvers.Problem(self._P, q, self._GG,
-                                 np.concatenate([np.minimum(u, INFINITY), -np.maximum(lower, -INFINITY)]))
+        lo = self._unbounded[0] if lower is None else np.maximum(lower, -INFINITY)
+        hi = self._unbounded[1] if upper is None else np.minimum(upper, INFINITY)
+        return qpsolvers.Problem(self._P, q, self._GG, np.concatenate([hi, -lo]))
 
-    def solve(self, q: FloatArray, lower: FloatArray | None = None,
-              u: FloatArray | None = None) -> FloatArray:
-        """The minimiser ``x`` (n,); raises SolverError if infeasible or not solved."""
-        if self.G is not None and np.any(lower > u):
-            k = int(np.argmax(lower - u))
-            raise SolverError(self.solver, f"empty bounds at constraint row {k}: {lower[k]:.6g} > {u[k]:.6g}",
-                              self.problem(q, lower, u))
-        if self._osqp is not None:
-            x, reason = self._solve_osqp(q, lower, u)
+    def solve(self, q: FloatArray, lower: FloatArray | None = None, upper: FloatArray | None = None,
+              initial: FloatArray | None = None) -> FloatArray:
+        """The minimiser ``x`` (n,); raises SolverError if infeasible or not solved.
+
+        ``initial`` is a guess of ``x`` (osqp is warm-started from it; the other solvers
+        ignore it). Missing bounds are unbounded.
+        """
+        lo = self._unbounded[0] if lower is None else np.maximum(lower, -INFINITY)
+        hi = self._unbounded[1] if upper is None else np.minimum(upper, INFINITY)
+        if self.G is not None and np.any(lo > hi):
+            k = int(np.argmax(lo - hi))
+            raise SolverError(self.solver, f"empty bounds at constraint row {k}: {lo[k]:.6g} > "
+                              f"{hi[k]:.6g}", self.problem(q, lo, hi))
+        if self._daqp is not None:
+            x, reason = self._solve_daqp(q, lo, hi)
+        elif self._osqp is not None:
+            x, reason = self._solve_osqp(q, lo, hi, initial)
         else:
-            prob = self.problem(q, lower, u)
-            try:
-                sol = qpsolvers.solve_problem(prob, solver=self.solver, **SETTINGS[self.solver])
-            except Exception as exc:  # solvers raise their own types (quadprog ValueError, ...)
-                raise SolverError(self.solver, f"{type(exc).__name__}: {exc}", prob) from None
-            x = sol.x if sol.found else None
-            reason = "no solution found (infeasible or failed)"
-        if x is None or not np.all(np.isfinite(x)):
-            raise SolverError(self.solver, reason, self.problem(q, lower, u))
+            x, reason = self._solve_qpsolvers(q, lo, hi)
+        if x is None:
+            raise SolverError(self.solver, reason, self.problem(q, lo, hi))
+        if not np.isfinite(x).all():
+            raise SolverError(self.solver, "non-finite solution", self.problem(q, lo, hi))
         return x
 
-    def _solve_osqp(self, q: FloatArray, lower: FloatArray | None,
-                    u: FloatArray | None) -> tuple[FloatArray | None, str]:
-        if self.G is None:
-            self._osqp.update(q=q)
+    def _solve_daqp(self, q: FloatArray, lo: FloatArray, hi: FloatArray
+                    ) -> tuple[FloatArray | None, str]:
+        model = self._daqp
+        model.update(f=q, bupper=hi, blower=lo, sense=self._sense)  # empty active set
+        x, _, exitflag, _ = model.solve()
+        if exitflag < 1:
+            return None, f"exitflag {exitflag} ({DAQP_EXIT.get(exitflag, 'failed')})"
+        return x, ""
+
+    def _solve_osqp(self, q: FloatArray, lo: FloatArray, hi: FloatArray,
+                    initial: FloatArray | None) -> tuple[FloatArray | None, str]:
+        raw = self._osqp_raw
+        if raw is None:  # another osqp version: the public wrapper, same computation
+            self._osqp.update(q=q, l=lo, u=hi)
+            if initial is not None:
+                self._osqp.warm_start(x=initial)
+            res = self._osqp.solve(raise_error=False)
+            status, x = res.info.status, res.x
         else:
-            self._osqp.update(q=q, l=np.maximum(lower, -INFINITY), u=np.minimum(u, INFINITY))
-        res = self._osqp.solve(raise_error=False)
-        if res.info.status not in ("solved",):
-            return None, f"osqp status {res.info.status!r}"
-        return res.x, ""
+            raw.update_data_vec(q=q, l=lo, u=hi)
+            if initial is not None:
+                raw.warm_start(initial, None)
+            raw.solve()
+            status, x = raw.info.status, raw.solution.x
+        if status != "solved":
+            return None, f"status {status!r}"
+        return x, ""
+
+    def _solve_qpsolvers(self, q: FloatArray, lo: FloatArray, hi: FloatArray
+                         ) -> tuple[FloatArray | None, str]:
+        prob = self.problem(q, lo, hi)
+        try:
+            sol = qpsolvers.solve_problem(prob, solver=self.solver, **SETTINGS[self.solver])
+        except Exception as exc:  # solvers raise their own types (quadprog ValueError, ...)
+            return None, f"{type(exc).__name__}: {exc}"
+        if not sol.found:
+            return None, "no solution found (infeasible or failed)"
+        return sol.x, ""

@@ -4,13 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from mpcpush.solvers.analytic import (
-    AnalyticPlanner,
-    build_connection,
-    connect,
-    prepare_reference,
-    right_hand_side,
-)
+from mpcpush.solvers.analytic import AnalyticPlanner, connect_banded, prepare_reference
+from mpcpush.solvers.connection import build_connection, right_hand_side
 
 import mpcpush
 from mpcpush.errors import SolverError
@@ -125,8 +120,8 @@ def test_banded_solve_equals_dense_solve(three_steps: dict) -> None:
     Z = build_connection(ref.durations, pr.omega, True, "rest", ref.degree)
     s = pr.initial
     state = np.stack([s.com, s.com_vel, s.zmp, s.zmp_vel])
-    b, _ = right_hand_side(Z, ref, state)
-    banded = connect(Z, ref, state)
+    b, _ = right_hand_side(Z, ref.coeffs, state)
+    banded = connect_banded(Z, ref, state)
     y = np.linalg.solve(Z.dense(), b)
     m = Z.sections
     assert np.max(np.abs(y[5 : 5 + 2 * m : 2] - banded.P)) < 1e-10
@@ -134,7 +129,7 @@ def test_banded_solve_equals_dense_solve(three_steps: dict) -> None:
     assert np.max(np.abs(y[:5] - banded.particular.coeffs[0, :5])) < 1e-10
 
 
-def test_system_size_matches_spec_notes(three_steps: dict) -> None:
+def test_system_size_is_2m_plus_3_or_5(three_steps: dict) -> None:
     """Z has 2m + 3 rows for the basic method and 2m + 5 with the ZMP velocity conditions."""
     _, pr = solve(three_steps)
     T = pr.zmp_reference.durations
@@ -198,8 +193,8 @@ def test_near_singular_first_section_is_reported(three_steps: dict) -> None:
     assert np.max(np.abs(traj.evaluate([t]).com[0] - problem.initial.com)) <= TOL
 
 
-def spec_notes_walk(terminal: str, t_push: float) -> dict:
-    """SPEC-NOTES setting: COG height 1 m, ds 0.2 s, ss 0.8 s, feet +-0.1 m, a 0.05 m/s push."""
+def pushed_walk(terminal: str, t_push: float) -> dict:
+    """Three steps, COG height 1 m, ds 0.2 s, ss 0.8 s, feet +-0.1 m, a 0.05 m/s push."""
     return {
         "com_height": 1.0, "dt": 0.005, "terminal": terminal,
         "initial": {"com": [0, 0], "com_vel": [0, 0], "zmp": [0, 0]},
@@ -215,7 +210,7 @@ def spec_notes_walk(terminal: str, t_push: float) -> dict:
 def test_rest_terminal_recovers_from_push(t_push: float) -> None:
     """After a 0.05 m/s push (mid-walk or in the final stop) "rest" ends at rest on the final ZMP,
     with the ZMP inside the support polygon (margin > 0)."""
-    plan = mpcpush.plan(spec_notes_walk("rest", t_push))
+    plan = mpcpush.plan(pushed_walk("rest", t_push))
     np.testing.assert_allclose(plan.com[-1], plan.zmp_ref[-1], atol=TOL)
     np.testing.assert_allclose(plan.com_vel[-1], 0.0, atol=TOL)
     assert np.min(plan.zmp_margin) > 0.0
@@ -223,13 +218,13 @@ def test_rest_terminal_recovers_from_push(t_push: float) -> None:
 
 def test_dcm_terminal_converges_after_push() -> None:
     """After a push in the final stop, "dcm" puts the DCM on the final ZMP at tf (1e-9)."""
-    plan = mpcpush.plan(spec_notes_walk("dcm", 4.1))
+    plan = mpcpush.plan(pushed_walk("dcm", 4.1))
     dcm = plan.com[-1] + plan.com_vel[-1] / plan.omega
     np.testing.assert_allclose(dcm, plan.zmp_ref[-1], atol=TOL)
 
 
 def test_position_terminal_leaves_velocity_after_push() -> None:
     """The paper's eq (13) reaches the final position but not rest after a push (> 1 mm/s left)."""
-    plan = mpcpush.plan(spec_notes_walk("position", 4.1))
+    plan = mpcpush.plan(pushed_walk("position", 4.1))
     np.testing.assert_allclose(plan.com[-1], plan.zmp_ref[-1], atol=TOL)
     assert np.min(np.abs(plan.com_vel[-1])) > 1e-3

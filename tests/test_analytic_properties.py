@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from mpcpush.solvers.analytic import AnalyticPlanner
 
 import mpcpush
+from mpcpush.planning import problem_at
 from mpcpush.trajectory import state_at
 
 TOL = 1e-9  # [m], [m/s] for exact identities; 1e-8 where long plans accumulate rounding
@@ -95,3 +97,21 @@ def test_random_replans_connect_continuously(raw: dict) -> None:
     assert np.max(np.abs(a.zmp - b.zmp)) <= TOL
     if raw["zmp_velocity_conditions"]:
         assert np.max(np.abs(a.zmp_vel - b.zmp_vel)) <= 1e-8
+
+
+@SETTINGS
+@given(scenarios(replan=True))
+def test_second_connection_of_a_timing_equals_the_first(raw: dict) -> None:
+    """Replanning the same problem again (the timing's solution map instead of the banded
+    solve) gives the same COG and ZMP to 1e-10 m (rounding only: the sums run in another
+    order; measured 3e-11 at worst on short first sections)."""
+    sc = mpcpush.Scenario.from_dict(raw)
+    tl = mpcpush.FootstepTimeline.from_scenario(sc)
+    base = mpcpush.plan(raw).trajectory.pieces[0]
+    problem = problem_at(sc, tl, state_at(base, raw["replans"][0]["t"]).kicked((0.05, -0.03)))
+    planner = AnalyticPlanner()
+    first, second = planner.trajectory(problem), planner.trajectory(problem)
+    t = np.linspace(problem.t0, problem.tf, 400)
+    a, b = first.evaluate(t), second.evaluate(t)
+    assert np.max(np.abs(a.com - b.com)) <= 1e-10
+    assert np.max(np.abs(a.zmp(problem.omega) - b.zmp(problem.omega))) <= 1e-10
