@@ -7,8 +7,9 @@ footstep list, ``replan`` from the state of an old trajectory at ``t_replan``. T
 planner (Harada et al. 2004) plans the same footsteps (10, 20, 40 steps, right foot first,
 0.17 m strides): a *plan* is a build of Z (banded LU) and one connection, a *replan* mid swing
 of the first step is one connection with Z cached for that timing (through the planner API,
-and the bare :func:`connect`), or a build and a connection when the timing is new. Both are
-timed in the same run; the ratio is placo / analytic.
+and the bare :func:`connect`: from the second connection of a timing on, its solution map;
+and :func:`connect_banded`), or a build and a (banded) connection when the timing is new.
+Both are timed in the same run; the ratio is placo / analytic.
 
 Timing differences, both planners following the same footsteps: placo's start and end double
 supports have one duration (0.78 s: 13 LIPM steps of 0.06 s), the analytic walk has a 0.8 s
@@ -30,7 +31,7 @@ import placo
 from common import Column, header, parser, pyplot, save_figure, table, time_interleaved, walk_scenario
 from common import machine as machine_report
 from common import write_json as write_results
-from mpcpush.solvers.analytic import AnalyticPlanner, connect
+from mpcpush.solvers.analytic import AnalyticPlanner, connect, connect_banded
 
 from mpcpush.gait import FootstepTimeline
 from mpcpush.planner import PlanningProblem
@@ -136,6 +137,7 @@ class AnalyticWalk:
             "analytic_plan": lambda: AnalyticPlanner().trajectory(self.plan_problem),
             "analytic_replan_cached": lambda: cached.trajectory(next(problems)),
             "analytic_connect": lambda: connect(Z, ref, state),
+            "analytic_banded": lambda: connect_banded(Z, ref, state),
             "analytic_replan_new_timing": lambda: AnalyticPlanner().trajectory(self.replan_problem),
         }
 
@@ -166,6 +168,7 @@ def measure(steps: int, robot: placo.HumanoidRobot, budget_s: float) -> dict[str
         "ratio_plan": med["placo_plan"] / med["analytic_plan"],
         "ratio_replan_cached": med["placo_replan"] / med["analytic_replan_cached"],
         "ratio_replan_connect": med["placo_replan"] / med["analytic_connect"],
+        "ratio_replan_banded": med["placo_replan"] / med["analytic_banded"],
         "ratio_replan_new_timing": med["placo_replan"] / med["analytic_replan_new_timing"],
     }
 
@@ -177,8 +180,10 @@ COLUMNS = [
     Column("analytic_replan_cached", "analytic replan (cached) ms", "{:.3g}"),
     Column("analytic_replan_new_timing", "analytic replan (new timing) ms", "{:.3g}"),
     Column("analytic_connect", "analytic connect ms", "{:.3g}"),
+    Column("analytic_banded", "analytic banded ms", "{:.3g}"),
     Column("ratio_plan", "plan ×", "{:.0f}"), Column("ratio_replan_cached", "replan × (cached)", "{:.0f}"),
     Column("ratio_replan_connect", "replan × (connect)", "{:.0f}"),
+    Column("ratio_replan_banded", "replan × (banded)", "{:.0f}"),
     Column("ratio_replan_new_timing", "replan × (new timing)", "{:.0f}"),
     Column("cog_difference_m", "max |Δcog| m", "{:.2g}"),
 ]
@@ -197,7 +202,7 @@ def plot(rows: Sequence[dict[str, Any]], out: Any) -> Any:
     steps = [r["steps"] for r in rows]
     for key, style in [("placo_plan", "s-"), ("placo_replan", "s--"), ("analytic_plan", "o-"),
                        ("analytic_replan_cached", "o--"), ("analytic_replan_new_timing", "o:"),
-                       ("analytic_connect", "x-.")]:
+                       ("analytic_connect", "x-."), ("analytic_banded", "+-.")]:
         ax.plot(steps, [r["times"][key].median_us / 1e3 for r in rows], style, label=key)
     ax.set(xscale="log", yscale="log", xlabel="footsteps", ylabel="median time [ms]",
            title="placo WalkPatternGenerator vs analytic")

@@ -12,15 +12,24 @@ only (its constructor refuses the others), so the others are forced here, timed 
 ``--tick-limit`` ticks, and marked ``unvalidated``. Ratios are against the analytic planner on
 the same scenario.
 
+Then the lmpc QP itself (:func:`qp_comparison`): the QPs ``lmpc[quadprog]`` solves on a walk
+with COG kicks are recorded and re-solved in the same order by every way of calling a solver,
+interleaved QP by QP: daqp called directly (a ``daqp.Model``, two-sided bounds) against daqp
+through qpsolvers (stacked one-sided rows), osqp called directly (warm-started from the shifted
+previous solution, as lmpc does) against the previous way (the ``osqp.OSQP`` wrapper, warm
+start from the previous solution, termination checked every 25 iterations), and quadprog. Each
+is checked against quadprog's minimiser, and lmpc's plan with each solver against quadprog's.
+
 Run ``python bench/planners.py [--quick] [--out DIR]``.
 """
 
 from __future__ import annotations
 
+import copy
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,7 +52,8 @@ from common import (
 from common import machine as machine_report
 from common import write_json as write_results
 from mpcpush.solvers import get_planner
-from mpcpush.solvers.qp import available_qp_solvers
+from mpcpush.solvers.lmpc import shifted
+from mpcpush.solvers.qp import INFINITY, SETTINGS, FixedQP, available_qp_solvers
 
 import mpcpush
 from mpcpush.gait import FootstepTimeline
@@ -54,6 +64,8 @@ from mpcpush.scenario import Scenario, load_scenario
 NAME = "planners"
 BUNDLED = ("three_steps", "replan_shorter", "disturbed")
 GENERATED = (10,)
+TARGET_QP_US = {"daqp": 12.0, "osqp": 60.0}  # issue 14: per QP (daqp) and per warm solve (osqp)
+COG_TOLERANCE = {"daqp": 1e-9, "quadprog": 1e-9, "osqp": 1e-6}  # tests/test_backends.py
 
 
 @dataclass(frozen=True)
@@ -204,6 +216,135 @@ def measure(quick: bool, tick_limit: int) -> list[dict[str, Any]]:
     return out
 
 
+def kicked_walk() -> dict[str, Any]:
+    """Two steps and two 0.1 m/s COG kicks (tests/test_backends.py): lmpc's ZMP constraints
+    become active."""
+    sc = copy.deepcopy(example("three_steps"))
+    sc["dt"] = 0.01
+    sc["footsteps"] = [{"side": "right", "x": 0.15, "y": -0.1}, {"side": "left", "x": 0.3, "y": 0.1}]
+    sc["timing"]["final_stop"] = 2.0
+    sc["disturbances"] = [{"t": 2.2, "com_vel_delta": [0.1, 0.1]}, {"t": 4.0, "com_vel_delta": [0.1, -0.1]}]
+    return sc
+
+
+def recorded_qps(sc: dict[str, Any]) -> tuple[FixedQP, list[tuple[Any, Any, Any]]]:
+    """The lmpc QP of ``sc`` and the vectors ``(q, lower, upper)`` of every QP that
+    ``lmpc[quadprog]`` solves planning it (events included), in order."""
+    pl = get_planner("lmpc", solver="quadprog")
+    scenario = load_scenario(sc)
+    _, qp = pl.built_for(problem_at(scenario, FootstepTimeline.from_scenario(scenario),
+                                    initial_state(scenario)))
+    seen: list[tuple[Any, Any, Any]] = []
+    solve = qp.solve
+
+    def record(q: Any, lower: Any = None, upper: Any = None, initial: Any = None) -> Any:
+        seen.append((q.copy(), lower.copy(), upper.copy()))
+        return solve(q, lower, upper)
+
+    qp.solve = record
+    mpcpush.plan(sc, pl)
+    return qp, seen
+
+
+def qp_callers(qp: FixedQP, N: int) -> dict[str, Callable[[Any, Any, Any], Any]]:
+    """Every way of solving the recorded QPs: ``(q, lower, upper) -> x``, each with its own
+    solver instance (and warm-start history)."""
+    P, G = qp.P, qp.G
+    out: dict[str, Callable[[Any, Any, Any], Any]] = {}
+    avail = available_qp_solvers()
+    if "daqp" in avail:
+        direct = FixedQP(P, G, "daqp")
+        out["daqp_direct"] = lambda q, lo, hi: direct.solve(q, lo, hi)
+        via = FixedQP(P, G, "daqp", direct=False)  # qpsolvers: one-sided rows [G; -G]
+        out["daqp_qpsolvers"] = lambda q, lo, hi: via.solve(q, lo, hi)
+    if "osqp" in avail:
+        import osqp
+        import scipy.sparse as sp
+
+        fast = FixedQP(P, G, "osqp")
+        previous: list[Any] = []
+
+        def osqp_direct(q: Any, lo: Any, hi: Any) -> Any:
+            x = fast.solve(q, lo, hi, initial=shifted(previous[0], N) if previous else None)
+            previous[:] = [x]
+            return x
+
+        out["osqp_direct"] = osqp_direct
+        old = osqp.OSQP()
+        settings = {k: v for k, v in SETTINGS["osqp"].items() if k != "check_termination"}
+        old.setup(sp.triu(sp.csc_matrix(P), format="csc"), np.zeros(len(P)), sp.csc_matrix(G),
+                  -INFINITY * np.ones(len(G)), INFINITY * np.ones(len(G)), **settings)
+
+        def osqp_before(q: Any, lo: Any, hi: Any) -> Any:
+            old.update(q=q, l=np.maximum(lo, -INFINITY), u=np.minimum(hi, INFINITY))
+            res = old.solve(raise_error=False)
+            return res.x if res.info.status == "solved" else np.full(len(P), np.nan)
+
+        out["osqp_before"] = osqp_before
+    if "quadprog" in avail:
+        ref = FixedQP(P, G, "quadprog")
+        out["quadprog"] = lambda q, lo, hi: ref.solve(q, lo, hi)
+    return out
+
+
+def qp_comparison(quick: bool) -> dict[str, Any]:
+    """Per-QP times (interleaved QP by QP), minimiser error against quadprog, and the lmpc
+    COG with each direct solver against lmpc[quadprog]."""
+    sc = kicked_walk()
+    qp, seen = recorded_qps(sc)
+    if quick:
+        seen = seen[:20]
+    N = len(qp.P) // 2
+    callers = qp_callers(qp, N)
+    rounds = 1 if quick else 3
+    samples: dict[str, list[int]] = {k: [] for k in callers}
+    xs: dict[str, list[Any]] = {k: [] for k in callers}
+    clock = time.perf_counter_ns
+    for r in range(rounds):
+        for q, lo, hi in seen:
+            for name, call in callers.items():
+                t = clock()
+                x = call(q, lo, hi)
+                samples[name].append(clock() - t)
+                if r == 0:
+                    xs[name].append(x)
+    out: dict[str, Any] = {"qps": len(seen), "variables": len(qp.P), "constraints": len(qp.G),
+                           "rounds": rounds, "solvers": {}}
+    base = np.array(xs["quadprog"]) if "quadprog" in xs else None
+    for name in callers:
+        row: dict[str, Any] = {"qp": Stats.of(samples[name])}
+        if base is not None:
+            row["x_error"] = float(np.abs(np.array(xs[name]) - base).max())
+        out["solvers"][name] = row
+    ref = mpcpush.plan(sc, "lmpc", solver="quadprog")
+    for solver in ("daqp", "osqp"):
+        if solver in available_qp_solvers():
+            plan = mpcpush.plan(sc, "lmpc", solver=solver)
+            out["solvers"][f"{solver}_direct"]["cog_error_m"] = float(np.abs(plan.com - ref.com).max())
+            out["solvers"][f"{solver}_direct"]["zmp_margin_min_m"] = float(plan.zmp_margin.min())
+    med = {k: v["qp"].median_us for k, v in out["solvers"].items()}
+    tg: dict[str, Any] = {}
+    for solver, limit in TARGET_QP_US.items():
+        key = f"{solver}_direct"
+        if key in med:
+            err = out["solvers"][key].get("cog_error_m", np.inf)
+            tg[f"{key}_us"] = med[key]
+            tg[f"{key}_ok"] = med[key] <= limit and err < COG_TOLERANCE[solver]
+    if "daqp_direct" in med:
+        tg["daqp_qpsolvers_over_direct"] = med["daqp_qpsolvers"] / med["daqp_direct"]
+    if "osqp_direct" in med:
+        tg["osqp_before_over_direct"] = med["osqp_before"] / med["osqp_direct"]
+    out["targets"] = tg
+    return out
+
+
+QP_COLUMNS = [
+    Column("solver", "QP call"), Column("median", "p50 µs", "{:.1f}"), Column("p99", "p99 µs", "{:.1f}"),
+    Column("x_error", "max |x - quadprog|", "{:.1e}"),
+    Column("cog_error_m", "lmpc |Δcog| vs quadprog m", "{:.1e}"),
+]
+
+
 def flat(r: dict[str, Any]) -> dict[str, Any]:
     row = dict(r)
     for key in ("build", "solve", "qp"):
@@ -259,7 +400,16 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for r in rows:
         if r["status"].startswith("error"):
             print(f"{r['scenario']} {r['planner']}: {r['status']}")
-    payload = write_results(args.out, NAME, args, {"rows": rows, "tick_limit": tick_limit}, info)
+    qps = qp_comparison(args.quick)
+    print(f"\nlmpc QP ({qps['variables']} variables, {qps['constraints']} two-sided constraints), "
+          f"{qps['qps']} QPs x {qps['rounds']} rounds, interleaved:\n")
+    print(table([{"solver": k, "median": v["qp"].median_us, "p99": v["qp"].p99_us,
+                  **{f: v.get(f) for f in ("x_error", "cog_error_m")}}
+                 for k, v in qps["solvers"].items()], QP_COLUMNS), "\n")
+    for k, v in qps["targets"].items():
+        print(f"{k}: {v:.3g}" if isinstance(v, float) else f"{k}: {v}")
+    payload = write_results(args.out, NAME, args, {"rows": rows, "tick_limit": tick_limit, "qp": qps},
+                            info)
     plot(rows, args.out)
     return payload
 

@@ -119,7 +119,8 @@ far below every tolerance."""
 def durations_key(knots: FloatArray) -> bytes:
     """The section durations of ``knots``, rounded to 1 ns, as a hashable build-key part."""
     d = knots[1:] - knots[:-1]
-    np.rint(d * KEY_SCALE, out=d)
+    d *= KEY_SCALE
+    np.rint(d, out=d)
     return d.tobytes()
 
 

@@ -121,8 +121,8 @@ class ClosedFormCOG:
         A scalar ``t`` takes a float path (:meth:`PiecewisePolynomial.at`) with the same
         operations, hence the same bits, as the array path.
         """
-        if isinstance(t, float):
-            return self._evaluate_one(t, side)
+        if isinstance(t, float):  # also numpy's float64
+            return self._evaluate_one(float(t), side)
         if np.ndim(t) == 0:
             return self._evaluate_one(float(np.asarray(t)), side)
         t = np.atleast_1d(np.asarray(t, dtype=float))

@@ -12,15 +12,16 @@ form:
   one period).
 
 Every other solver goes through qpsolvers (``G x <= h`` stacked as ``[G; -G] x <= [u; -l]``),
-which is also how the tests cross-check the direct calls. A failed solve raises
-:class:`~mpcpush.errors.SolverError` naming the solver and the check that failed, carrying the
-QP (a :class:`qpsolvers.Problem`).
+and so do daqp and osqp with ``direct=False``: how the tests cross-check the direct calls. A
+failed solve raises :class:`~mpcpush.errors.SolverError` naming the solver and the check that
+failed, carrying the QP (a :class:`qpsolvers.Problem`).
 """
 
 from __future__ import annotations
 
 import importlib.util
 from ctypes import c_int
+from math import isfinite
 from typing import Any
 
 import numpy as np
@@ -85,9 +86,12 @@ def check_solver(option: str, solver: str | None) -> str:
 
 
 class FixedQP:
-    """A QP whose ``P`` (n, n) and ``G`` (m, n) are fixed; ``G`` may be ``None`` (no constraints)."""
+    """A QP whose ``P`` (n, n) and ``G`` (m, n) are fixed; ``G`` may be ``None`` (no constraints).
 
-    def __init__(self, P: FloatArray, G: FloatArray | None, solver: str) -> None:
+    ``direct=False`` solves through qpsolvers even with daqp or osqp (cross-checks).
+    """
+
+    def __init__(self, P: FloatArray, G: FloatArray | None, solver: str, direct: bool = True) -> None:
         self.P = np.asarray(P, dtype=float)
         self.G = None if G is None or len(G) == 0 else np.asarray(G, dtype=float)
         self.solver = solver
@@ -98,14 +102,14 @@ class FixedQP:
         self._daqp: Any = None
         self._osqp: Any = None
         self._osqp_raw: Any = None
-        if solver == "daqp" and self.G is not None:
+        if direct and solver == "daqp" and self.G is not None:
             import daqp
 
             self._sense = np.zeros(m, dtype=c_int)  # every row an inequality, inactive
             self._daqp = daqp.Model()
             self._daqp.setup(self.P, np.zeros(self.n), G_, self._unbounded[1], self._unbounded[0],
                              self._sense)
-        elif solver == "osqp":
+        elif direct and solver == "osqp":
             import osqp
 
             self._osqp = osqp.OSQP()
@@ -139,28 +143,36 @@ class FixedQP:
         ``initial`` is a guess of ``x`` (osqp is warm-started from it; the other solvers
         ignore it). Missing bounds are unbounded.
         """
-        lo = self._unbounded[0] if lower is None else np.maximum(lower, -INFINITY)
-        hi = self._unbounded[1] if upper is None else np.minimum(upper, INFINITY)
-        if self.G is not None and np.any(lo > hi):
-            k = int(np.argmax(lo - hi))
-            raise SolverError(self.solver, f"empty bounds at constraint row {k}: {lo[k]:.6g} > "
-                              f"{hi[k]:.6g}", self.problem(q, lo, hi))
-        if self._daqp is not None:
+        lo = self._unbounded[0] if lower is None else lower
+        hi = self._unbounded[1] if upper is None else upper
+        if self._daqp is not None:  # daqp takes infinite bounds and rejects empty ones itself
             x, reason = self._solve_daqp(q, lo, hi)
-        elif self._osqp is not None:
-            x, reason = self._solve_osqp(q, lo, hi, initial)
         else:
-            x, reason = self._solve_qpsolvers(q, lo, hi)
+            lo, hi = np.maximum(lo, -INFINITY), np.minimum(hi, INFINITY)
+            if self.G is not None and (lo > hi).any():
+                x, reason = None, self._empty_bounds(lo, hi)
+            elif self._osqp is not None:
+                x, reason = self._solve_osqp(q, lo, hi, initial)
+            else:
+                x, reason = self._solve_qpsolvers(q, lo, hi)
         if x is None:
             raise SolverError(self.solver, reason, self.problem(q, lo, hi))
-        if not np.isfinite(x).all():
+        if not isfinite(x.sum()):
             raise SolverError(self.solver, "non-finite solution", self.problem(q, lo, hi))
         return x
+
+    @staticmethod
+    def _empty_bounds(lo: FloatArray, hi: FloatArray) -> str:
+        k = int(np.argmax(lo - hi))
+        return f"empty bounds at constraint row {k}: {lo[k]:.6g} > {hi[k]:.6g}"
 
     def _solve_daqp(self, q: FloatArray, lo: FloatArray, hi: FloatArray
                     ) -> tuple[FloatArray | None, str]:
         model = self._daqp
-        model.update(f=q, bupper=hi, blower=lo, sense=self._sense)  # empty active set
+        if model.update(f=q, bupper=hi, blower=lo, sense=self._sense) < 0:  # empty active set
+            if (lo > hi).any():
+                return None, self._empty_bounds(lo, hi)
+            return None, "bounds rejected (infinite lower or upper bound of a row)"
         x, _, exitflag, _ = model.solve()
         if exitflag < 1:
             return None, f"exitflag {exitflag} ({DAQP_EXIT.get(exitflag, 'failed')})"

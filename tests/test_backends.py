@@ -26,7 +26,8 @@ RECEDING = ("preview", "preview-qp", "lmpc", "nmpc")
 
 QP_TOLERANCE = {"daqp": 1e-9, "quadprog": 1e-9, "osqp": 1e-6, "proxqp": 1e-6, "clarabel": 1e-7}
 """COG agreement [m] of ``lmpc`` per QP solver with quadprog (active-set, exact) on the same
-problem; measured 1e-14 (daqp), 1.6e-7 (osqp, constraints active), 5e-9 (proxqp), 8e-11 (clarabel)."""
+problem; measured 1.5e-14 (daqp, called directly), 9e-8 (osqp, called directly, warm-started
+from the shifted jerks, constraints active), 5e-9 (proxqp), 8e-11 (clarabel)."""
 
 
 @pytest.fixture
