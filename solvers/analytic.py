@@ -65,16 +65,22 @@ class AnalyticPlanner(Planner):
     Args:
         min_first_section: a re-solved first section shorter than this [s] is merged with the
             next section (default 0.05 s; 0 disables merging).
+        map_sections: timings of at most this many sections are connected by their solution
+            map from their second connection on (default :data:`MAP_SECTIONS`; 0: always
+            banded, the results bit for bit those of the banded solve).
     """
 
     name = "analytic"
     description = "closed-form COG (eqs 5-17), banded connection solve or its precomputed map"
 
-    def __init__(self, min_first_section: float = 0.05) -> None:
+    def __init__(self, min_first_section: float = 0.05, map_sections: int = MAP_SECTIONS) -> None:
         super().__init__()
         if not (np.isfinite(min_first_section) and min_first_section >= 0.0):
             raise ScenarioError("min_first_section", min_first_section, "must be >= 0 s")
+        if isinstance(map_sections, bool) or not isinstance(map_sections, int) or map_sections < 0:
+            raise ScenarioError("map_sections", map_sections, "expected an integer >= 0")
         self.min_first_section = float(min_first_section)
+        self.map_sections = map_sections
         self._last: tuple[PlanningProblem, PiecewisePolynomial, tuple] | None = None
 
     def _prepared(self, problem: PlanningProblem) -> tuple[PiecewisePolynomial, tuple]:
@@ -102,7 +108,8 @@ class AnalyticPlanner(Planner):
 
     def solve(self, problem: PlanningProblem, built: ConnectionSystem) -> ClosedFormCOG:
         s = problem.initial
-        return connect(built, self.reference(problem), (s.com, s.com_vel, s.zmp, s.zmp_vel))
+        return connect(built, self.reference(problem), (s.com, s.com_vel, s.zmp, s.zmp_vel),
+                       self.map_sections)
 
 
 def _spline(knots: FloatArray, coeffs: FloatArray) -> PiecewisePolynomial:
@@ -155,18 +162,19 @@ def connect_mapped(Z: ConnectionSystem, W: FloatArray, ref: PiecewisePolynomial,
     return _closed_form(Z.omega, ref.knots, Y[p : p + m], Y[p + m :], Y[:p].reshape(m, D1, 2))
 
 
-def connect(Z: ConnectionSystem, ref: PiecewisePolynomial, state: StateRows) -> ClosedFormCOG:
+def connect(Z: ConnectionSystem, ref: PiecewisePolynomial, state: StateRows,
+            map_sections: int = MAP_SECTIONS) -> ClosedFormCOG:
     """The real-time core of a replan: the COG that follows ``ref`` from ``state`` at t0.
 
     The first connection of a timing is banded (:func:`connect_banded`: a new timing pays no
-    more than its factorisation); from the second on, a timing of at most
-    :data:`MAP_SECTIONS` sections is connected by its :func:`solution_map`, computed then.
+    more than its factorisation); from the second on, a timing of at most ``map_sections``
+    sections is connected by its :func:`solution_map`, computed then.
     """
     memo = Z.memo
     W = memo.get("map")
-    if W is not None and ref.coeffs.shape[1] == Z.ref_degree + 1:
+    if W is not None and Z.sections <= map_sections and ref.coeffs.shape[1] == Z.ref_degree + 1:
         return connect_mapped(Z, W, ref, state)
-    if memo.get("used") and Z.sections <= MAP_SECTIONS and ref.coeffs.shape[1] == Z.ref_degree + 1:
+    if memo.get("used") and Z.sections <= map_sections and ref.coeffs.shape[1] == Z.ref_degree + 1:
         memo["map"] = solution_map(Z)
         return connect_mapped(Z, memo["map"], ref, state)
     memo["used"] = True

@@ -8,7 +8,7 @@ from mpcpush.solvers.analytic import AnalyticPlanner, connect_banded, prepare_re
 from mpcpush.solvers.connection import build_connection, right_hand_side
 
 import mpcpush
-from mpcpush.errors import SolverError
+from mpcpush.errors import ScenarioError, SolverError
 from mpcpush.gait import FootstepTimeline
 from mpcpush.planning import initial_state, problem_at
 from mpcpush.trajectory import ClosedFormCOG
@@ -228,3 +228,11 @@ def test_position_terminal_leaves_velocity_after_push() -> None:
     plan = mpcpush.plan(pushed_walk("position", 4.1))
     np.testing.assert_allclose(plan.com[-1], plan.zmp_ref[-1], atol=TOL)
     assert np.min(np.abs(plan.com_vel[-1])) > 1e-3
+
+
+@pytest.mark.parametrize(("option", "value"), [("min_first_section", -0.1), ("map_sections", -1),
+                                               ("map_sections", 2.5)])
+def test_bad_analytic_options_are_named(option: str, value: float) -> None:
+    """A bad analytic planner option raises a ScenarioError naming it."""
+    with pytest.raises(ScenarioError, match=option):
+        AnalyticPlanner(**{option: value})

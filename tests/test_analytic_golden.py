@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mpcpush.solvers.analytic import AnalyticPlanner, _closed_form, connect_banded
+from mpcpush.solvers.analytic import AnalyticPlanner, _closed_form
 
 import mpcpush
 from mpcpush.gait import FootstepTimeline
@@ -58,11 +58,11 @@ def before(key: str, problem: PlanningProblem) -> ClosedFormCOG:
 
 @pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
 def test_banded_connection_is_bitwise_unchanged(key: str, problem: PlanningProblem) -> None:
-    """The banded connection gives the stored P, Q and particular coefficients bit for bit."""
-    planner = AnalyticPlanner()
-    s = problem.initial
-    traj = connect_banded(planner.built_for(problem), planner.reference(problem),
-                          (s.com, s.com_vel, s.zmp, s.zmp_vel))
+    """With the solution map disabled (``map_sections=0``) a replan, also a repeated one, gives
+    the stored P, Q and particular coefficients bit for bit."""
+    planner = AnalyticPlanner(map_sections=0)
+    planner.trajectory(problem)
+    traj = planner.trajectory(problem)
     np.testing.assert_array_equal(traj.P, DATA[f"{key}/P"])
     np.testing.assert_array_equal(traj.Q, DATA[f"{key}/Q"])
     np.testing.assert_array_equal(traj.particular.coeffs, DATA[f"{key}/particular"])
