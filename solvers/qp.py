@@ -145,7 +145,12 @@ class FixedQP:
         """
         lo = self._unbounded[0] if lower is None else lower
         hi = self._unbounded[1] if upper is None else upper
-        if self._daqp is not None:  # daqp takes infinite bounds and rejects empty ones itself
+        model = self._daqp
+        if model is not None:  # daqp takes infinite bounds and rejects empty ones itself
+            if model.update(None, q, None, hi, lo, self._sense) >= 0:  # f, bounds, no active set
+                x, _, exitflag, _ = model.solve()
+                if exitflag >= 1 and isfinite(x.sum()):
+                    return x  # the real-time path: one update, one solve, one check
             x, reason = self._solve_daqp(q, lo, hi)
         else:
             lo, hi = np.maximum(lo, -INFINITY), np.minimum(hi, INFINITY)
@@ -168,8 +173,9 @@ class FixedQP:
 
     def _solve_daqp(self, q: FloatArray, lo: FloatArray, hi: FloatArray
                     ) -> tuple[FloatArray | None, str]:
+        """daqp's solve again, its failure named (or the non-finite solution returned)."""
         model = self._daqp
-        if model.update(f=q, bupper=hi, blower=lo, sense=self._sense) < 0:  # empty active set
+        if model.update(f=q, bupper=hi, blower=lo, sense=self._sense) < 0:
             if (lo > hi).any():
                 return None, self._empty_bounds(lo, hi)
             return None, "bounds rejected (infinite lower or upper bound of a row)"
