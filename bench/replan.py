@@ -145,7 +145,7 @@ def groups(c: ReplanCase, before: ModuleType | None) -> dict[str, dict[str, Call
     s = p.initial
     rows = (s.com, s.com_vel, s.zmp, s.zmp_vel)
     b, G = right_hand_side(Z, ref.coeffs, state)
-    y = solve_banded(Z, b.copy(order="F"))
+    y = solve_banded(Z, b)
     mapped = Z.sections <= MAP_MAX
     W = solution_map(Z) if mapped else None
     Zinv = np.linalg.inv(Zd)
@@ -189,8 +189,7 @@ def groups(c: ReplanCase, before: ModuleType | None) -> dict[str, dict[str, Call
         "profile": {
             "banded_profiled": lambda: connect_banded(Z, ref, rows),
             "rhs": lambda: right_hand_side(Z, ref.coeffs, state),
-            "solve": lambda: solve_banded(Z, b.copy(order="F")),
-            "copy_rhs": lambda: b.copy(order="F"),  # subtracted from "solve"
+            "solve": lambda: solve_banded(Z, b),
             "trajectory": lambda: trajectory_from_solution(Z, ref.knots, y, G_work),
             "api_profiled": lambda: planner.trajectory(next(problems)),
             "api_key": lambda: planner.build_key(next(problems)),
@@ -206,7 +205,7 @@ def agreement(c: ReplanCase) -> dict[str, float]:
     (banded against dense solve, and the solution map against banded)."""
     Z, ref, state = c.Z, c.ref, c.state
     b, _ = right_hand_side(Z, ref.coeffs, state)
-    y = solve_banded(Z, b.copy(order="F"))
+    y = solve_banded(Z, b)
     banded = connect_banded(Z, ref, state)
     b2, G2 = right_hand_side(Z, ref.coeffs, state)
     dense = trajectory_from_solution(Z, ref.knots, np.linalg.solve(c.dense, b2), G2)
@@ -241,7 +240,7 @@ def measure(steps: int, budget_s: float, before: ModuleType | None) -> dict[str,
         "speedup_connect_vs_best_dense": med[best] / med["connect"],
         "speedup_banded_vs_best_dense": med[best] / med["banded"],
         "paper_over_connect": PAPER_US / med["connect"],
-        "solve_us": med["solve"] - med["copy_rhs"],
+        "solve_us": med["solve"],
         "api_overhead_us": med["api_profiled"] - med["connect_profiled"],
     }
     for k in DENSE:

@@ -248,8 +248,8 @@ def build_connection(durations: FloatArray, omega: float, zmp_velocity_condition
 
 def right_hand_side(Z: ConnectionSystem, coeffs: FloatArray, state: StateRows
                     ) -> tuple[FloatArray, FloatArray]:
-    """``w`` of eq (17) (rows x columns, Fortran order, as ``dgbtrs`` takes it) and the section
-    products ``G``, for the reference coefficients ``coeffs`` (m, ref_degree + 1, columns).
+    """``w`` of eq (17) (rows x columns) and the section products ``G``, for the reference
+    coefficients ``coeffs`` (m, ref_degree + 1, columns).
 
     ``state`` (:data:`StateRows`) is at t0. The columns are the axes x and y; any number works (the
     :func:`solution_map` passes unit inputs). ``G = section_ops @ a`` (see
@@ -261,7 +261,7 @@ def right_hand_side(Z: ConnectionSystem, coeffs: FloatArray, state: StateRows
         ops = zmp_ops_for_degree(Z, a.shape[1] - 1)
     G = ops @ a
     cols = a.shape[2]
-    b = np.empty((Z.size, cols), order="F")
+    b = np.empty((Z.size, cols))  # C order: the knot rows are written 2 x 2 at a time
     D1 = Z.degree + 1  # rows of G before the section end value and slope
     if Z.first_degree == 4:
         b[:4] = state
@@ -287,8 +287,8 @@ def zmp_ops_for_degree(Z: ConnectionSystem, degree: int) -> FloatArray:
 
 
 def solve_banded(Z: ConnectionSystem, b: FloatArray) -> FloatArray:
-    """``y = Z^-1 b`` by ``dgbtrs`` with the cached factors, in place in ``b`` (Fortran order)."""
-    y, info = dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv, overwrite_b=1)
+    """``y = Z^-1 b`` by ``dgbtrs`` with the cached factors (``y`` in Fortran order)."""
+    y, info = dgbtrs(Z.lu, Z.kl, Z.ku, b, Z.piv)
     if info != 0 or not isfinite(y.sum()):
         raise SolverError("analytic", f"back-substitution failed (info={info}, non-finite "
                           "state or reference?)", {"rhs": b})
