@@ -68,24 +68,41 @@ def repetitions(one_call_ns: float, budget_s: float, lo: int, hi: int) -> int:
 
 
 def time_interleaved(fns: Mapping[str, Callable[[], Any]], budget_s: float = 0.5, lo: int = 5,
-                     hi: int = 20000, repeat: int | None = None) -> dict[str, Stats]:
+                     hi: int = 20000, repeat: int | None = None,
+                     between: Callable[[], Any] | None = None) -> dict[str, Stats]:
     """Time every candidate with one warm-up, then ``repeat`` rounds of one call each in turn.
 
-    ``repeat`` defaults to what fits in ``budget_s`` (from the warm-up times), within
-    ``[lo, hi]``. Returns the :class:`Stats` of each candidate, in the order given.
+    ``repeat`` defaults to what fits in ``budget_s`` (from the warm-up times, and the time of
+    ``between``), within ``[lo, hi]``. ``between`` is called, untimed, before every timed call
+    (:func:`evict_caches`: every candidate starts cold). Returns the :class:`Stats` of each
+    candidate, in the order given.
     """
     gc.collect()
     warm = sum(time_once(fn) for fn in fns.values())
+    if between is not None:
+        warm += len(fns) * time_once(between)
     n = repeat if repeat is not None else repetitions(warm, budget_s, lo, hi)
     samples: dict[str, list[int]] = {name: [] for name in fns}
     clock = time.perf_counter_ns
     items = [(samples[name], fn) for name, fn in fns.items()]
     for _ in range(n):
         for out, fn in items:
+            if between is not None:
+                between()
             t = clock()
             fn()
             out.append(clock() - t)
     return {name: Stats.of(s) for name, s in samples.items()}
+
+
+EVICT_BYTES = 8 << 20
+_evict_buffer = np.zeros(EVICT_BYTES // 8)
+
+
+def evict_caches() -> None:
+    """Write an 8 MiB buffer: the data of the previous call leaves L1 and L2 (and much of L3),
+    as the rest of a control loop's tick (MuJoCo, IK) would evict it between two replans."""
+    np.add(_evict_buffer, 1.0, out=_evict_buffer)
 
 
 class CallTimer:

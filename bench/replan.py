@@ -39,6 +39,7 @@ from common import (
     BENCH_DIR,
     Column,
     Stats,
+    evict_caches,
     header,
     parser,
     pyplot,
@@ -80,7 +81,7 @@ REPLAN_T = 1.1  # [s] mid swing of the first step (0.8 s transfer, 0.6 s single 
 KICK = (0.05, 0.02)  # [m/s] COG velocity change before the replan
 TARGET_US, TARGET_SPEEDUP, TARGET_GROWTH = 10.0, 3.0, 15.0
 DENSE_MAX = 408  # larger Z: the per-call dense solve and inverse are not timed (> 0.1 s a call)
-MAP_MAX = 201  # more sections: the solution map is not built (its matrix > 10 MB)
+MAP_MAX = 100  # more sections: the solution map is not timed (its matrix > 1 MB evicts the caches)
 DENSE = ("dense_solve", "dense_inv", "dense_inv_cached")
 
 
@@ -137,9 +138,11 @@ def groups(c: ReplanCase, before: ModuleType | None) -> dict[str, dict[str, Call
     """The timed calls, in groups timed interleaved apart (a dense inverse of a large Z evicts
     the caches, so the parts are not timed in its wake).
 
-    ``replan``: the planner API, its core, both paths, the dense alternatives (and the
-    ``before`` revision). ``profile``: the banded path and its three parts, the planner API
-    and its parts. ``new_timing``: what a replan with a new timing adds.
+    ``replan``: the planner API, its core, both paths (and the ``before`` revision).
+    ``dense``: the core and the banded path against the dense alternatives, each call from
+    cold caches (:func:`~common.evict_caches` before it: the order of the calls would decide
+    otherwise who runs in the wake of a dense inverse). ``profile``: the banded path and its
+    three parts, the planner API and its parts. ``new_timing``: what a new timing adds.
     """
     Z, ref, state, Zd, p = c.Z, c.ref, c.state, c.dense, c.problem
     s = p.initial
@@ -160,10 +163,14 @@ def groups(c: ReplanCase, before: ModuleType | None) -> dict[str, dict[str, Call
     }
     if W is not None:
         replan["mapped"] = lambda: connect_mapped(Z, W, ref, rows)
+    dense: dict[str, Callable[[], Any]] = {
+        "connect_d": lambda: connect(Z, ref, rows),
+        "banded_d": lambda: connect_banded(Z, ref, rows),
+    }
     if Z.size <= DENSE_MAX:
-        replan["dense_solve"] = dense_path(c, lambda b: np.linalg.solve(Zd, b))
-        replan["dense_inv"] = dense_path(c, lambda b: np.linalg.inv(Zd) @ b)
-    replan["dense_inv_cached"] = dense_path(c, lambda b: Zinv @ b)
+        dense["dense_solve"] = dense_path(c, lambda b: np.linalg.solve(Zd, b))
+        dense["dense_inv"] = dense_path(c, lambda b: np.linalg.inv(Zd) @ b)
+    dense["dense_inv_cached"] = dense_path(c, lambda b: Zinv @ b)
     if before is not None:
         old = before.AnalyticPlanner()
         old.trajectory(p)
@@ -186,6 +193,7 @@ def groups(c: ReplanCase, before: ModuleType | None) -> dict[str, dict[str, Call
         new_timing["factor_dense_inv"] = lambda: np.linalg.inv(Zd)
     return {
         "replan": replan,
+        "dense": dense,
         "profile": {
             "banded_profiled": lambda: connect_banded(Z, ref, rows),
             "rhs": lambda: right_hand_side(Z, ref.coeffs, state),
@@ -229,7 +237,9 @@ def measure(steps: int, budget_s: float, before: ModuleType | None) -> dict[str,
     c = replan_case(steps)
     times: dict[str, Stats] = {}
     for name, fns in groups(c, before).items():
-        times.update(time_interleaved(fns, budget_s=budget_s / (1 if name == "replan" else 2), lo=20))
+        cold = name == "dense"
+        times.update(time_interleaved(fns, budget_s=budget_s / (1 if name in ("replan", "dense") else 2),
+                                      lo=60 if cold else 20, between=evict_caches if cold else None))
     med = {k: v.median_us for k, v in times.items()}
     best = min((k for k in DENSE if k in med), key=lambda k: med[k])
     row: dict[str, Any] = {
@@ -237,15 +247,15 @@ def measure(steps: int, budget_s: float, before: ModuleType | None) -> dict[str,
         "rcond": c.Z.rcond, "times": times, "agreement": agreement(c),
         "connect_path": "mapped" if c.Z.sections <= MAP_SECTIONS else "banded",
         "best_dense": best,
-        "speedup_connect_vs_best_dense": med[best] / med["connect"],
-        "speedup_banded_vs_best_dense": med[best] / med["banded"],
+        "speedup_connect_vs_best_dense": med[best] / med["connect_d"],
+        "speedup_banded_vs_best_dense": med[best] / med["banded_d"],
         "paper_over_connect": PAPER_US / med["connect"],
         "solve_us": med["solve"],
         "api_overhead_us": med["api_profiled"] - med["connect_profiled"],
     }
     for k in DENSE:
         if k in med:
-            row[f"speedup_connect_vs_{k}"] = med[k] / med["connect"]
+            row[f"speedup_connect_vs_{k}"] = med[k] / med["connect_d"]
     if "before_api" in med:
         row["api_before_over_after"] = med["before_api"] / med["planner_api"]
         row["connect_before_over_after"] = med["before_connect"] / med["connect"]
@@ -293,12 +303,17 @@ COLUMNS = [
     Column("planner_api", "planner API µs", "{:.1f}"), Column("connect", "connect µs", "{:.1f}"),
     Column("connect_p99", "p99", "{:.1f}"), Column("connect_path", "path"),
     Column("banded", "banded µs", "{:.1f}"), Column("mapped", "mapped µs", "{:.1f}"),
-    Column("dense_solve", "dense solve µs", "{:.1f}"), Column("dense_inv", "dense inv µs", "{:.1f}"),
-    Column("dense_inv_cached", "inv cached µs", "{:.1f}"),
-    Column("speedup_connect_vs_best_dense", "× best dense", "{:.2f}"),
-    Column("speedup_banded_vs_best_dense", "banded × best dense", "{:.2f}"),
     Column("before_api", "API before µs", "{:.1f}"),
     Column("api_before_over_after", "API before/after", "{:.2f}"),
+    Column("connect_before_over_after", "connect before/after", "{:.2f}"),
+]
+DENSE_COLUMNS = [
+    Column("steps", "steps"), Column("size", "size of Z"), Column("connect_d", "connect µs", "{:.1f}"),
+    Column("banded_d", "banded µs", "{:.1f}"), Column("dense_solve", "dense solve µs", "{:.1f}"),
+    Column("dense_inv", "dense inv µs", "{:.1f}"), Column("dense_inv_cached", "inv cached µs", "{:.1f}"),
+    Column("best_dense", "best dense"),
+    Column("speedup_connect_vs_best_dense", "connect × best dense", "{:.2f}"),
+    Column("speedup_banded_vs_best_dense", "banded × best dense", "{:.2f}"),
 ]
 PROFILE = [
     Column("steps", "steps"), Column("rhs", "rhs µs", "{:.1f}"), Column("solve_us", "dgbtrs µs", "{:.1f}"),
@@ -319,13 +334,13 @@ def plot(rows: Sequence[dict[str, Any]], out: Any) -> Any:
     plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     steps = [r["steps"] for r in rows]
-    for key, label, style in [("connect", "connect (planner core)", "o-"),
-                              ("banded", "banded (dgbtrf cached, dgbtrs)", "o--"),
+    for key, label, style in [("connect_d", "connect (planner core)", "o-"),
+                              ("banded_d", "banded (dgbtrf cached, dgbtrs)", "o--"),
                               ("mapped", "solution map (one product)", "d:"),
                               ("dense_solve", "dense numpy.linalg.solve", "s-"),
                               ("dense_inv", "dense inv per call (paper)", "^-"),
                               ("dense_inv_cached", "dense inv cached, mat-vec", "v-"),
-                              ("planner_api", "planner.trajectory (API)", "x:")]:
+                              ("api_profiled", "planner.trajectory (API)", "x:")]:
         pts = [(r["steps"], r["times"][key].median_us) for r in rows if key in r["times"]]
         if pts:
             ax.plot(*zip(*pts, strict=True), style, label=label)
@@ -359,6 +374,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
            "replan_time_s": REPLAN_T, "kick_m_s": KICK, "before": args.before}
     flats = [flat(r) for r in rows]
     print(table(flats, COLUMNS), "\n")
+    print(table(flats, DENSE_COLUMNS), "\n")
     print(table(flats, PROFILE), "\n")
     print(table(flats, AGREE), "\n")
     for k, v in res["targets"].items():
