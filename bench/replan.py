@@ -15,15 +15,16 @@ after a COG velocity kick, side by side (interleaved) on the same problems:
   call) and ``dense_inv_cached`` (``inv(Z)`` once per timing, each replan one mat-vec).
 
 Then the parts of the banded path and of the planner API, what a new timing costs, and the
-agreement of the paths. ``--before REV`` also times the analytic module of git revision REV
-(its planner API and connect) in the same rounds: the before/after ratio of one run.
+agreement of the paths. ``--before REV`` also times the analytic planner of git revision REV
+(its planner API and connect, loaded as a package of its own) in the same rounds: the
+before/after ratio of one run.
 
 Run ``python bench/replan.py [--quick] [--steps N ...] [--before REV] [--out DIR]``.
 """
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import itertools
 import subprocess
 import sys
@@ -111,17 +112,22 @@ def replan_case(steps: int) -> ReplanCase:
 
 
 def load_revision(rev: str) -> ModuleType:
-    """``solvers/analytic.py`` of git revision ``rev``, imported as a module of its own."""
-    src = subprocess.run(["git", "show", f"{rev}:solvers/analytic.py"], cwd=BENCH_DIR.parent,
-                         capture_output=True, text=True, check=True).stdout
-    path = Path(tempfile.mkdtemp()) / f"analytic_{rev}.py"
-    path.write_text(src)
-    spec = importlib.util.spec_from_file_location(f"analytic_{rev}", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    """The analytic planner of git revision ``rev`` (``solvers/analytic.py`` and, from the
+    revision that split it off, ``solvers/connection.py``) as a package of its own."""
+    root = Path(tempfile.mkdtemp())
+    package = f"analytic_{rev.replace('~', '_').replace('^', '_')}"
+    (root / package).mkdir()
+    (root / package / "__init__.py").write_text("")
+    for name in ("analytic", "connection"):
+        shown = subprocess.run(["git", "show", f"{rev}:solvers/{name}.py"], cwd=BENCH_DIR.parent,
+                               capture_output=True, text=True)
+        if shown.returncode == 0:
+            (root / package / f"{name}.py").write_text(shown.stdout)
+    sys.path.insert(0, str(root))
+    try:
+        return importlib.import_module(f"{package}.analytic")
+    finally:
+        sys.path.remove(str(root))
 
 
 def dense_path(c: ReplanCase, solve: Callable[[FloatArray], FloatArray]) -> Callable[[], Any]:
