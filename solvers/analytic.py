@@ -89,7 +89,10 @@ class AnalyticPlanner(Planner):
         last = self._last
         if last is not None and last[0] is problem:
             return last[1], last[2]
-        ref = prepare_reference(problem.zmp_reference, self.min_first_section)
+        ref = problem.zmp_reference
+        knots = ref.knots
+        if len(knots) < 3 or knots[1] - knots[0] < self.min_first_section:  # else: used as is
+            ref = prepare_reference(ref, self.min_first_section)
         key = (durations_key(ref.knots), problem.omega, problem.zmp_velocity_conditions,
                problem.terminal, ref.degree)
         self._last = (problem, ref, key)
