@@ -174,11 +174,11 @@ def connect(Z: ConnectionSystem, ref: PiecewisePolynomial, state: StateRows,
     sections is connected by its :func:`solution_map`, computed then.
     """
     memo = Z.memo
-    W = memo.get("map")
-    if W is not None and Z.sections <= map_sections and ref.coeffs.shape[1] == Z.ref_degree + 1:
-        return connect_mapped(Z, W, ref, state)
-    if memo.get("used") and Z.sections <= map_sections and ref.coeffs.shape[1] == Z.ref_degree + 1:
-        memo["map"] = solution_map(Z)
-        return connect_mapped(Z, memo["map"], ref, state)
+    if Z.sections <= map_sections and ref.coeffs.shape[1] == Z.ref_degree + 1:
+        W = memo.get("map")
+        if W is None and memo.get("used"):
+            W = memo["map"] = solution_map(Z)
+        if W is not None:
+            return connect_mapped(Z, W, ref, state)
     memo["used"] = True
     return connect_banded(Z, ref, state)
