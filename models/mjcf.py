@@ -17,6 +17,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
+import numpy as np
+
 from mpcpush.lipm import GRAVITY
 
 from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
@@ -127,7 +129,7 @@ def _actuators(robot: RobotDescription) -> list[str]:
     ]
 
 
-def to_mjcf(robot: RobotDescription, base_pos: Sequence[float],
+def to_mjcf(robot: RobotDescription, base_pos: Sequence[float] | np.ndarray,
             options: SceneOptions | None = None,
             force_sensor_sites: Sequence[str] = (),
             extra_bodies: Sequence[str] = (),
@@ -158,7 +160,7 @@ def to_mjcf(robot: RobotDescription, base_pos: Sequence[float],
     body: list[str] = []
     axes = " ".join(f"{v:g}" for v in xyaxes)
     camera = f'<camera name="{TRACK_CAMERA}" mode="trackcom" pos="{fmt(*pos)}" xyaxes="{axes}"/>'
-    _body(robot.root, base_pos, f'<freejoint name="{ROOT_JOINT}"/>\n      ' + camera,
+    _body(robot.root, [float(v) for v in base_pos], f'<freejoint name="{ROOT_JOINT}"/>\n      ' + camera,
           "    ", body)
     sensors = [s for site in force_sensor_sites for s in (
         f"    <force name={quoteattr(site + '_force')} site={quoteattr(site)}/>",

@@ -26,7 +26,7 @@ real-time ``Planner.trajectory``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -151,7 +151,7 @@ def _check_conditioning(plan: Plan, pieces: list[Trajectory], tol: float) -> Non
                         f"1/omega = {1 / p.omega:.3g} s)")
 
 
-def _limits(p: Trajectory, t: float, side: str) -> Any:
+def _limits(p: Trajectory, t: float, side: Literal['left', 'right']) -> Any:
     """COG samples of piece ``p`` at ``t``, the left or right limit for closed-form pieces."""
     if isinstance(p, ClosedFormCOG):
         return p.evaluate(np.array([t]), side=side)

@@ -21,7 +21,7 @@ import numpy as np
 from . import solvers
 from .errors import MpcpushError, ScenarioError
 from .examples import EXAMPLES, example_path, scenario_source
-from .outputs import Interrupted, check_file_target, signals_interrupt, write_file
+from .outputs import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
 
 __all__ = ["COMMANDS", "EXAMPLES", "example_path", "main", "parser", "scenario_source"]
 
@@ -193,7 +193,13 @@ def cmd_push(args: argparse.Namespace) -> int:
                           disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
                           hold=hold,
                           push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot))
-    result = run_push(options, progress=not args.quiet, viewer=args.viewer)
+    if args.viewer:
+        from .sim.viewer import check_display
+
+        check_display()  # before the output directory is made
+    with OutputDir(args.out) as out:
+        result = run_push(options, progress=not args.quiet, viewer=args.viewer)
+        written = write_outputs(result, out)
     s = result.summary
     steps = ", ".join(f"{x:.3f}" for x in s["step_lengths"]) or "none"
     what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
@@ -202,7 +208,7 @@ def cmd_push(args: argparse.Namespace) -> int:
           f"walking {s['mean_walking_speed']:.3f} m/s")
     print(f"min ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt {s['max_tilt_deg']:.1f} deg, "
           f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
-    for path in write_outputs(result, args.out):
+    for path in written:
         print(f"wrote {path}")
     return exit_code(s)
 

@@ -185,6 +185,8 @@ class FootstepTimeline(PhaseTimeline):
             raise ScenarioError("replans.t", t, f"outside the plan ({self.t0}, {self.tf})")
         if not footsteps:
             raise ScenarioError("replans.footsteps", [], "the footstep list is empty")
+        if self.timing is None:
+            raise ScenarioError("replans", t, "this timeline has no gait timing to replan with")
         landed = int(np.sum(self.landing_times <= t))
         first = self.phases[0]
         return self.build(self.footsteps[:landed] + tuple(footsteps), self.timing, first.left,

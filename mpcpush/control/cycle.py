@@ -37,10 +37,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpcpush.errors import ScenarioError
-from mpcpush.gait import Phase, PhaseTimeline
+from mpcpush.gait import Phase, PhaseKind, PhaseTimeline
 from mpcpush.lipm import LIPMState
 from mpcpush.planner import PlanningProblem
-from mpcpush.scenario import positive_fields
+from mpcpush.scenario import Side, positive_fields
 from mpcpush.spline import PiecewisePolynomial, from_sections, hermite_cubic
 from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
 from mpcpush.trajectory import Trajectory
@@ -144,8 +144,9 @@ def pushing_cycle(t0: float, left: Point, right: Point, zmp_start: Point, step_l
     zmp = zmp_start
     feet = {"left": left, "right": right}
 
-    def add(kind: str, duration: float, zmp_end: Point, support, f_begin: float = 0.0,
-            f_end: float = 0.0, swing: str | None = None, landing: Point | None = None) -> None:
+    def add(kind: PhaseKind, duration: float, zmp_end: Point, support: SupportPolygon,
+            f_begin: float = 0.0, f_end: float = 0.0, swing: Side | None = None,
+            landing: Point | None = None) -> None:
         nonlocal t, zmp
         phases.append(Phase(kind, t, t + duration, feet["left"], feet["right"], zmp, zmp_end,
                             support, swing=swing, landing=landing))
@@ -156,7 +157,8 @@ def pushing_cycle(t0: float, left: Point, right: Point, zmp_start: Point, step_l
     stepping = abs(step_length) >= timing.min_step
     if stepping:
         ss = timing.step - timing.step_double_support
-        for k, (swing, stance) in enumerate((("right", "left"), ("left", "right"))):
+        order: tuple[tuple[Side, Side], ...] = (("right", "left"), ("left", "right"))
+        for k, (swing, stance) in enumerate(order):
             both = double_support_polygon(feet["left"], feet["right"], *size)
             add("double", timing.release if k == 0 else timing.step_double_support, feet[stance], both)
             landing = (feet[swing][0] + step_length, feet[swing][1])

@@ -15,7 +15,6 @@ at 70 N) and 88 N for 30 kg (too heavy: it stays).
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -43,6 +42,7 @@ from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.limits import LIMITS
 from mpcpush.models import humanoid
 from mpcpush.models.description import forward_kinematics
+from mpcpush.outputs import OutputDir
 from mpcpush.scenario import positive_fields
 from mpcpush.sim.objects import PushedObject
 from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
@@ -335,17 +335,16 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     return PushResult(_summary(options, ctl, arrays, log), arrays)
 
 
-def write_outputs(result: PushResult, out: str | Path) -> list[Path]:
-    """Write ``summary.json``, ``log.npz`` and the figures into ``out`` (created)."""
-    from mpcpush.figures import save_figure
+def write_outputs(result: PushResult, out: OutputDir | str | Path) -> list[Path]:
+    """Write ``log.npz``, the figures and, last, ``summary.json`` into ``out``, each file
+    atomically (:class:`~mpcpush.outputs.OutputDir`; a path is opened as one, checked and
+    locked: open it yourself before simulating to fail early)."""
     from mpcpush.figures.push import push_figures
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    log = out / "log.npz"
-    np.savez(log, **result.arrays)
-    figures = [save_figure(fig, out / f"{name}.png")
-               for name, fig in push_figures(result.arrays, result.summary).items()]
-    summary = out / "summary.json"
-    summary.write_text(json.dumps(result.summary, indent=2) + "\n")
-    return [summary, log, *figures]
+    if not isinstance(out, OutputDir):
+        with OutputDir(out) as opened:
+            return write_outputs(result, opened)
+    paths = [out.write_npz("log.npz", result.arrays)]
+    paths += [out.write_figure(f"{name}.png", fig)
+              for name, fig in push_figures(result.arrays, result.summary).items()]
+    return [out.write_summary(result.summary), *paths]

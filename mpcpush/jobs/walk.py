@@ -11,7 +11,7 @@ footstep timeline. With an output directory it writes ``summary.json``, ``log.np
 
 from __future__ import annotations
 
-import json
+import contextlib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -34,6 +34,7 @@ from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
 from mpcpush.limits import LIMITS
 from mpcpush.models import humanoid
+from mpcpush.outputs import OutputDir
 from mpcpush.planner import Plan
 from mpcpush.planning import event_timelines
 from mpcpush.planning import plan as plan_scenario
@@ -150,14 +151,26 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
          hooks: tuple[Hook, ...] = ()) -> WalkResult:
     """Plan and walk ``scenario`` (a generated straight walk if ``None``); write to ``out``.
 
-    Every input error (unknown planner, unreachable step, bad duration) raises an
-    :class:`~mpcpush.errors.MpcpushError` before the simulation starts. ``hooks`` are called
-    with the simulated time after every control step.
+    Every input error (unknown planner, unreachable step, bad duration, an unusable ``out``)
+    raises an :class:`~mpcpush.errors.MpcpushError` before the simulation starts; ``out`` is
+    checked and locked before any work and its files are written atomically, ``summary.json``
+    last (:class:`~mpcpush.outputs.OutputDir`). ``hooks`` are called with the simulated time
+    and the MuJoCo data after every control step.
     """
     options = WalkOptions() if options is None else options
     if options.viewer:
         check_display()
     sc, robot = prepare(scenario, options)
+    with contextlib.ExitStack() as stack:
+        target = None if out is None else stack.enter_context(OutputDir(out))
+        result = _walk(sc, robot, options, hooks)
+        if target is not None:
+            result.files.update(write(result, target, options.plots))
+    return result
+
+
+def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
+          hooks: tuple[Hook, ...]) -> WalkResult:
     plan = plan_scenario(sc, options.planner, **options.planner_options)
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
@@ -189,33 +202,28 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
                         TRACKING_BOUND)
     summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
                       versions=versions())
-    result = WalkResult(sc, plan, timeline, log, margins, summary)
-    if out is not None:
-        result.files.update(write(result, Path(out), options.plots))
-    return result
+    return WalkResult(sc, plan, timeline, log, margins, summary)
 
 
-def write(result: WalkResult, out: Path, plots: bool = True) -> dict[str, Path]:
-    """Write ``summary.json``, ``log.npz``, ``scenario.json`` (and ``walk.png``) into ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
+def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, Path]:
+    """Write ``scenario.json``, ``log.npz`` (and ``walk.png``) and, last, ``summary.json``
+    into ``out``, each file atomically."""
     log, plan = result.log, result.plan
-    files = {"summary": out / "summary.json", "log": out / "log.npz",
-             "scenario": out / "scenario.json"}
-    files["summary"].write_text(json.dumps(result.summary.to_dict(), indent=2) + "\n")
-    files["scenario"].write_text(json.dumps(result.scenario.to_dict(), indent=2) + "\n")
+    files = {"scenario": out.write_json("scenario.json", result.scenario.to_dict())}
     arrays = log.arrays()
     arrays["zmp_ref"] = result.timeline.zmp_reference()(np.minimum(arrays["t"], plan.t[-1]))
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
-    np.savez(files["log"], **arrays, joint_names=np.array(log.joint_names),
-             plan_t=plan.t, plan_com=plan.com, plan_com_vel=plan.com_vel, plan_zmp=plan.zmp,
-             plan_zmp_ref=plan.zmp_ref, knots=result.timeline.knots,
-             footsteps=np.array([[s.x, s.y] for s in steps]),
-             footstep_sides=np.array([s.side for s in steps]),
-             fell_at=math.nan if log.fell_at is None else log.fell_at)
+    files["log"] = out.write_npz("log.npz", {
+        **arrays, "joint_names": np.array(log.joint_names), "plan_t": plan.t,
+        "plan_com": plan.com, "plan_com_vel": plan.com_vel, "plan_zmp": plan.zmp,
+        "plan_zmp_ref": plan.zmp_ref, "knots": result.timeline.knots,
+        "footsteps": np.array([[s.x, s.y] for s in steps]),
+        "footstep_sides": np.array([s.side for s in steps]),
+        "fell_at": math.nan if log.fell_at is None else log.fell_at})
     if plots:
-        from mpcpush.figures import save_figure
         from mpcpush.figures.walk import walk_figure
 
-        files["plot"] = save_figure(walk_figure(result, arrays), out / "walk.png")
+        files["plot"] = out.write_figure("walk.png", walk_figure(result, arrays))
+    files["summary"] = out.write_summary(result.summary.to_dict())
     return files
