@@ -2,6 +2,10 @@
 
 Every subcommand maps its flags onto the library's dataclasses and calls the library; a bad
 input prints one line ``mpcpush: error: ...`` and exits with status 2.
+
+MuJoCo reads ``MUJOCO_GL`` once, when it is first imported: the commands that render
+(``push``/``walk`` with ``--video``, ``render``) choose it first
+(:func:`mpcpush.video.select_gl_backend`), before they import the jobs, which import mujoco.
 """
 
 from __future__ import annotations
@@ -10,11 +14,15 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import solvers
 from .errors import MpcpushError
+
+if TYPE_CHECKING:
+    from .jobs.video import Video
 
 Command = Callable[[argparse.Namespace], int]
 COMMANDS: dict[str, Command] = {}
@@ -118,10 +126,26 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0 if all(c.passed for c in results) else 1
 
 
+def video_of(args: argparse.Namespace) -> Video | None:
+    """The ``--video``/``--video-size`` of a command, the OpenGL backend chosen first."""
+    from .errors import ScenarioError
+    from .video import VIDEO_SIZE, parse_size, select_gl_backend
+
+    if args.video is None:
+        if args.video_size is not None:
+            raise ScenarioError("video_size", args.video_size, "given without --video FILE.mp4")
+        return None
+    select_gl_backend()  # before mujoco is imported (by the jobs)
+    from .jobs.video import Video
+
+    return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
+
+
 @command("walk")
 def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
-    walk.png (exit 1 if it falls)."""
+    walk.png, and with --video an MP4 (exit 1 if it falls)."""
+    video = video_of(args)
     from .errors import ScenarioError
     from .jobs.walk import WalkOptions, walk
 
@@ -134,7 +158,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
                           **given)
     source = None if args.scenario is None else scenario_source(args.scenario)
-    result = walk(source, options, args.out)
+    result = walk(source, options, args.out, video=video)
     s = result.summary
     outcome = f"FELL at {s.fell_at:.2f} s ({s.fall_reason})" if s.fell else "no fall"
     print(f"planner {s.planner}: {outcome}, walked {s.distance:.3f} m (planned "
@@ -150,13 +174,15 @@ def cmd_walk(args: argparse.Namespace) -> int:
 @command("push")
 def cmd_push(args: argparse.Namespace) -> int:
     """Push an object in MuJoCo, replanning the gait from the hand force (the main job); write
-    summary.json, log.npz and plots of Figs 7-10 (exit 1 if the robot falls)."""
+    summary.json, log.npz and plots of Figs 7-10, and with --video an MP4 (exit 1 if the robot
+    falls)."""
+    video = video_of(args)
     from .jobs.push import PushOptions, parse_disturbance, run_push, write_outputs
 
     options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
                           planner=args.planner, mode=args.mode, distance=args.distance,
                           disturbance=None if args.disturb is None else parse_disturbance(args.disturb))
-    result = run_push(options, progress=not args.quiet, viewer=args.viewer)
+    result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
     s = result.summary
     outcome = f"FELL at {s['fell_at']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall"
     steps = ", ".join(f"{x:.3f}" for x in s["step_lengths"]) or "none"
@@ -167,7 +193,28 @@ def cmd_push(args: argparse.Namespace) -> int:
           f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
     for path in write_outputs(result, args.out):
         print(f"wrote {path}")
+    if result.video is not None:
+        print(f"wrote {result.video}")
     return 1 if s["fell"] else 0
+
+
+@command("render")
+def cmd_render(args: argparse.Namespace) -> int:
+    """Make the video of a push or walk output directory from its log, without simulating
+    (the frames of --video)."""
+    video = video_of(args)
+    assert video is not None  # --video is required
+    from .jobs.video import render_directory
+
+    print(f"wrote {render_directory(args.run_dir, video)}")
+    return 0
+
+
+def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
+    sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
+                    help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
+                    'pip install "mpcpush[video]")')
+    sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -197,6 +244,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
+    add_video_flags(sp)
     sp = sub.add_parser("push", help=cmd_push.__doc__)
     sp.add_argument("--mass", type=float, default=5.0, help="object mass [kg] (default 5)")
     sp.add_argument("--friction", type=float, default=0.3, help="object-floor friction (default 0.3)")
@@ -211,6 +259,11 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
+    add_video_flags(sp)
+    sp = sub.add_parser("render", help=cmd_render.__doc__)
+    sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
+                    help="output directory of mpcpush push or walk (summary.json, log.npz)")
+    add_video_flags(sp, required=True)
     return p
 
 

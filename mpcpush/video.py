@@ -12,11 +12,11 @@ Frame ``k`` shows the first state at or after ``k / fps`` (:class:`FrameClock`),
 take the same states, and a frame is a function of ``qpos`` alone
 (:class:`~mpcpush.sim.render.FrameRenderer`): the after-the-fact frames equal the live ones.
 
-Before simulating, a job calls :func:`check_video`: the file name, the size, imageio-ffmpeg
-and offscreen rendering are checked there, each failure a one-line
+Before simulating, a job calls :func:`check_video`: the file name, whether it can be written,
+the size, imageio-ffmpeg and offscreen rendering are checked there, each failure a one-line
 :class:`~mpcpush.errors.ScenarioError`. The OpenGL backend must be chosen before mujoco is
 imported (see :mod:`mpcpush.sim.render`); :func:`select_gl_backend` does it, and importing
-this module does not import mujoco.
+this module does not import mujoco. How the jobs use all this: :mod:`mpcpush.jobs.video`.
 
 Needs the ``video`` extra: ``pip install "mpcpush[video]"`` (``pip install ".[video]"`` in a
 checkout), which brings imageio and imageio-ffmpeg (an ffmpeg binary with libx264).
@@ -124,11 +124,8 @@ def check_video(path: str | Path, size: tuple[int, int] = VIDEO_SIZE) -> Path:
     Raises:
         ScenarioError: one line naming the field (``video``, ``video_size``, ``MUJOCO_GL``).
     """
-    path = Path(path)
-    if path.suffix.lower() != ".mp4":
-        raise ScenarioError("video", str(path), "must end in .mp4 (an H.264 MP4 is written)")
-    if path.is_dir():
-        raise ScenarioError("video", str(path), "is a directory")
+    path = check_name(Path(path))
+    _check_writable(path)
     check_size(size)
     _ffmpeg(path)
     select_gl_backend()
@@ -136,6 +133,28 @@ def check_video(path: str | Path, size: tuple[int, int] = VIDEO_SIZE) -> Path:
 
     check_rendering()
     return path
+
+
+def check_name(path: Path) -> Path:
+    """Refuse a video path that does not end in ``.mp4``; return it."""
+    if path.suffix.lower() != ".mp4":
+        raise ScenarioError("video", str(path), "must end in .mp4 (an H.264 MP4 is written)")
+    return path
+
+
+def _check_writable(path: Path) -> None:
+    """Refuse a path that is a directory, or whose directory cannot be made or written."""
+    if path.is_dir():
+        raise ScenarioError("video", str(path), "is a directory")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ScenarioError("video", str(path), "exists and is not writable")
+    folder = path.absolute().parent
+    while not folder.exists():  # the writer creates the missing directories
+        folder = folder.parent
+    if not folder.is_dir():
+        raise ScenarioError("video", str(path), f"cannot create a directory under {folder}: a file")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ScenarioError("video", str(path), f"cannot write in {folder}")
 
 
 def _ffmpeg(path: Path) -> Any:
@@ -383,3 +402,4 @@ def render_run(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray, out
     finally:
         path = sink.finish(ok)
     return path
+

@@ -12,10 +12,11 @@ import os
 
 import numpy as np
 import pytest
+from video_checks import logged_state_matches
 
 from mpcpush.cli import main
 from mpcpush.errors import PlannerNotFound, ScenarioError
-from mpcpush.jobs.push import PushOptions, parse_disturbance, run_push, write_outputs
+from mpcpush.jobs.push import PushOptions, parse_disturbance, push_scene, run_push, write_outputs
 
 ZMP_TOLERANCE = 5e-4
 """[m]: the support polygon holds the soles carrying more than ``mpcpush.jobs.metrics.LOADED``
@@ -93,6 +94,18 @@ def test_heavy_push_holds_the_desired_force(heavy):
     assert np.mean(a["hand_force"][hold, 0]) == pytest.approx(70.0, rel=0.1)
 
 
+def test_log_keeps_the_state_at_the_video_rate(light):
+    """Without a video the run keeps 30 qpos per simulated second, frame k at the first state at
+    or after k / 30 s (within one 2 ms step), each the simulated state: its COG is the logged
+    measured COG of that instant (to 1e-12 m)."""
+    t = light.video_log["t_video"]
+    lag = t - np.arange(len(t)) / 30.0
+    assert len(t) == round(9.7 * 30.0) + 1
+    assert lag.min() >= -1e-9 and lag.max() <= 0.002 + 1e-9
+    xml = push_scene(PushOptions(mass=5.0, duration=9.7)).xml
+    assert logged_state_matches(xml, light.video_log | {"com": light.arrays["com"]}, 0.002) < 1e-12
+
+
 def test_outputs_written(light, tmp_path):
     """summary.json holds the named fields, log.npz the channels, and the four figures exist."""
     paths = write_outputs(light, tmp_path)
@@ -102,8 +115,10 @@ def test_outputs_written(light, tmp_path):
         assert key in summary
     log = np.load(tmp_path / "log.npz")
     for key in ("com_ref", "com", "zmp_plan", "zmp", "hand_force", "left_hand", "object_pos",
-                "left_foot", "right_foot"):
+                "left_foot", "right_foot", "phase"):
         assert len(log[key]) == len(log["t"])
+    nq = push_scene(PushOptions(mass=5.0, duration=9.7)).model.nq
+    assert log["qpos_video"].shape == (len(log["t_video"]), nq) and log["t_video"].size > 0
     assert {p.name for p in paths} >= {"positions.png", "force.png", "zmp.png", "cog.png"}
 
 

@@ -11,10 +11,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from video_checks import contrast, decode
 
 from mpcpush.errors import ScenarioError
-from mpcpush.sim.objects import OBJECT_BODY, OBJECT_GEOM, PushedObject
-from mpcpush.sim.render import FrameRenderer, check_rendering
+from mpcpush.sim.objects import OBJECT_BODY, PushedObject
+from mpcpush.sim.render import check_rendering
 from mpcpush.sim.scene import Scene
 from mpcpush.video import (
     VIDEO_FPS,
@@ -23,7 +24,6 @@ from mpcpush.video import (
     VideoWriter,
     check_video,
     choose_gl_backend,
-    default_follow,
     parse_size,
     render_run,
 )
@@ -74,10 +74,6 @@ def clip(tmp_path_factory) -> Clip:
     return Clip(scene, out / "live.mp4", out / "after.mp4", live_frames, after_frames, log)
 
 
-def decode(path: Path) -> np.ndarray:
-    return iio.imread(path, plugin="FFMPEG")
-
-
 def test_clip_has_30_frames_per_second_and_the_size(clip):
     """The decoded clip has duration x 30 frames (+-1), 640x480 RGB, at 30 fps."""
     frames = decode(clip.live)
@@ -90,24 +86,11 @@ def test_robot_and_box_are_visible(clip):
     """In the first and last decoded frames, the robot's torso and head and the box differ
     from the floor-only frame (same qpos, robot and box hidden) by > 25 levels around their
     projected centres, while a floor-only patch differs by < 4 (the codec's noise)."""
-    scene = clip.scene
-    model = Scene.from_xml(scene.xml).model
-    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-    model.geom_rgba[np.arange(model.ngeom) != floor, 3] = 0.0
-    names = ("torso", "head", OBJECT_GEOM)
-    geoms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names]
     decoded = decode(clip.live)
-    data = mujoco.MjData(model)
-    with FrameRenderer(model, SIZE, default_follow(model)) as empty:
-        for k in (0, len(decoded) - 1):
-            data.qpos[:] = clip.log["qpos_video"][k]
-            mujoco.mj_forward(model, data)
-            background = empty.render(data.qpos).astype(int)
-            diff = np.abs(decoded[k].astype(int) - background).mean(axis=2)
-            for name, (col, row) in zip(names, empty.project(data.geom_xpos[geoms]), strict=True):
-                c, r = round(col), round(row)
-                assert diff[r - 4:r + 5, c - 4:c + 5].mean() > 25.0, (k, name)
-            assert diff[-20:, -60:].mean() < 4.0, k  # bottom right corner: floor only
+    ends = [0, len(decoded) - 1]
+    shown, corner = contrast(clip.scene.xml, SIZE, decoded[ends], clip.log["qpos_video"][ends])
+    assert shown.min() > 25.0, shown
+    assert corner.max() < 4.0, corner
 
 
 def test_after_the_fact_frames_equal_the_live_frames(clip):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from video_checks import logged_state_matches
 
 import mpcpush
 from mpcpush.control.feet import TimelineFeet
@@ -21,6 +22,7 @@ from mpcpush.control.scripted import ScriptedController
 from mpcpush.gait import Phase, PhaseTimeline
 from mpcpush.jobs.harness import ClosedLoop
 from mpcpush.jobs.metrics import SETTLE, loaded_support_margin
+from mpcpush.jobs.video import run_scene, scene_digest
 from mpcpush.jobs.walk import WalkOptions, prepare, walk
 from mpcpush.models import humanoid
 from mpcpush.support import double_support_polygon
@@ -104,6 +106,16 @@ def test_six_steps_soles_end_on_the_last_footsteps(six_steps) -> None:
 
 
 @pytest.mark.slow
+def test_six_steps_keep_the_state_at_the_video_rate(six_steps) -> None:
+    """The walk keeps 30 qpos per simulated second of the scene rebuilt from its summary, each
+    the simulated state: its COG is the logged measured COG of that instant (to 1e-12 m)."""
+    log = six_steps.video_log
+    assert len(log["t_video"]) == round(six_steps.log.sim_time * 30.0) + 1
+    scene = run_scene(six_steps.summary.to_dict())
+    assert scene_digest(scene.xml) == str(log["scene_sha256"])
+    assert logged_state_matches(scene.xml, log | {"com": six_steps.log["com"]}, 0.002) < 1e-12
+
+
 def test_every_planner_walks_six_steps() -> None:
     """Every registered planner's plan is walked: no fall, COG error below 2 cm, ZMP margin above
     1 cm. Measured (max/RMS COG error, margin): analytic 9.8/4.4/28, preview 9.9/4.5/28,

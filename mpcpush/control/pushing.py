@@ -47,6 +47,10 @@ PALM_REACH = 0.02
 """Distance from the hand frame (palm centre) to the palm's contact face [m]."""
 PALM_FORWARD = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
 """Hand orientation with the palm (hand -z) facing forward (+x)."""
+PHASES = ("stand", "stepping, double support", "stepping, single support", "pushing")
+"""The stages of the cycles, by the code of the log channel ``phase``: 0 standing while the
+palms reach the object, 1 and 2 the stepping phase's double and single supports, 3 the pushing
+phase (double support: transfer, force ramps and hold)."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,10 @@ class PushingSetup:
         return min(full, 0.5 * humanoid.SOLE_LENGTH - self.lean_margin)
 
 
+_STAGE_OF_KIND = {"stop": 0, "double": 1, "single": 2, "push": 3}
+"""Code in :data:`PHASES` of a gait phase kind outside the pushing phase."""
+
+
 def _hand_pose(x: float, y: float, z: float, rotation: np.ndarray = PALM_FORWARD) -> np.ndarray:
     pose = np.eye(4)
     pose[:3, :3] = rotation
@@ -123,7 +131,7 @@ class PushingController(Controller):
 
     channels: ClassVar[Mapping[str, tuple[int, ...]]] = {
         "hand_force": (3,), "desired_force": (), "zmp_expected": (2,), "hand_target_x": (),
-        "pushing": (), "cycle": ()}
+        "pushing": (), "cycle": (), "phase": ()}
 
     def __init__(self, planner: Planner, setup: PushingSetup, pose: StartPose, dt: float,
                  omega: float) -> None:
@@ -226,9 +234,10 @@ class PushingController(Controller):
         hands = self._hand_targets(t)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
-        self.row = (force if force is not None else np.zeros(3), desired, expected, self.hand_x,
-                    float(self._pushing), float(len(self.cycles) - 1))
         phase = self.feet_schedule.phase_at(t).kind
+        stage = 3 if self.cycles[-1].pushing(t) else _STAGE_OF_KIND[phase]
+        self.row = (force if force is not None else np.zeros(3), desired, expected, self.hand_x,
+                    float(self._pushing), float(len(self.cycles) - 1), float(stage))
         return References(t, com, com_vel, zmp, feet, hands, phase)
 
     def _impedance_step(self, t: float, force: np.ndarray | None) -> float:

@@ -46,11 +46,20 @@ CHANNELS = {
     "hand_target_x": "hand target along x from eq (4) [m]",
     "pushing": "1 while the impedance pushes, else 0 [-]",
     "cycle": "index of the push/step cycle [-]",
+    "phase": "stage of the cycle, a code of ``mpcpush.control.pushing.PHASES``: 0 standing "
+             "(the palms reach the object), 1 stepping phase in double support, 2 stepping "
+             "phase in single support, 3 pushing phase [-]",
     # computed after the run
     "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
                   "[m], NaN without support",
+    # at the video's frame instants (30 per simulated second) instead of every control step,
+    # in the log.npz of every push and walk, with or without a video (mpcpush.video.Recording)
+    "t_video": "time of the state of each video frame, the first at or after k / 30 s [s]",
+    "qpos_video": "MuJoCo generalised positions at t_video, one row per frame (N, nq) [m, "
+                  "quaternion, rad]: ``mpcpush render`` makes the run's video from them",
+    "scene_sha256": "SHA-256 of the scene's MJCF text, the model qpos_video belongs to (a string)",
 }
-"""Every log channel, one row per control step, with its unit."""
+"""Every log channel with its unit: one row per control step, except the video's."""
 
 
 class Channels:

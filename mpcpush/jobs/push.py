@@ -4,8 +4,9 @@
 disturbance), validated before anything is simulated; :func:`run_push` builds the plant (robot
 and object in MuJoCo, the disturbance), the :class:`~mpcpush.control.pushing.PushingController`
 and the whole body, runs the closed loop (:func:`~mpcpush.jobs.harness.run_loop`) and returns a
-:class:`PushResult` (summary numbers and logged arrays); :func:`write_outputs` writes
-``summary.json``, ``log.npz`` and the figures of Figs 7-10.
+:class:`PushResult` (summary numbers and logged arrays, the qpos at the video rate, the video
+if one was asked: :class:`~mpcpush.jobs.video.Video`); :func:`write_outputs` writes
+``summary.json``, ``log.npz`` and the figures of Figs 7-10 and more.
 
 Friction: the object-floor coefficient is ``mu = 0.3`` by default (with the paper's 0.5,
 Coulomb friction holds a 15 kg object still at ``f_xd = 70 N``, ``mu m g`` = 73.6 N, although
@@ -32,11 +33,13 @@ from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import loaded_support_margin
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
+from mpcpush.jobs.video import Recording, Video
 from mpcpush.models import humanoid
 from mpcpush.models.description import forward_kinematics
 from mpcpush.scenario import positive_fields
 from mpcpush.sim.objects import PushedObject
 from mpcpush.sim.perturbations import ObjectForce
+from mpcpush.sim.scene import Scene
 
 MODES = ("force", "position")
 TRANSFER = 0.4
@@ -153,12 +156,25 @@ class PushOptions:
         return options_from_dict(cls, raw)
 
 
+def push_scene(options: PushOptions) -> Scene:
+    """The scene of a push: the humanoid and the object of ``options``."""
+    return Scene.humanoid(extra_bodies=[options.object.mjcf()])
+
+
 @dataclass
 class PushResult:
-    """Outcome of :func:`run_push`: ``summary`` (JSON-ready numbers) and logged ``arrays``."""
+    """Outcome of :func:`run_push`.
+
+    Attributes:
+        summary: JSON-ready numbers. arrays: the log, one row per control step (and
+        ``replan_t``). video_log: ``t_video``, ``qpos_video``, ``scene_sha256`` (the qpos at
+        the video rate, :class:`~mpcpush.jobs.video.Recording`). video: the MP4 written.
+    """
 
     summary: dict[str, Any]
     arrays: dict[str, np.ndarray]
+    video_log: dict[str, np.ndarray] = field(default_factory=dict)
+    video: Path | None = None
 
 
 def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.ndarray],
@@ -197,22 +213,24 @@ def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.
 
 
 def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
-             hooks: tuple[Hook, ...] = ()) -> PushResult:
+             hooks: tuple[Hook, ...] = (), video: Video | None = None) -> PushResult:
     """Simulate ``options`` (the robot stops early if it falls) and summarise the run.
 
     ``progress`` writes the simulated time on stderr; ``viewer`` shows the run in MuJoCo's
     passive viewer, paced to real time (needs a display); ``hooks`` are called with the
-    simulated time after every control step.
+    simulated time and the MjData after every control step; ``video`` records the run's MP4
+    (checked before simulating). The qpos at the video rate are recorded in any case.
     """
-    from mpcpush.sim.scene import Scene
     from mpcpush.sim.viewer import check_display, passive_viewer
     from mpcpush.solvers import get_planner
     from mpcpush.wholebody.ik import IKWeights
 
     if viewer:
         check_display()  # before anything is built or simulated
+    if video is not None:
+        video.check()
     setup = options.setup()
-    scene = Scene.humanoid(extra_bodies=[setup.obj.mjcf()])
+    scene = push_scene(options)
     disturb = [options.disturbance] if options.disturbance is not None else []
     # while pushing the hands must track their targets against the COM lean: hand weight 30,
     # a softer trunk orientation (with equal weights the hands drag the COM onto the box)
@@ -225,30 +243,34 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
                      {f: robot.get_T_world_frame(f).copy() for f in humanoid.HAND_FRAMES})
     ctl = PushingController(get_planner(options.planner), setup, pose, loop.plant.dt_control,
                             loop.body.omega)
-    handle, sync = passive_viewer(scene) if viewer else (None, None)
-    line = ProgressLine(f"push [{options.mode}, {options.mass:g} kg]", options.duration) if progress else None
-    try:
-        log = loop.run(ctl, options.duration, [h for h in (line, sync, *hooks) if h is not None])
-    finally:
-        if line is not None:
-            line.close()
-        if handle is not None:
-            handle.close()
+    with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
+        handle, sync = passive_viewer(scene) if viewer else (None, None)
+        label = f"push [{options.mode}, {options.mass:g} kg]"
+        line = ProgressLine(label, options.duration) if progress else None
+        try:
+            log = loop.run(ctl, options.duration,
+                           [h for h in (line, sync, *hooks, *recording.hooks) if h is not None])
+        finally:
+            if line is not None:
+                line.close()
+            if handle is not None:
+                handle.close()
     arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])
-    return PushResult(_summary(options, ctl, arrays, log), arrays)
+    return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
 
 
 def write_outputs(result: PushResult, out: str | Path) -> list[Path]:
-    """Write ``summary.json``, ``log.npz`` and the figures into ``out`` (created)."""
+    """Write ``summary.json``, ``log.npz`` (the log and the video log) and the figures into
+    ``out`` (created)."""
     from mpcpush.figures import save_figure
     from mpcpush.figures.push import push_figures
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     log = out / "log.npz"
-    np.savez(log, **result.arrays)
+    np.savez(log, allow_pickle=False, **result.arrays, **result.video_log)
     figures = [save_figure(fig, out / f"{name}.png")
                for name, fig in push_figures(result.arrays, result.summary).items()]
     summary = out / "summary.json"

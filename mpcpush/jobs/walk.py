@@ -5,8 +5,9 @@ validates everything (planner name, leg reach, durations) before the first simul
 plans the COG with the planner named in :class:`WalkOptions` through :func:`mpcpush.plan`,
 and runs the closed loop (:func:`~mpcpush.jobs.harness.run_loop`) with the
 :class:`~mpcpush.control.walking.WalkingController` on that plan and the feet of the same
-footstep timeline. With an output directory it writes ``summary.json``, ``log.npz``,
-``walk.png`` and the ``scenario.json`` it walked.
+footstep timeline. It records the qpos at the video rate, and the run's MP4 when a
+:class:`~mpcpush.jobs.video.Video` is asked. With an output directory it writes
+``summary.json``, ``log.npz``, ``walk.png`` and the ``scenario.json`` it walked.
 """
 
 from __future__ import annotations
@@ -31,12 +32,14 @@ from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
+from mpcpush.jobs.video import Recording, Video
 from mpcpush.models import humanoid
 from mpcpush.planner import Plan
 from mpcpush.planning import event_timelines
 from mpcpush.planning import plan as plan_scenario
 from mpcpush.scenario import Scenario, load_scenario, positive_fields
 from mpcpush.sim.perturbations import VelocityKick
+from mpcpush.sim.scene import Scene
 from mpcpush.sim.viewer import check_display, passive_viewer
 from mpcpush.wholebody.robot import load_robot
 
@@ -103,7 +106,9 @@ class WalkResult:
         log: the run's log (one row per control step).
         zmp_margin: distance of the measured ZMP inside the loaded soles per row [m].
         summary: figures of merit.
-        files: written files by kind (``summary``, ``log``, ``plot``, ``scenario``).
+        video_log: ``t_video``, ``qpos_video``, ``scene_sha256`` (the qpos at the video rate,
+            :class:`~mpcpush.jobs.video.Recording`).
+        files: written files by kind (``summary``, ``log``, ``plot``, ``scenario``, ``video``).
     """
 
     scenario: Scenario
@@ -112,7 +117,13 @@ class WalkResult:
     log: RunLog
     zmp_margin: np.ndarray
     summary: WalkSummary
+    video_log: dict[str, np.ndarray] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
+
+
+def walk_scene() -> Scene:
+    """The scene of every walk: the humanoid alone on the floor."""
+    return Scene.humanoid()
 
 
 def prepare(scenario: str | Path | Mapping[str, Any] | Scenario | None,
@@ -134,44 +145,52 @@ def prepare(scenario: str | Path | Mapping[str, Any] | Scenario | None,
 
 def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
          options: WalkOptions | None = None, out: str | Path | None = None,
-         hooks: tuple[Hook, ...] = ()) -> WalkResult:
+         hooks: tuple[Hook, ...] = (), video: Video | None = None) -> WalkResult:
     """Plan and walk ``scenario`` (a generated straight walk if ``None``); write to ``out``.
 
-    Every input error (unknown planner, unreachable step, bad duration) raises an
-    :class:`~mpcpush.errors.MpcpushError` before the simulation starts. ``hooks`` are called
-    with the simulated time after every control step.
+    Every input error (unknown planner, unreachable step, bad duration, a video that cannot
+    be written) raises an :class:`~mpcpush.errors.MpcpushError` before the simulation starts.
+    ``hooks`` are called with the simulated time and the MjData after every control step;
+    ``video`` records the run's MP4 (``files["video"]``).
     """
     options = WalkOptions() if options is None else options
     if options.viewer:
         check_display()
     sc, robot = prepare(scenario, options)
+    if video is not None:
+        video.check()
     plan = plan_scenario(sc, options.planner, **options.planner_options)
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
     timeline = timelines[-1][1]
     kicks = [VelocityKick([(d.t, d.com_vel_delta) for d in sc.disturbances])] if sc.disturbances else []
-    loop = ClosedLoop.humanoid(robot=robot, loop=options.loop, perturbations=kicks,
+    scene = walk_scene()
+    loop = ClosedLoop.humanoid(scene, robot=robot, loop=options.loop, perturbations=kicks,
                                com_height=sc.com_height)
     z = float(robot.get_T_world_left()[2, 3])
     feet = SwitchedFeet([(t, TimelineFeet(tl, options.step_height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
-    viewer, sync = passive_viewer(loop.plant.scene) if options.viewer else (None, None)
-    progress = ProgressLine(f"walk [{plan.planner}]", duration) if options.progress else None
-    try:
-        log = loop.run(controller, duration, [h for h in (progress, sync, *hooks) if h is not None])
-    finally:
-        if progress is not None:
-            progress.close()
-        if viewer is not None:
-            viewer.close()
+    with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
+        viewer, sync = passive_viewer(scene) if options.viewer else (None, None)
+        progress = ProgressLine(f"walk [{plan.planner}]", duration) if options.progress else None
+        try:
+            log = loop.run(controller, duration,
+                           [h for h in (progress, sync, *hooks, *recording.hooks) if h is not None])
+        finally:
+            if progress is not None:
+                progress.close()
+            if viewer is not None:
+                viewer.close()
     margins = loaded_support_margin(log, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
     summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
                         len(timeline.footsteps), plan.timings.get("solve_s", math.nan))
     summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
                       versions=versions())
-    result = WalkResult(sc, plan, timeline, log, margins, summary)
+    result = WalkResult(sc, plan, timeline, log, margins, summary, recording.arrays())
+    if recording.path is not None:
+        result.files["video"] = recording.path
     if out is not None:
         result.files.update(write(result, Path(out), options.plots))
     return result
@@ -189,10 +208,10 @@ def write(result: WalkResult, out: Path, plots: bool = True) -> dict[str, Path]:
     arrays["zmp_ref"] = result.timeline.zmp_reference()(np.minimum(arrays["t"], plan.t[-1]))
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
-    np.savez(files["log"], **arrays, joint_names=np.array(log.joint_names),
-             plan_t=plan.t, plan_com=plan.com, plan_com_vel=plan.com_vel, plan_zmp=plan.zmp,
-             plan_zmp_ref=plan.zmp_ref, knots=result.timeline.knots,
-             footsteps=np.array([[s.x, s.y] for s in steps]),
+    np.savez(files["log"], allow_pickle=False, **arrays, **result.video_log,
+             joint_names=np.array(log.joint_names), plan_t=plan.t, plan_com=plan.com,
+             plan_com_vel=plan.com_vel, plan_zmp=plan.zmp, plan_zmp_ref=plan.zmp_ref,
+             knots=result.timeline.knots, footsteps=np.array([[s.x, s.y] for s in steps]),
              footstep_sides=np.array([s.side for s in steps]),
              fell_at=math.nan if log.fell_at is None else log.fell_at)
     if plots:
