@@ -6,11 +6,12 @@
    candidates timed interleaved over poses of a pushed box, medians.
 2. Writing one frame to the H.264 MP4 (:class:`~mpcpush.video.VideoWriter`, frames streamed
    to imageio-ffmpeg's ffmpeg, which encodes in its own process).
-3. The pushing job (:func:`mpcpush.jobs.push.run_push`, default 20 s) without and with a live video
-   (640x480, cheap settings: :class:`~mpcpush.video.VideoRecorder` and
-   :class:`~mpcpush.video.QposRecorder` given to the job as hooks, called after every control
-   step), side by side: wall time,
-   frames, the time each frame added, and the estimate ``frames x (render + write)``.
+3. The pushing job as ``mpcpush push`` runs it (:func:`mpcpush.jobs.push.run_push`, default
+   20 s, then :func:`~mpcpush.jobs.push.write_outputs`: summary, log, figures) without and with
+   a live video (``video=Video(path)``: 640x480, cheap settings), one after the other: wall
+   time, frames, the time each frame added, and the estimate ``frames x (render + write)``;
+   then ``mpcpush render`` of the run without video
+   (:func:`~mpcpush.jobs.video.render_directory`), whose MP4 must be the live one, byte for byte.
 
 Run ``python bench/video.py [--quick] [--out DIR]`` (needs the ``video`` extra and offscreen
 OpenGL; ``MUJOCO_GL`` is chosen before mujoco is imported).
@@ -32,11 +33,12 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from common import Column, header, machine, parser, report, table, time_interleaved, write_json  # noqa: E402
 
-from mpcpush.jobs.push import PushOptions, run_push  # noqa: E402
+from mpcpush.jobs.push import PushOptions, run_push, write_outputs  # noqa: E402
+from mpcpush.jobs.video import Video, render_directory  # noqa: E402
 from mpcpush.sim.objects import OBJECT_BODY, PushedObject  # noqa: E402
 from mpcpush.sim.render import FrameRenderer, RenderSettings, check_rendering  # noqa: E402
 from mpcpush.sim.scene import Scene  # noqa: E402
-from mpcpush.video import VIDEO_FPS, QposRecorder, VideoRecorder, VideoWriter, default_follow  # noqa: E402
+from mpcpush.video import VIDEO_FPS, QposRecorder, VideoWriter, default_follow  # noqa: E402
 
 NAME = "video"
 SIZES = ((640, 480), (320, 240))
@@ -100,36 +102,37 @@ def frame_costs(repeat: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
     return render_rows, write_rows
 
 
-def push_scene(options: PushOptions) -> mujoco.MjModel:
-    """The model the pushing job simulates for ``options`` (the same MJCF text)."""
-    return Scene.humanoid(extra_bodies=[options.setup().obj.mjcf()]).model
-
-
 def push_rows(duration: float, per_frame_ms: float) -> list[dict[str, Any]]:
-    """The pushing job without and with a live 640x480 video, run one after the other."""
+    """The pushing job without and with a live 640x480 video, then the video rendered from the
+    run without one, one after the other."""
     options = PushOptions(duration=duration)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
         start = time.perf_counter()
         plain = run_push(options)
+        loop = time.perf_counter()
+        write_outputs(plain, out / "plain")
         rows.append({"run": f"push {duration:g} s, no video", "wall_s": time.perf_counter() - start,
-                     "loop_s": plain.summary["wall_time"], "frames": 0})
-        extra: dict[str, Any] = {}
+                     "loop_s": plain.summary["wall_time"], "outputs_s": time.perf_counter() - loop,
+                     "frames": 0})
         start = time.perf_counter()
-        qpos = QposRecorder()
-        with VideoRecorder(push_scene(options), Path(tmp) / "push.mp4", SIZES[0]) as video:
-            filmed = run_push(options, hooks=(video.on_tick, qpos.on_tick))
-            close = time.perf_counter()
-        extra["close_s"] = time.perf_counter() - close
-        extra["qpos_rows"] = len(qpos.arrays()["t_video"])
+        filmed = run_push(options, video=Video(out / "live.mp4", SIZES[0]))
+        loop = time.perf_counter()
+        write_outputs(filmed, out / "filmed")
         wall = time.perf_counter() - start
-        frames = video.frames
+        frames = len(filmed.video_log["t_video"])
         rows.append({"run": f"push {duration:g} s, video 640x480 cheap", "wall_s": wall,
-                     "loop_s": filmed.summary["wall_time"], "frames": frames,
-                     "close_s": extra["close_s"], "qpos_rows": extra["qpos_rows"],
-                     "added_per_frame_ms": 1e3 * (wall - rows[0]["wall_s"]) / frames,
+                     "loop_s": filmed.summary["wall_time"], "outputs_s": time.perf_counter() - loop,
+                     "frames": frames, "added_per_frame_ms": 1e3 * (wall - rows[0]["wall_s"]) / frames,
                      "estimate_s": rows[0]["wall_s"] + frames * per_frame_ms / 1e3,
                      "same_outcome": bool(np.array_equal(plain.arrays["com"], filmed.arrays["com"]))})
+        start = time.perf_counter()
+        render_directory(out / "plain", Video(out / "after.mp4", SIZES[0]))
+        wall = time.perf_counter() - start
+        rows.append({"run": "mpcpush render of the run without video, 640x480", "wall_s": wall,
+                     "frames": len(plain.video_log["t_video"]), "added_per_frame_ms": 1e3 * wall / frames,
+                     "same_outcome": (out / "after.mp4").read_bytes() == (out / "live.mp4").read_bytes()})
     return rows
 
 
@@ -150,12 +153,14 @@ def main() -> None:
     per_frame = next(r["median_ms"] for r in render if r["size"] == "640x480" and
                      r["settings"].startswith("cheap")) + write[0]["median_ms"]
     push = push_rows(2.0 if args.quick else PushOptions().duration, per_frame)
-    print(f"\n### The pushing job without and with a live video ({VIDEO_FPS:g} fps)\n")
+    print(f"\n### The pushing job without and with a live video ({VIDEO_FPS:g} fps), and the "
+          "video rendered after the fact\n")
     print(table(push, [Column("run", "run"), Column("wall_s", "job wall [s]", "{:.1f}"),
-                       Column("loop_s", "loop [s]", "{:.1f}"), Column("frames", "frames"),
-                       Column("added_per_frame_ms", "added per frame [ms]", "{:.1f}"),
+                       Column("loop_s", "loop [s]", "{:.1f}"),
+                       Column("outputs_s", "outputs [s]", "{:.1f}"), Column("frames", "frames"),
+                       Column("added_per_frame_ms", "per frame [ms]", "{:.1f}"),
                        Column("estimate_s", "estimate [s]", "{:.1f}"),
-                       Column("same_outcome", "same COM log")]))
+                       Column("same_outcome", "same COM log / same MP4")]))
     print(f"\nestimate = job without video + frames x (render {per_frame - write[0]['median_ms']:.1f} "
           f"+ write {write[0]['median_ms']:.2f} ms)")
     report(args.out / f"{NAME}.json")

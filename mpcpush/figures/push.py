@@ -189,7 +189,7 @@ def top_view(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     outline when each push begins and at the end, and the ZMP (measured, expected, virtual)
     and COG paths. The soles and the box are drawn axis-aligned (the push goes along x)."""
     t = arrays["t"]
-    fig = new_figure(11, 4.8)
+    fig = new_figure(11, 5.2)
     ax = fig.subplots()
     length, width = humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH
     depth, box_width = box_size(summary)
@@ -229,9 +229,11 @@ def top_view(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
         i = min(int(np.searchsorted(t, fell)), len(t) - 1)
         ax.plot(*arrays["com"][i, :2], "x", color=COLORS["fall"], ms=10, mew=2, gid="fall",
                 label=f"{NAMES['fall']} at {fell:.2f} s ({NAMES['com']})")
-    ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
+    low, high = ax.get_ylim()
+    ax.set_ylim(low - 0.22 * (high - low), high)  # a strip below the paths for the legend
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_title(f"From above ({title(summary)})", fontsize=10)
-    finish(ax, "y [m]", fontsize=7, loc="lower left", ncol=4)
+    finish(ax, "y [m]", fontsize=7, loc="lower center", ncol=5)
     return fig
