@@ -5,13 +5,16 @@
    settings (no shadows, reflections, skybox, haze) and with every effect on; the four
    candidates timed interleaved over poses of a pushed box, medians.
 2. Writing one frame to the H.264 MP4 (:class:`~mpcpush.video.VideoWriter`, frames streamed
-   to imageio-ffmpeg's ffmpeg, which encodes in its own process).
+   to imageio-ffmpeg's ffmpeg, which encodes in its own process): the time ``append`` takes in
+   this process, and the CPU time the ffmpeg process spent per frame (``RUSAGE_CHILDREN``),
+   which the same two cores pay too.
 3. The pushing job as ``mpcpush push`` runs it (:func:`mpcpush.jobs.push.run_push`, default
    20 s, then :func:`~mpcpush.jobs.push.write_outputs`: summary, log, figures) without and with
-   a live video (``video=Video(path)``: 640x480, cheap settings), one after the other: wall
-   time, frames, the time each frame added, and the estimate ``frames x (render + write)``;
-   then ``mpcpush render`` of the run without video
-   (:func:`~mpcpush.jobs.video.render_directory`), whose MP4 must be the live one, byte for byte.
+   a live video (``video=Video(path)``: 640x480, cheap settings), in turn over three rounds
+   (one with ``--quick``), medians: wall time, frames, the time each frame added, and the
+   estimate ``frames x (render + write + encode)``; then ``mpcpush render`` of the run without
+   video (:func:`~mpcpush.jobs.video.render_directory`), whose MP4 must be the live one, byte
+   for byte.
 
 Run ``python bench/video.py [--quick] [--out DIR]`` (needs the ``video`` extra and offscreen
 OpenGL; ``MUJOCO_GL`` is chosen before mujoco is imported).
@@ -19,6 +22,7 @@ OpenGL; ``MUJOCO_GL`` is chosen before mujoco is imported).
 
 from __future__ import annotations
 
+import resource
 import tempfile
 import time
 from collections.abc import Callable
@@ -67,6 +71,12 @@ def cycle(fn: Callable[[np.ndarray], Any], items: list[np.ndarray]) -> Callable[
     return call
 
 
+def children_cpu() -> float:
+    """User + system CPU time of the finished child processes (the ffmpeg encoders) [s]."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def frame_costs(repeat: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Rows of render cost (size x settings) and of MP4 write cost (size), medians [ms]."""
     scene = Scene.humanoid(extra_bodies=[PushedObject().mjcf()])
@@ -89,6 +99,7 @@ def frame_costs(repeat: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
     write_rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for (w, h), images in frames.items():
+            before = children_cpu()
             with VideoWriter(Path(tmp) / f"{w}x{h}.mp4", (w, h)) as writer:
                 samples = []
                 for _ in range(max(3, repeat // len(images) + 1)):
@@ -98,42 +109,59 @@ def frame_costs(repeat: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
                         samples.append(time.perf_counter() - t)
             write_rows.append({"size": f"{w}x{h}", "n": len(samples),
                                "median_ms": 1e3 * float(np.median(samples)),
-                               "p99_ms": 1e3 * float(np.percentile(samples, 99))})
+                               "p99_ms": 1e3 * float(np.percentile(samples, 99)),
+                               "encode_cpu_ms": 1e3 * (children_cpu() - before) / len(samples)})
     return render_rows, write_rows
 
 
-def push_rows(duration: float, per_frame_ms: float) -> list[dict[str, Any]]:
-    """The pushing job without and with a live 640x480 video, then the video rendered from the
-    run without one, one after the other."""
+def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
+    """``fn()`` and its wall time [s]."""
+    start = time.perf_counter()
+    value = fn()
+    return value, time.perf_counter() - start
+
+
+def push_rows(duration: float, per_frame_ms: float, rounds: int) -> list[dict[str, Any]]:
+    """The pushing job without and with a live 640x480 video, and the video rendered from the
+    run without one, in turn for ``rounds`` rounds; medians over the rounds (and the range)."""
     options = PushOptions(duration=duration)
-    rows = []
+    walls: dict[str, list[float]] = {"plain": [], "filmed": [], "render": []}
+    loops: dict[str, list[float]] = {"plain": [], "filmed": []}
+    outputs: dict[str, list[float]] = {"plain": [], "filmed": []}
+    same_com, same_mp4 = True, True
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        start = time.perf_counter()
-        plain = run_push(options)
-        loop = time.perf_counter()
-        write_outputs(plain, out / "plain")
-        rows.append({"run": f"push {duration:g} s, no video", "wall_s": time.perf_counter() - start,
-                     "loop_s": plain.summary["wall_time"], "outputs_s": time.perf_counter() - loop,
-                     "frames": 0})
-        start = time.perf_counter()
-        filmed = run_push(options, video=Video(out / "live.mp4", SIZES[0]))
-        loop = time.perf_counter()
-        write_outputs(filmed, out / "filmed")
-        wall = time.perf_counter() - start
-        frames = len(filmed.video_log["t_video"])
-        rows.append({"run": f"push {duration:g} s, video 640x480 cheap", "wall_s": wall,
-                     "loop_s": filmed.summary["wall_time"], "outputs_s": time.perf_counter() - loop,
-                     "frames": frames, "added_per_frame_ms": 1e3 * (wall - rows[0]["wall_s"]) / frames,
-                     "estimate_s": rows[0]["wall_s"] + frames * per_frame_ms / 1e3,
-                     "same_outcome": bool(np.array_equal(plain.arrays["com"], filmed.arrays["com"]))})
-        start = time.perf_counter()
-        render_directory(out / "plain", Video(out / "after.mp4", SIZES[0]))
-        wall = time.perf_counter() - start
-        rows.append({"run": "mpcpush render of the run without video, 640x480", "wall_s": wall,
-                     "frames": len(plain.video_log["t_video"]), "added_per_frame_ms": 1e3 * wall / frames,
-                     "same_outcome": (out / "after.mp4").read_bytes() == (out / "live.mp4").read_bytes()})
-    return rows
+        for k in range(rounds):
+            runs = {"plain": None, "filmed": Video(out / f"live{k}.mp4", SIZES[0])}
+            results = {}
+            for name, video in runs.items():
+                result, loop = timed(lambda video=video: run_push(options, video=video))
+                _, written = timed(lambda name=name, result=result: write_outputs(result, out / name))
+                walls[name].append(loop + written)
+                loops[name].append(result.summary["wall_time"])
+                outputs[name].append(written)
+                results[name] = result
+            after = Video(out / f"after{k}.mp4", SIZES[0])
+            _, wall = timed(lambda after=after: render_directory(out / "plain", after))
+            walls["render"].append(wall)
+            same_com &= bool(np.array_equal(results["plain"].arrays["com"], results["filmed"].arrays["com"]))
+            same_mp4 &= (out / f"after{k}.mp4").read_bytes() == (out / f"live{k}.mp4").read_bytes()
+    frames = len(results["filmed"].video_log["t_video"])
+    med = {name: float(np.median(v)) for name, v in walls.items()}
+    spread = {name: f"{min(v):.1f}-{max(v):.1f}" for name, v in walls.items()}
+    return [
+        {"run": f"push {duration:g} s, no video", "wall_s": med["plain"], "range_s": spread["plain"],
+         "loop_s": float(np.median(loops["plain"])), "outputs_s": float(np.median(outputs["plain"])),
+         "frames": 0},
+        {"run": f"push {duration:g} s, video 640x480 cheap", "wall_s": med["filmed"],
+         "range_s": spread["filmed"], "loop_s": float(np.median(loops["filmed"])),
+         "outputs_s": float(np.median(outputs["filmed"])), "frames": frames,
+         "added_per_frame_ms": 1e3 * (med["filmed"] - med["plain"]) / frames,
+         "estimate_s": med["plain"] + frames * per_frame_ms / 1e3, "same_outcome": same_com},
+        {"run": "mpcpush render of the run without video, 640x480", "wall_s": med["render"],
+         "range_s": spread["render"], "frames": frames, "added_per_frame_ms": 1e3 * med["render"] / frames,
+         "same_outcome": same_mp4},
+    ]
 
 
 def main() -> None:
@@ -148,21 +176,25 @@ def main() -> None:
                          Column("p99_ms", "p99 [ms]", "{:.1f}")]))
     print("\n### Writing one frame to the H.264 MP4 (ffmpeg encodes in its own process)\n")
     print(table(write, [Column("size", "size"), Column("n", "frames"),
-                        Column("median_ms", "median [ms]", "{:.2f}"),
-                        Column("p99_ms", "p99 [ms]", "{:.2f}")]))
-    per_frame = next(r["median_ms"] for r in render if r["size"] == "640x480" and
-                     r["settings"].startswith("cheap")) + write[0]["median_ms"]
-    push = push_rows(2.0 if args.quick else PushOptions().duration, per_frame)
+                        Column("median_ms", "append median [ms]", "{:.2f}"),
+                        Column("p99_ms", "append p99 [ms]", "{:.2f}"),
+                        Column("encode_cpu_ms", "ffmpeg CPU per frame [ms]", "{:.1f}")]))
+    render_ms = next(r["median_ms"] for r in render if r["size"] == "640x480" and
+                     r["settings"].startswith("cheap"))
+    per_frame = render_ms + write[0]["median_ms"] + write[0]["encode_cpu_ms"]
+    push = push_rows(2.0 if args.quick else PushOptions().duration, per_frame, 1 if args.quick else 3)
     print(f"\n### The pushing job without and with a live video ({VIDEO_FPS:g} fps), and the "
-          "video rendered after the fact\n")
+          "video rendered after the fact (in turn; medians and range over the rounds)\n")
     print(table(push, [Column("run", "run"), Column("wall_s", "job wall [s]", "{:.1f}"),
+                       Column("range_s", "range [s]"),
                        Column("loop_s", "loop [s]", "{:.1f}"),
                        Column("outputs_s", "outputs [s]", "{:.1f}"), Column("frames", "frames"),
                        Column("added_per_frame_ms", "per frame [ms]", "{:.1f}"),
                        Column("estimate_s", "estimate [s]", "{:.1f}"),
                        Column("same_outcome", "same COM log / same MP4")]))
-    print(f"\nestimate = job without video + frames x (render {per_frame - write[0]['median_ms']:.1f} "
-          f"+ write {write[0]['median_ms']:.2f} ms)")
+    print(f"\nestimate = job without video + frames x (render {render_ms:.1f} + write "
+          f"{write[0]['median_ms']:.2f} + encode {write[0]['encode_cpu_ms']:.1f} ms); in the loop "
+          "a frame also finds the caches cold (MuJoCo and placo ran in between)")
     report(args.out / f"{NAME}.json")
     write_json(args.out, NAME, args, {"render": render, "write": write, "push": push,
                                       "per_frame_ms": per_frame}, info)
