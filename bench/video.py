@@ -114,13 +114,6 @@ def frame_costs(repeat: int) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
     return render_rows, write_rows
 
 
-def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
-    """``fn()`` and its wall time [s]."""
-    start = time.perf_counter()
-    value = fn()
-    return value, time.perf_counter() - start
-
-
 def push_rows(duration: float, per_frame_ms: float, rounds: int) -> list[dict[str, Any]]:
     """The pushing job without and with a live 640x480 video, and the video rendered from the
     run without one, in turn for ``rounds`` rounds; medians over the rounds (and the range)."""
@@ -135,15 +128,18 @@ def push_rows(duration: float, per_frame_ms: float, rounds: int) -> list[dict[st
             runs = {"plain": None, "filmed": Video(out / f"live{k}.mp4", SIZES[0])}
             results = {}
             for name, video in runs.items():
-                result, loop = timed(lambda video=video: run_push(options, video=video))
-                _, written = timed(lambda name=name, result=result: write_outputs(result, out / name))
-                walls[name].append(loop + written)
+                start = time.perf_counter()
+                result = run_push(options, video=video)
+                middle = time.perf_counter()
+                write_outputs(result, out / name)
+                written = time.perf_counter() - middle
+                walls[name].append(time.perf_counter() - start)
                 loops[name].append(result.summary["wall_time"])
                 outputs[name].append(written)
                 results[name] = result
-            after = Video(out / f"after{k}.mp4", SIZES[0])
-            _, wall = timed(lambda after=after: render_directory(out / "plain", after))
-            walls["render"].append(wall)
+            start = time.perf_counter()
+            render_directory(out / "plain", Video(out / f"after{k}.mp4", SIZES[0]))
+            walls["render"].append(time.perf_counter() - start)
             same_com &= bool(np.array_equal(results["plain"].arrays["com"], results["filmed"].arrays["com"]))
             same_mp4 &= (out / f"after{k}.mp4").read_bytes() == (out / f"live{k}.mp4").read_bytes()
     frames = len(results["filmed"].video_log["t_video"])

@@ -60,7 +60,8 @@ def marked(ax: Axes, gid: str) -> list:
 
 
 def legend_texts(fig: Figure) -> list[str]:
-    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    legends = [ax.get_legend() for ax in fig.axes]
+    return [t.get_text() for legend in legends if legend is not None for t in legend.get_texts()]
 
 
 def test_no_figure_module_uses_pyplot_or_sets_a_backend():
