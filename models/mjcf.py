@@ -25,6 +25,8 @@ from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
 
 CONES = ("pyramidal", "elliptic")
 """MuJoCo friction cone types."""
+OFFSCREEN = (1280, 720)
+"""Offscreen framebuffer of the scenes [px]: the largest video frame (width, height)."""
 ROOT_JOINT = "root"
 """Name of the MJCF free joint of the root link."""
 FLOOR_GEOM = "floor"
@@ -193,7 +195,7 @@ def scene_mjcf(model: str, options: SceneOptions, bodies: Sequence[str] = (),
         f'gravity="0 0 {fmt(opt.gravity)}" cone="{opt.cone}" impratio="{fmt(opt.impratio)}" '
         f'noslip_iterations="{opt.noslip_iterations}"/>',
         '  <visual><headlight ambient="0.3 0.3 0.3" diffuse="0.5 0.5 0.5"/>'
-        '<global offwidth="1280" offheight="720"/></visual>',
+        f'<global offwidth="{OFFSCREEN[0]}" offheight="{OFFSCREEN[1]}"/></visual>',
         "  <asset>",
         '    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" '
         'rgb2="0.3 0.4 0.5" width="512" height="512"/>',

@@ -4,6 +4,10 @@ Every subcommand maps its flags onto the library's dataclasses and calls the lib
 input prints one line ``mpcpush: error: ...`` and exits with status 2, before any work; an
 interrupt (Ctrl-C or SIGTERM) prints one line and exits 130 or 143; anything else is a bug in
 mpcpush, reported as one line with exit status 70, never a traceback.
+
+MuJoCo reads ``MUJOCO_GL`` once, when it is first imported: the commands that render
+(``push``/``walk`` with ``--video``, ``render``) choose it first
+(:func:`mpcpush.video.select_gl_backend`), before they import the jobs, which import mujoco.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
@@ -24,6 +28,9 @@ from .examples import EXAMPLES, example_path, scenario_source
 from .outputs import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
 
 __all__ = ["COMMANDS", "EXAMPLES", "example_path", "main", "parser", "scenario_source"]
+
+if TYPE_CHECKING:
+    from .jobs.video import Video
 
 Command = Callable[[argparse.Namespace], int]
 COMMANDS: dict[str, Command] = {}
@@ -141,10 +148,27 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0 if all(c.passed for c in results) else 1
 
 
+def video_of(args: argparse.Namespace) -> Video | None:
+    """The ``--video``/``--video-size`` of a command, the OpenGL backend chosen first."""
+    from .errors import ScenarioError
+    from .video import VIDEO_SIZE, parse_size, select_gl_backend
+
+    if args.video is None:
+        if args.video_size is not None:
+            raise ScenarioError("video_size", args.video_size, "given without --video FILE.mp4")
+        return None
+    select_gl_backend()  # before mujoco is imported (by the jobs)
+    from .jobs.video import Video
+
+    return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
+
+
 @command("walk")
 def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
-    walk.png (exit 1 if it falls)."""
+    walk.png, and with --video an MP4 (exit 1 if it falls, 3 if it does not track its plan, 4 if
+    the simulation diverges)."""
+    video = video_of(args)
     from .errors import ScenarioError
     from .jobs.outcome import describe, exit_code
     from .jobs.push import parse_pelvis_push
@@ -160,7 +184,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
                           push_robot=push, **given)
     source = None if args.scenario is None else scenario_source(args.scenario)
-    result = walk(source, options, args.out)
+    result = walk(source, options, args.out, video=video)
     s = result.summary
     summary = s.to_dict()
     print(f"planner {s.planner}: {describe(summary)}, walked {s.distance:.3f} m (planned "
@@ -176,7 +200,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
 @command("push")
 def cmd_push(args: argparse.Namespace) -> int:
     """Push an object in MuJoCo, replanning the gait from the hand force (the main job); write
-    summary.json, log.npz and plots of Figs 7-10 (exit 1 if the robot falls)."""
+    summary.json, log.npz and plots of Figs 7-10, and with --video an MP4 (exit 1 if the robot
+    falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
+    video = video_of(args)
     from .jobs.outcome import describe, exit_code
     from .jobs.push import (
         PushOptions,
@@ -197,8 +223,10 @@ def cmd_push(args: argparse.Namespace) -> int:
         from .sim.viewer import check_display
 
         check_display()  # before the output directory is made
+    if video is not None:
+        video.check()  # likewise
     with OutputDir(args.out) as out:
-        result = run_push(options, progress=not args.quiet, viewer=args.viewer)
+        result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
     s = result.summary
     steps = ", ".join(f"{x:.3f}" for x in s["step_lengths"]) or "none"
@@ -210,7 +238,21 @@ def cmd_push(args: argparse.Namespace) -> int:
           f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
     for path in written:
         print(f"wrote {path}")
+    if result.video is not None:
+        print(f"wrote {result.video}")
     return exit_code(s)
+
+
+@command("render")
+def cmd_render(args: argparse.Namespace) -> int:
+    """Make the video of a push or walk output directory from its log, without simulating
+    (the frames of --video)."""
+    video = video_of(args)
+    assert video is not None  # --video is required
+    from .jobs.video import render_directory
+
+    print(f"wrote {render_directory(args.run_dir, video)}")
+    return 0
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -229,6 +271,13 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if action.default in (None, False, argparse.SUPPRESS) or "default" in text:
             return text
         return super()._get_help_string(action) or text
+
+
+def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
+    sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
+                    help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
+                    'pip install "mpcpush[video]")')
+    sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -270,6 +319,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
+    add_video_flags(sp)
     sp = add("push", cmd_push)
     sp.add_argument("--mass", type=float, default=5.0,
                     help="object mass [kg] (default 5; 0: no object, the hands push air)")
@@ -295,6 +345,11 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
+    add_video_flags(sp)
+    sp = add("render", cmd_render)
+    sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
+                    help="output directory of mpcpush push or walk (summary.json, log.npz)")
+    add_video_flags(sp, required=True)
     return p
 
 
