@@ -27,3 +27,20 @@ def three_steps() -> dict:
 @pytest.fixture
 def replan_shorter() -> dict:
     return example("replan_shorter")
+
+
+@pytest.fixture(scope="session")
+def light():
+    """The push job: 5 kg, mu = 0.3, 10.1 s: the first push, two steps, the second push, two
+    more steps (shared by the push test files)."""
+    from mpcpush.jobs.push import PushOptions, run_push
+
+    return run_push(PushOptions(mass=5.0, duration=10.1))
+
+
+@pytest.fixture(scope="session")
+def heavy():
+    """The push job: 30 kg (mu m g = 88 N > f_xd = 70 N), 5.5 s: one push and the cycle after it."""
+    from mpcpush.jobs.push import PushOptions, run_push
+
+    return run_push(PushOptions(mass=30.0, duration=5.5))

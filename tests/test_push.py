@@ -16,25 +16,13 @@ from video_checks import logged_state_matches
 
 from mpcpush.cli import main
 from mpcpush.errors import PlannerNotFound, ScenarioError
-from mpcpush.jobs.push import PushOptions, parse_disturbance, push_scene, run_push, write_outputs
+from mpcpush.jobs.push import PushOptions, parse_disturbance, push_scene, write_outputs
 
 ZMP_TOLERANCE = 5e-4
 """[m]: the support polygon holds the soles carrying more than ``mpcpush.jobs.metrics.LOADED``
 (1 N); a lifting sole just under it is left out while its force still enters the measured ZMP,
 which moves that ZMP by at most 1 N / 570 N x 0.2 m = 0.35 mm (measured: -0.1 mm once, at a
 lift-off with 0.998 N left on the sole)."""
-
-
-@pytest.fixture(scope="module")
-def light():
-    """5 kg, mu = 0.3, 10.1 s: the first push, two steps, the second push, two more steps."""
-    return run_push(PushOptions(mass=5.0, duration=10.1))
-
-
-@pytest.fixture(scope="module")
-def heavy():
-    """30 kg (mu m g = 88 N > f_xd = 70 N), 5.5 s: one push and the cycle after it."""
-    return run_push(PushOptions(mass=30.0, duration=5.5))
 
 
 def test_light_object_pushed_without_fall(light):

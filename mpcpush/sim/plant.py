@@ -32,6 +32,10 @@ from mpcpush.sim.perturbations import Perturbation
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor, measured_com
 
+MAX_SPEED = 1e3
+"""[m/s, rad/s]: a generalised velocity beyond this (or not finite) is a diverged simulation:
+no body of a walking robot or a pushed box moves at a kilometre per second, while MuJoCo's own
+check (``mjWARN_BADQACC``, accelerations beyond 1e10) can let a blown-up state through."""
 FOOT_BODIES = ("left_foot_link", "right_foot_link")
 """Bodies of the feet (their contacts with the floor are the support)."""
 
@@ -154,8 +158,9 @@ class Plant:
         """Finish the control step: ``mj_step2``, then the remaining MuJoCo steps of the period
         with the same actuation; measure the floor reaction of the last step.
 
-        If MuJoCo reports a divergence, :attr:`diverged_at` is set to the time the step
-        started (MuJoCo has then reset the state; the run must stop).
+        If MuJoCo reports a divergence (it then resets the state), or a velocity leaves
+        :data:`MAX_SPEED`, :attr:`diverged_at` is set to the time the step started: the run
+        must stop.
         """
         model, data = self.scene.model, self.scene.data
         t = self.time
@@ -165,7 +170,7 @@ class Plant:
         extra = self.options.control_every - 1
         if extra:
             mujoco.mj_step(model, data, extra)
-        if int(data.warning[bad].number) > before:
+        if int(data.warning[bad].number) > before or not (np.abs(data.qvel) < MAX_SPEED).all():
             self.diverged_at = t
         self._floor = self.contacts.measure(data)
 
