@@ -51,6 +51,10 @@ def cmd_examples(args: argparse.Namespace) -> int:
 
     for path in sorted(EXAMPLES.glob("*.json")):
         print(f"{path.stem:18s} {json.loads(path.read_text()).get('description', '')}")
+    from .jobs.sweep_spec import bundled_sweeps
+
+    for name, description in bundled_sweeps().items():
+        print(f"{name:18s} (sweep: mpcpush sweep {name}) {description}")
     return 0
 
 
@@ -170,6 +174,32 @@ def cmd_push(args: argparse.Namespace) -> int:
     return 1 if s["fell"] else 0
 
 
+@command("sweep")
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run a job over a grid or random samples of its options (SPEC: a TOML file or a bundled
+    sweep name) on local processes or Ray; one directory per run, results.csv, figures; a
+    sweep started again skips its finished runs (exit 1 if a run failed or timed out)."""
+    from .jobs.sweep import SweepInterrupted, run_sweep
+    from .jobs.sweep_engines import make_engine
+    from .jobs.sweep_spec import load_sweep
+
+    engine = make_engine(args.engine, args.workers, args.address, args.run_timeout)
+    spec = load_sweep(args.spec)
+    print(f"sweep {spec.source}: {len(spec.runs)} {spec.job} runs on {engine.name}", file=sys.stderr)
+    try:
+        report = run_sweep(spec, args.out, engine, progress=not args.quiet,
+                           retry_failed=args.retry_failed)
+    except SweepInterrupted as exc:
+        print(f"mpcpush: sweep interrupted ({exc}); the finished runs are kept in {args.out}, the "
+              "same command resumes", file=sys.stderr)
+        return 128 + exc.signum
+    counts = ", ".join(f"{n} {k}" for k, n in sorted(report.outcomes.items()))
+    print(f"{report.total} runs ({report.skipped} finished before, {report.ran} run now): {counts}")
+    for path in report.files:
+        print(f"wrote {path}")
+    return 1 if report.outcomes["error"] or report.outcomes["timeout"] else 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -211,6 +241,18 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
+    sp = sub.add_parser("sweep", help=cmd_sweep.__doc__)
+    sp.add_argument("spec", help="sweep TOML file, or a bundled sweep name (see `mpcpush examples`)")
+    sp.add_argument("--out", type=Path, required=True, help="output directory (runs/, results.csv)")
+    sp.add_argument("--engine", choices=("local", "ray"), default="local",
+                    help="local processes (default) or Ray (pip install \".[ray]\")")
+    sp.add_argument("--workers", type=int, help="runs at the same time (default: the cores; "
+                    "with Ray: the cluster's CPUs)")
+    sp.add_argument("--address", help="join the running Ray cluster there (default: start a local Ray)")
+    sp.add_argument("--run-timeout", type=float, metavar="S",
+                    help="kill a run after S seconds (a 'timeout' row)")
+    sp.add_argument("--retry-failed", action="store_true", help="run the error and timeout runs again")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     return p
 
 
