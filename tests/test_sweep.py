@@ -1,0 +1,275 @@
+"""Sweeps on the local engine (and Ray when installed): the table from the logs, the same table
+on any worker count and engine, resume after a signal, timeouts and errors as rows.
+
+Runs are 0.5 s pushes (the approach of the palms, ~0.3 s of simulation wall time each); the
+module's sweeps take ~20 s together, most of it starting worker processes.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from mpcpush.errors import ScenarioError
+from mpcpush.jobs.sweep import (
+    SweepInterrupted,
+    comparable,
+    push_result,
+    read_table,
+    run_directory,
+    run_sweep,
+)
+from mpcpush.jobs.sweep_engines import BLAS_ENV, LocalEngine, make_engine
+from mpcpush.jobs.sweep_spec import load_sweep
+
+SMALL = {"job": "push", "base": {"duration": 0.5},
+         "axes": {"mass": [5, 30], "mode": ["force", "position"]}}
+"""4 runs of 0.5 s."""
+
+
+class Recording(LocalEngine):
+    """The local engine, recording the tasks it is given; sends itself SIGTERM after
+    ``stop_after`` finished runs (as a user or a scheduler would)."""
+
+    def __init__(self, workers: int, stop_after: int | None = None) -> None:
+        super().__init__(workers)
+        self.stop_after = stop_after
+        self.given: list[str] = []
+
+    def run(self, tasks, done):  # type: ignore[no-untyped-def]
+        self.given += [t.run_id for t in tasks]
+        count = [0]
+
+        def counted(task, record):  # type: ignore[no-untyped-def]
+            done(task, record)
+            count[0] += 1
+            if count[0] == self.stop_after:
+                os.kill(os.getpid(), signal.SIGTERM)
+
+        super().run(tasks, counted)
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """The 4-run sweep on 2 local workers: (spec, output directory, report, the sweep's own
+    BLAS variables before and after)."""
+    out = tmp_path_factory.mktemp("small")
+    spec = load_sweep(SMALL)
+    before = {k: os.environ.get(k) for k in BLAS_ENV}
+    report = run_sweep(spec, out, LocalEngine(workers=2), progress=False)
+    return spec, out, report, (before, {k: os.environ.get(k) for k in BLAS_ENV})
+
+
+def test_one_row_per_run_with_its_options(small) -> None:
+    """results.csv has one row per run, in order, with the run's options as dotted columns."""
+    spec, out, report, _ = small
+    rows = read_table(out / "results.csv")
+    assert [int(r["run"]) for r in rows] == [0, 1, 2, 3]
+    assert [(float(r["mass"]), r["mode"]) for r in rows] == [
+        (5.0, "force"), (5.0, "position"), (30.0, "force"), (30.0, "position")]
+    assert {r["impedance.desired_force"] for r in rows} == {"70.0"}
+    assert [r["run_id"] for r in rows] == [run.run_id for run in spec.runs]
+    assert report.ran == 4 and report.skipped == 0
+
+
+def test_table_figures_computed_from_each_runs_log(small) -> None:
+    """Object displacement, walking distance and simulated time in the table equal the ones
+    computed from each run's log.npz (to 1e-12 m / 1e-9 s), every run lasted 0.5 s and none fell."""
+    spec, out, report, _ = small
+    for run, row in zip(spec.runs, report.rows, strict=True):
+        log = np.load(run_directory(out, run) / "log.npz")
+        obj, t = log["object_pos"][:, 0], log["t"]
+        feet = 0.5 * (log["left_foot"][:, 0] + log["right_foot"][:, 0])
+        assert row["object_displacement"] == pytest.approx(obj[-1] - obj[0], abs=1e-12)
+        assert row["walking_distance"] == pytest.approx(feet[-1] - feet[0], abs=1e-12)
+        assert t[-1] == pytest.approx(0.5 - 0.002, abs=1e-9)
+        assert row["outcome"] == "ok" and row["push_result"] == "stuck"
+
+
+def test_run_directory_is_named_by_its_options(small) -> None:
+    """Each summary.json records options whose hash is the directory's name."""
+    from mpcpush.jobs.sweep_spec import run_hash
+
+    spec, out, _, _ = small
+    for run in spec.runs:
+        summary = json.loads((run_directory(out, run) / "summary.json").read_text())
+        assert run_hash("push", summary["options"], {}) == run.run_id == run_directory(out, run).name
+
+
+def test_workers_had_one_blas_thread(small) -> None:
+    """Every worker ran with the BLAS thread variables at 1; the sweep's own environment is
+    left as it was."""
+    spec, out, _, env = small
+    for run in spec.runs:
+        info = json.loads((run_directory(out, run) / "run.json").read_text())
+        assert info["blas_env"] == BLAS_ENV
+    assert env[0] == env[1]
+
+
+def test_same_table_on_one_worker(small, tmp_path) -> None:
+    """One worker gives the table of two workers, every column but the wall times."""
+    spec, _, report, _ = small
+    one = run_sweep(spec, tmp_path, LocalEngine(workers=1), progress=False, figures=False)
+    assert comparable(one.rows) == comparable(report.rows)
+
+
+def test_figures_written(small) -> None:
+    """The outcome map and the speed plot are written for a push sweep over mass."""
+    _, out, report, _ = small
+    assert {p.name for p in report.files} >= {"results.csv", "outcome_map.png", "speed_vs_mass.png"}
+    assert (out / "outcome_map.png").stat().st_size > 10_000
+
+
+def test_parquet_equals_csv(small) -> None:
+    """results.parquet (when pyarrow is installed) has the rows and columns of results.csv."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    _, out, report, _ = small
+    table = pq.read_table(out / "results.parquet").to_pylist()
+    assert table == [{k: r.get(k) for k in table[0]} for r in report.rows]
+    assert list(table[0]) == list(read_table(out / "results.csv")[0])
+
+
+def test_resume_after_sigterm_runs_each_run_once(tmp_path) -> None:
+    """SIGTERM after 2 of 4 runs stops the sweep with the 2 kept (table and directories, the
+    worker processes gone); started again it runs exactly the other 2, leaves the first 2
+    untouched (same file, same mtime) and ends with all 4 rows."""
+    spec = load_sweep(SMALL)
+    first = Recording(workers=1, stop_after=2)
+    with pytest.raises(SweepInterrupted) as info:
+        run_sweep(spec, tmp_path, first, progress=False, figures=False)
+    assert info.value.signum == signal.SIGTERM
+    assert multiprocessing.active_children() == []
+    done = [r for r in spec.runs if (run_directory(tmp_path, r) / "summary.json").exists()]
+    assert len(done) == 2
+    assert [r["run_id"] for r in read_table(tmp_path / "results.csv")] == [r.run_id for r in done]
+    stamps = {r.run_id: os.stat(run_directory(tmp_path, r) / "summary.json") for r in done}
+    again = Recording(workers=1)
+    report = run_sweep(spec, tmp_path, again, progress=False, figures=False)
+    assert sorted(again.given) == sorted(r.run_id for r in spec.runs if r not in done)
+    assert (report.skipped, report.ran) == (2, 2)
+    for rid, st in stamps.items():
+        now = os.stat(tmp_path / "runs" / rid / "summary.json")
+        assert (now.st_ino, now.st_mtime_ns) == (st.st_ino, st.st_mtime_ns)
+    assert len(list((tmp_path / "runs").iterdir())) == 4
+    assert [r["run_id"] for r in read_table(tmp_path / "results.csv")] == [r.run_id for r in spec.runs]
+
+
+def test_timeout_and_error_are_rows(tmp_path) -> None:
+    """A run past --run-timeout is killed and a ``timeout`` row; a run that raises is an
+    ``error`` row with its message; the others finish; neither is run again on resume."""
+    spec = load_sweep({"job": "push", "axes": {"duration": [0.5, 60.0]}})
+    report = run_sweep(spec, tmp_path, LocalEngine(workers=2, run_timeout=4.0), progress=False,
+                       figures=False)
+    ok, slow = report.rows
+    assert ok["outcome"] == "ok"
+    assert slow["outcome"] == "timeout" and "killed after 4 s" in slow["message"]
+    assert not (tmp_path / slow["run_dir"] / "summary.json").exists()
+    assert multiprocessing.active_children() == []
+    again = Recording(workers=1)
+    run_sweep(spec, tmp_path, again, progress=False, figures=False)
+    assert again.given == []
+
+
+def test_walk_error_row(tmp_path) -> None:
+    """A walk whose step the legs cannot reach raises in its worker: an error row naming the
+    step length; the reachable walk of the same sweep is ``ok``."""
+    spec = load_sweep({"job": "walk", "base": {"steps": 1, "settle": 0.1},
+                       "axes": {"step_length": [0.1, 0.6]}})
+    report = run_sweep(spec, tmp_path, LocalEngine(workers=2), progress=False, figures=False)
+    ok, bad = report.rows
+    assert ok["outcome"] == "ok" and ok["steps"] >= 1
+    assert bad["outcome"] == "error" and bad["message"].startswith("ScenarioError: ")
+    assert "step_length" in bad["message"] or "reach" in bad["message"]
+    assert report.outcomes == {"ok": 1, "error": 1}
+
+
+def test_push_result_classes() -> None:
+    """fell (or diverged), pushed (object moved >= 5 cm; with mass 0 the walk), stuck, failed."""
+    rows = [{"outcome": "fell"}, {"outcome": "diverged"}, {"outcome": "timeout"},
+            {"outcome": "ok", "mass": 5.0, "object_displacement": 0.3},
+            {"outcome": "ok", "mass": 40.0, "object_displacement": 0.004},
+            {"outcome": "ok", "mass": 0.0, "object_displacement": 0.0, "walking_distance": 0.3}]
+    assert [push_result(r) for r in rows] == ["fell", "fell", "failed", "pushed", "stuck", "pushed"]
+
+
+def test_engine_arguments_checked() -> None:
+    """Bad engine arguments are one-line errors before any run; Ray missing names the extra."""
+    with pytest.raises(ScenarioError, match="needs at least 1 worker"):
+        make_engine("local", workers=0)
+    with pytest.raises(ScenarioError, match="only with --engine ray"):
+        make_engine("local", address="auto")
+    with pytest.raises(ScenarioError, match="must be > 0 s"):
+        make_engine("local", run_timeout=0.0)
+
+
+def test_ray_missing_names_the_extra(monkeypatch) -> None:
+    """Without ray, --engine ray says how to install it."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(ScenarioError, match=r'--engine=.ray.: Ray is not installed: pip install "\.\[ray\]"'):
+        make_engine("ray")
+
+
+def test_ray_gives_the_local_table(small, tmp_path) -> None:
+    """A local Ray runs the sweep to the same table as the local engine (all but wall times)."""
+    pytest.importorskip("ray")
+    spec, _, report, _ = small
+    ray_report = run_sweep(spec, tmp_path, make_engine("ray", workers=2), progress=False, figures=False)
+    assert comparable(ray_report.rows) == comparable(report.rows)
+    assert {r["outcome"] for r in ray_report.rows} == {"ok"}
+
+
+@pytest.mark.slow
+def test_cli_killed_and_resumed(tmp_path) -> None:
+    """``mpcpush sweep`` interrupted with SIGINT after its first finished run exits 130 with
+    its workers gone; the same command then completes, running each remaining run once and
+    leaving the finished ones untouched (4 runs of 3 s on 1 worker, ~40 s)."""
+    import subprocess
+    import sys
+    import time
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text('job = "push"\n[base]\nduration = 3.0\n[axes]\nmass = [5, 10, 15, 20]\n')
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "mpcpush", "sweep", str(spec), "--out", str(out), "--workers", "1",
+           "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # its workers share its process group
+    while not list(out.glob("runs/*/summary.json")):
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "the same command resumes" in err
+    assert group_members(proc.pid) == []
+    first = {p.parent.name: os.stat(p) for p in out.glob("runs/*/summary.json")}
+    assert 1 <= len(first) < 4
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert f"4 runs ({len(first)} finished before, {4 - len(first)} run now): 4 ok" in done.stdout
+    for rid, st in first.items():
+        now = os.stat(out / "runs" / rid / "summary.json")
+        assert (now.st_ino, now.st_mtime_ns) == (st.st_ino, st.st_mtime_ns)
+    assert len(read_table(out / "results.csv")) == len(list((out / "runs").iterdir())) == 4
+
+
+def group_members(pgid: int) -> list[int]:
+    """Live (not zombie) processes of process group ``pgid`` (Linux /proc)."""
+    from pathlib import Path
+
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            state, _, group = stat.read_text().rsplit(")", 1)[1].split()[:3]
+        except (OSError, ValueError):
+            continue
+        if int(group) == pgid and state != "Z":
+            members.append(int(stat.parent.name))
+    return members
