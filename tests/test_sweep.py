@@ -216,6 +216,21 @@ def test_ray_missing_names_the_extra(monkeypatch) -> None:
         make_engine("ray")
 
 
+def test_ray_address_checked() -> None:
+    """A Ray address where nothing listens, or not HOST:PORT, is refused at once (Ray itself
+    retries for minutes)."""
+    pytest.importorskip("ray")
+    import socket
+
+    with socket.socket() as s:  # a free port: bound, never listening
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+        with pytest.raises(ScenarioError, match="no Ray cluster answers there"):
+            make_engine("ray", address=f"127.0.0.1:{port}")
+    with pytest.raises(ScenarioError, match="expected auto, HOST:PORT or ray://HOST:PORT"):
+        make_engine("ray", address="nonsense")
+
+
 def test_ray_gives_the_local_table(small, tmp_path) -> None:
     """A local Ray runs the sweep to the same table as the local engine (all but wall times)."""
     pytest.importorskip("ray")
@@ -273,3 +288,13 @@ def group_members(pgid: int) -> list[int]:
         if int(group) == pgid and state != "Z":
             members.append(int(stat.parent.name))
     return members
+
+
+def test_figures_of_robots_that_did_not_walk() -> None:
+    """The figures are drawn when every robot stood (walking speeds all <= 0, a 3 s push)."""
+    from mpcpush.figures.sweep import sweep_figures
+
+    rows = [{"mass": m, "friction": 0.3, "planner": "analytic", "mode": "force", "push_result": "stuck",
+             "outcome": "ok", "mean_walking_speed": -0.002, "impedance.desired_force": 70.0}
+            for m in (5.0, 10.0)]
+    assert set(sweep_figures(rows)) == {"outcome_map", "speed_vs_mass"}

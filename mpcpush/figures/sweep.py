@@ -54,7 +54,8 @@ def outcome_map(rows: Sequence[Row]) -> Figure:
     value in the sweep): heavier or rougher boxes should stay."""
     fig, axes, cax = _panels(rows, 3.6, 3.0, colorbar=True)
     speeds = [_speed(r) for r in rows if np.isfinite(_speed(r))]
-    norm = Normalize(0.0, max(speeds, default=0.0) or 1.0)
+    lo, hi = min([0.0, *speeds]), max(speeds, default=0.0)  # stuck robots walk slightly backwards
+    norm = Normalize(lo, hi if hi > lo else lo + 1e-3)
     cmap = colormaps["viridis"]
     mus = np.array([float(r["friction"]) for r in rows])
     masses = np.array([float(r["mass"]) for r in rows])

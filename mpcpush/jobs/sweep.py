@@ -15,8 +15,8 @@ records an ``error`` or ``timeout``. Started again (after SIGINT, SIGTERM, a kil
 skips the finished runs and runs only the others; ``retry_failed`` runs the failed ones again.
 The table is rewritten as runs finish and rebuilt from the run directories at the end, so a
 resumed sweep has every row. Row columns: ``run``, ``run_id``, ``job``, ``outcome``,
-``message``, ``push_result``, ``run_wall_time`` [s], every option (dotted names), every scalar
-of the summary, ``versions.*``, ``host``, ``run_dir``.
+``message``, ``push_result``, ``run_wall_time`` and ``run_cpu_time`` (of the worker) [s], every
+option (dotted names), every scalar of the summary, ``versions.*``, ``host``, ``run_dir``.
 """
 
 from __future__ import annotations
@@ -46,8 +46,9 @@ RUNS = "runs"
 SUMMARY = "summary.json"
 RUN_INFO = "run.json"
 FAILED = ("error", "timeout")
-VARYING_COLUMNS = ("run_wall_time", "wall_time", "real_time_factor", "plan_solve_s", "host")
-"""Columns that differ between two executions of the same run (wall clocks, machine)."""
+VARYING_COLUMNS = ("run_wall_time", "run_cpu_time", "wall_time", "real_time_factor", "plan_solve_s",
+                   "host")
+"""Columns that differ between two executions of the same run (clocks, machine)."""
 PUSHED = 0.05
 """Object travel from which a push run counts as ``pushed`` [m] (the heaviest boxes that stay
 creep a few mm per push under the 70 N of force mode)."""
@@ -164,7 +165,7 @@ def run_row(out: Path, run: Run) -> dict[str, Any]:
     row: dict[str, Any] = {"run": run.index, "run_id": run.run_id, "job": run.job,
                            "outcome": info.get("outcome") or summary.get("outcome") or "missing",
                            "message": info.get("message", ""), "push_result": None,
-                           "run_wall_time": info.get("wall_time")}
+                           "run_wall_time": info.get("wall_time"), "run_cpu_time": info.get("cpu_time")}
     row |= flatten(run.options)
     for k, v in flatten({k: v for k, v in summary.items() if k not in ("options", "versions")}).items():
         row.setdefault(k, v)

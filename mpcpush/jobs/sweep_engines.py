@@ -40,7 +40,8 @@ ENGINES = ("local", "ray")
 
 Record = dict[str, Any]
 """What a run produced: ``outcome`` (``ok``, ``fell``, ``diverged``, ``error``, ``timeout``),
-``message``, ``wall_time`` [s], ``files`` (name -> bytes), ``host``, ``pid``, ``started``
+``message``, ``wall_time`` and ``cpu_time`` (this process's) [s], ``files`` (name -> bytes),
+``versions``, ``host``, ``pid``, ``started``
 (UNIX time), ``blas_env`` (the worker's thread variables), ``traceback`` (errors)."""
 
 
@@ -98,9 +99,11 @@ def _record(outcome: str, message: str, **extra: Any) -> Record:
 
 def execute(task: Task) -> Record:
     """Run one task in this process; every exception becomes an ``error`` record."""
-    record = _record("error", "", pid=os.getpid(), started=time.time(),
+    from mpcpush.jobs.provenance import versions
+
+    record = _record("error", "", pid=os.getpid(), started=time.time(), versions=versions(),
                      blas_env={k: os.environ.get(k) for k in BLAS_ENV})
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="mpcpush-run-") as tmp:
         try:
             summary = run_job(task.job, task.options, task.inputs, Path(tmp), task.plots)
@@ -110,7 +113,7 @@ def execute(task: Task) -> Record:
             record.update(message=f"{type(exc).__name__}: {text}", traceback=traceback.format_exc())
         record["files"] = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir())
                            if p.is_file() and not p.name.startswith(".")}
-    record["wall_time"] = time.perf_counter() - t0
+    record.update(wall_time=time.perf_counter() - t0, cpu_time=time.process_time() - c0)
     return record
 
 
@@ -231,10 +234,12 @@ class LocalEngine(Engine):
         context = multiprocessing.get_context("spawn")
         count = self.workers or usable_cores()
         t0 = time.perf_counter()
-        slots: list[_Slot | None] = [_Slot(context) for _ in range(min(count, len(pending)))]
-        wait([s.ready for s in slots if s is not None])
-        self.startup_s = time.perf_counter() - t0
+        slots: list[_Slot | None] = []
         try:
+            for _ in range(min(count, len(pending))):
+                slots.append(_Slot(context))
+            wait([s.ready for s in slots if s is not None])
+            self.startup_s = time.perf_counter() - t0
             while True:
                 for i, slot in enumerate(slots):
                     if pending and (slot is None or slot.task is None):
@@ -295,6 +300,8 @@ class RayEngine(Engine):
             self.ray: Any = importlib.import_module("ray")  # typed Any: ray is optional
         except ImportError:
             raise ScenarioError("--engine", "ray", 'Ray is not installed: pip install ".[ray]"') from None
+        if address is not None:
+            reachable(address)
         self.address = address
 
     def run(self, tasks: Sequence[Task], done: Done) -> None:
@@ -304,14 +311,15 @@ class RayEngine(Engine):
             return
         t0 = time.perf_counter()
         started = not ray.is_initialized()
-        if started:
-            local = {} if self.address else {"num_cpus": self.workers, "include_dashboard": False}
-            try:
-                ray.init(address=self.address, runtime_env={"env_vars": dict(BLAS_ENV)},
-                         log_to_driver=False, logging_level=logging.WARNING, **local)
-            except (ConnectionError, RuntimeError, ValueError) as exc:
-                raise ScenarioError("--address", self.address, f"cannot join a Ray cluster: {exc}") from None
         try:
+            if started:
+                local = {} if self.address else {"num_cpus": self.workers, "include_dashboard": False}
+                try:
+                    ray.init(address=self.address, runtime_env={"env_vars": dict(BLAS_ENV)},
+                             log_to_driver=False, logging_level=logging.WARNING, **local)
+                except (ConnectionError, RuntimeError, ValueError) as exc:
+                    raise ScenarioError("--address", self.address,
+                                        f"cannot join a Ray cluster: {exc}") from None
             capacity = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
             options = {"num_cpus": 1, "max_retries": 0}
             remote = ray.remote(**options)(execute)
@@ -330,8 +338,9 @@ class RayEngine(Engine):
                         task, _ = flight.pop(ref)
                         try:
                             record = ray.get(ref)
-                        except Exception as exc:  # the worker died (ray.exceptions.WorkerCrashedError)
-                            record = _record("error", f"worker process died: {type(exc).__name__}")
+                        except Exception as exc:  # the worker died, or could not load the task
+                            text = " ".join(str(exc).split())[:300]
+                            record = _record("error", f"worker failed: {type(exc).__name__}: {text}")
                         done(task, record)
                     now = time.monotonic()
                     for ref, (task, deadline) in list(flight.items()):
@@ -345,6 +354,21 @@ class RayEngine(Engine):
         finally:
             if started:
                 ray.shutdown()
+
+
+def reachable(address: str, timeout: float = 5.0) -> None:
+    """Refuse a Ray ``address`` (``host:port`` or ``ray://host:port``; ``auto`` is Ray's to
+    resolve) where nothing accepts a TCP connection: Ray itself retries for minutes."""
+    if address == "auto":
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        raise ScenarioError("--address", address, "expected auto, HOST:PORT or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        reason = f"no Ray cluster answers there ({exc.strerror or exc})"
+        raise ScenarioError("--address", address, reason) from None
 
 
 def usable_cores() -> int:
