@@ -7,7 +7,9 @@ the medians over rounds are reported. *Startup* is the time until the workers ar
 imported the jobs (process spawn for the local engine; ``ray.init`` and one warm-up task per
 worker for Ray); *runs/min* counts the rest of the sweep's wall time (results table included),
 *with startup* the whole of it. The tables of all engines are compared (every column but the
-wall times: they must be equal).
+wall times: they must be equal). Each round first measures how many cores the machine gives
+(two pure-Python loops at once against one: 2.0 on two idle cores), the ceiling of any speed-up
+on a shared machine.
 
 Run ``python bench/sweep.py [--runs 8] [--duration 6] [--rounds 2] [--engines local1,local2,ray]
 [--quick] [--out DIR]``.
@@ -35,6 +37,29 @@ ENGINES = {"local1": ("local", 1), "local2": ("local", 2), "ray": ("ray", 2)}
 def spec(runs: int, duration: float) -> dict[str, Any]:
     return {"job": "push", "base": {"duration": duration},
             "axes": {"mass": [5.0 + k for k in range(runs)]}}
+
+
+def _busy(n: int) -> float:
+    t = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i
+    return time.perf_counter() - t
+
+
+def parallel_capacity(n: int = 20_000_000) -> dict[str, float]:
+    """Cores this sweep can actually use now: a pure-Python loop alone, then in 2 processes at
+    once; ``cores`` = 2 x (time alone) / (time of the pair) (2.0 on two idle cores)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        list(pool.map(_busy, [1000, 1000]))  # both workers up
+        alone = pool.submit(_busy, n).result()
+        t = time.perf_counter()
+        list(pool.map(_busy, [n, n]))
+        pair = time.perf_counter() - t
+    return {"alone_s": alone, "pair_s": pair, "cores": 2.0 * alone / pair}
 
 
 def one(name: str, sweep: Any) -> dict[str, Any]:
@@ -78,7 +103,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     header("Sweep throughput (mpcpush sweep)", info)
     sweep = load_sweep(spec(args.runs, args.duration))
     samples: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    capacity = []
     for k in range(args.rounds):
+        capacity.append(parallel_capacity(2_000_000 if args.quick else 20_000_000))
+        print(f"  round {k + 1}: usable cores {capacity[-1]['cores']:.2f}", flush=True)
         for name in names:
             samples[name].append(one(name, sweep))
             s = samples[name][-1]
@@ -97,9 +125,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     reference = samples[names[0]][0]["rows"]
     equal = all(s["rows"] == reference for rs in samples.values() for s in rs)
     print(table(rows, COLUMNS))
+    cores = statistics.median(c["cores"] for c in capacity)
     print(f"\ntables equal on every engine and round (all columns but wall times): {equal}")
+    print(f"usable cores (two busy loops at once against one, median of rounds): {cores:.2f}")
     payload = write_json(args.out, NAME, args, {"rows": rows, "tables_equal": equal,
-                                                 "sim_seconds_per_run": args.duration}, info)
+                                                 "sim_seconds_per_run": args.duration,
+                                                 "usable_cores": cores, "capacity": capacity}, info)
     report(args.out / f"{NAME}.json")
     return payload
 
