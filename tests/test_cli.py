@@ -140,10 +140,11 @@ def test_internal_error_is_one_line_exit_70(monkeypatch: pytest.MonkeyPatch,
 
 
 def test_examples_by_name(capsys: pytest.CaptureFixture) -> None:
-    """`mpcpush examples` lists every bundled example with its description."""
+    """`mpcpush examples` lists every bundled example and sweep with its description."""
     assert main(["examples"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in out] == ["disturbed", "replan_shorter", "three_steps"]
+    assert [line.split()[0] for line in out] == ["disturbed", "replan_shorter", "three_steps",
+                                                 "push_map"]
     assert all(len(line.split()) > 3 for line in out)
 
 

@@ -356,16 +356,18 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
 
 
-def write_outputs(result: PushResult, out: OutputDir | str | Path) -> list[Path]:
-    """Write ``log.npz`` (the log and the video log), the figures and, last, ``summary.json``
-    into ``out``, each file atomically (:class:`~mpcpush.outputs.OutputDir`; a path is opened
-    as one, checked and locked: open it yourself before simulating to fail early)."""
+def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool = True) -> list[Path]:
+    """Write ``log.npz`` (the log and the video log), the figures (unless ``figures`` is false)
+    and, last, ``summary.json`` into ``out``, each file atomically
+    (:class:`~mpcpush.outputs.OutputDir`; a path is opened as one, checked and locked: open it
+    yourself before simulating to fail early)."""
     from mpcpush.figures.push import push_figures
 
     if not isinstance(out, OutputDir):
         with OutputDir(out) as opened:
-            return write_outputs(result, opened)
+            return write_outputs(result, opened, figures)
     paths = [out.write_npz("log.npz", {**result.arrays, **result.video_log})]
-    paths += [out.write_figure(f"{name}.png", fig)
-              for name, fig in push_figures(result.arrays, result.summary).items()]
+    if figures:
+        paths += [out.write_figure(f"{name}.png", fig)
+                  for name, fig in push_figures(result.arrays, result.summary).items()]
     return [out.write_summary(result.summary), *paths]
