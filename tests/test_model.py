@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+
 from mpcpush.models import humanoid
 from mpcpush.models.description import ModelError, forward_kinematics
-
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.scene import Scene
 from mpcpush.wholebody.robot import load_robot

@@ -97,7 +97,8 @@ def test_axis_value_of_the_wrong_type() -> None:
 def test_axis_value_refused_by_the_options() -> None:
     """Each axis value is checked on the base: the bad one is named by index with its reason."""
     assert errors(push(axes={"mass": [5, 10, -1], "mode": ["force", "walk"]})) == [
-        "axes.mass[2]=-1: must be >= 0 kg (0: no object)", "axes.mode[1]='walk': expected one of ['force', 'position']"]
+        "axes.mass[2]=-1: must be >= 0 kg (0: no object)",
+        "axes.mode[1]='walk': expected one of ['force', 'position']"]
 
 
 def test_repeated_axis_value() -> None:
