@@ -1,18 +1,22 @@
 """The pushing job's outcomes, case by case: the table of README's "Pushing in MuJoCo".
 
 Each case is one :func:`mpcpush.jobs.push.run_push` (the main job, ``mpcpush push``) with the
-options of the row: object mass, mode, disturbance, planner, duration. Printed per case: fall,
-object displacement, step lengths, mean walking speed, min measured ZMP margin, max tilt, the
-planner's replan times (median / max) and the real-time factor. Light and heavy objects,
-the too-heavy one, the paper's disturbance (the object held back from 12 to 20 s), the
-position-control baseline against force control on a 60 kg object, and every registered
-planner on the 5 kg object.
+options of the row: object mass, friction, mode, hold or disturbance, planner, duration.
+Printed per case: fall, object displacement, step lengths, mean walking speed, the paper's
+rules (largest hand force on one foot, object motion while stepping, planned and measured ZMP
+margins, sole slip), max tilt, COG tracking, the planner's replan times (median / max) and the
+real-time factor. Light and heavy objects, the too-heavy one, a person holding the object from
+12 to 20 s (the paper's experiment window) and a constant force instead, the position-control
+baseline against force control on a 40 kg object, and every registered planner on the 5 kg
+object. Cases run side by side in a process pool (``--workers``).
 
-Run ``python bench/push_cases.py [--quick] [--out DIR]``.
+Run ``python bench/push_cases.py [--quick] [--workers N] [--out DIR]``.
 """
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,7 +24,7 @@ import numpy as np
 from common import Column, header, machine, parser, report, table, write_json
 
 from mpcpush import solvers
-from mpcpush.jobs.push import PushOptions, parse_disturbance, run_push
+from mpcpush.jobs.push import PushOptions, parse_disturbance, parse_hold, run_push
 
 NAME = "push_cases"
 
@@ -41,13 +45,17 @@ def cases(quick: bool) -> list[Case]:
         Case("5 kg, 21 s", {"duration": 21.0}),
         Case("15 kg, 21 s", {"mass": 15.0, "duration": 21.0}),
         Case("30 kg, 21 s", {"mass": 30.0, "duration": 21.0}),
-        Case("10 kg, held back 30 N 12-20 s, 24 s",
+        Case("10 kg, held 12-20 s (up to 70 N), 26 s",
+             {"mass": 10.0, "duration": 26.0, "hold": parse_hold("12:20", 70.0)}),
+        Case("10 kg, constant 30 N toward the robot 12-20 s, 24 s",
              {"mass": 10.0, "duration": 24.0, "disturbance": parse_disturbance("12:20:30")}),
-        Case("60 kg, position mode, 8 s", {"mass": 60.0, "mode": "position", "duration": 8.0}),
-        Case("60 kg, force mode, 8 s", {"mass": 60.0, "duration": 8.0}),
+        Case("40 kg, mu 0.5, position mode, 12 s",
+             {"mass": 40.0, "friction": 0.5, "mode": "position", "duration": 12.0}),
+        Case("40 kg, mu 0.5, force mode, 12 s", {"mass": 40.0, "friction": 0.5, "duration": 12.0}),
         Case("5 kg, position mode, 21 s", {"mode": "position", "duration": 21.0}),
+        Case("no object, 21 s", {"mass": 0.0, "duration": 21.0}),
     ]
-    rows += [Case(f"5 kg, {name}, 9.7 s", {"planner": name, "duration": 9.7})
+    rows += [Case(f"5 kg, {name}, 10.1 s", {"planner": name, "duration": 10.1})
              for name in solvers.available_planners() if name != "analytic"]
     return rows
 
@@ -64,6 +72,11 @@ def run_case(case: Case) -> dict[str, Any]:
         "steps": ", ".join(f"{x:.3f}" for x in steps) if steps else "none",
         "speed": s["mean_walking_speed"],
         "margin_mm": 1e3 * s["min_zmp_margin"],
+        "planned_mm": 1e3 * s["planned_zmp_margin_min"],
+        "hand_one_foot": s["max_hand_force_single_support"],
+        "object_stepping_mm": 1e3 * s["object_motion_while_stepping"],
+        "slip_mm": 1e3 * s["max_sole_slip"],
+        "tracking": f"{1e3 * s['com_tracking_error_max']:.0f} ({'ok' if s['tracking_ok'] else 'NOT ok'})",
         "tilt": s["max_tilt_deg"],
         "replan": (f"{np.median(replan):.0f} / {replan.max():.0f}" if replan.size else "–"),
         "rtf": s["real_time_factor"],
@@ -74,19 +87,24 @@ def run_case(case: Case) -> dict[str, Any]:
 COLUMNS = [
     Column("case", "case"), Column("fell", "fell"), Column("object_moved", "object moved [m]", "{:.3f}"),
     Column("steps", "steps [m]"), Column("speed", "walking speed [m/s]", "{:.3f}"),
-    Column("margin_mm", "margin [mm]", "{:.1f}"), Column("tilt", "max tilt [deg]", "{:.1f}"),
+    Column("hand_one_foot", "hand force on one foot [N]", "{:.1f}"),
+    Column("object_stepping_mm", "object while stepping [mm]", "{:.1f}"),
+    Column("planned_mm", "planned ZMP margin [mm]", "{:.1f}"),
+    Column("margin_mm", "measured ZMP margin [mm]", "{:.1f}"),
+    Column("slip_mm", "sole slip [mm]", "{:.1f}"), Column("tracking", "COG error [mm]"),
+    Column("tilt", "max tilt [deg]", "{:.1f}"),
     Column("replan", "replan [µs]"), Column("rtf", "RTF", "{:.1f}"),
 ]
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    args = parser(__doc__.splitlines()[0]).parse_args(argv)
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs")
+    args = p.parse_args(argv)
     info = machine()
     header("Pushing cases (mpcpush push)", info)
-    rows = []
-    for case in cases(args.quick):
-        rows.append(run_case(case))
-        print(f"  {case.label}: done", flush=True)
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = list(pool.map(run_case, cases(args.quick)))
     print(table(rows, COLUMNS))
     payload = write_json(args.out, NAME, args, {"cases": rows}, info)
     report(args.out / f"{NAME}.json")

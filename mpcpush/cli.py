@@ -140,14 +140,19 @@ def cmd_compare(args: argparse.Namespace) -> int:
         planner_for(name, options.get(name, {}))  # bad options fail before any planning
     png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
     sc = load_scenario(scenario_source(args.scenario))
-    rows = compare(sc, names, options)
+
+    def progress(name: str, seconds: float | None) -> None:
+        text = f"planning with {name} ..." if seconds is None else f"{name} planned in {seconds:.1f} s"
+        print(f"compare: {text}", file=sys.stderr, flush=True)
+
+    rows = compare(sc, names, options, progress=None if args.quiet else progress)
     print(format_table(rows))
     results = checks(rows, closed_loop=bool(sc.disturbances))
     print(format_checks(results))
     if png is not None:
         from .figures import save_figure
 
-        figure = plot_overlay(sc, names, options)
+        figure = plot_overlay(rows)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
     return 0 if all(c.passed for c in results) else 1
 
@@ -195,7 +200,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
           f"{s.planned_distance:.3f} m) in {s.sim_time:.2f} s")
     print(f"COG error max {1e3 * s.com_tracking_error_max:.1f} mm, rms "
           f"{1e3 * s.com_tracking_error_rms:.1f} mm; min ZMP margin {1e3 * s.min_zmp_margin:.1f} mm; "
-          f"max tilt {s.max_tilt_deg:.1f} deg; real-time factor {s.real_time_factor:.2f}")
+          f"max tilt {s.max_tilt_deg:.1f} deg; real-time factor {s.real_time_factor:.2f} "
+          f"(the simulation; planning took {s.plan_solve_s:.2f} s)")
     for path in result.files.values():
         print(f"wrote {path}")
     return exit_code(summary)
@@ -335,6 +341,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--solver", help="QP solver of lmpc and preview-qp (a qpsolvers name; "
                     "default: the fastest installed)")
     sp.add_argument("--plot", type=Path, help="overlay COG and ZMP of every planner in this .png")
+    sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("walk", cmd_walk)
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
                     "(default: a straight walk from the robot's soles)")

@@ -1,6 +1,7 @@
 """The analytic replans equal those of the code before the fast replan (commit 36cd0d9).
 
-``tests/data/analytic_replans.npz`` holds, for the three bundled scenarios, both ZMP-velocity
+``tests/data/analytic_replans.npz`` holds, for the three scenarios of
+``tests/data/golden_scenarios/`` (the bundled examples as they were then), both ZMP-velocity
 variants and the three terminal conditions, the plan from the initial state and two replans
 from kicked states (54 connections; the states are stored too), as computed by
 ``AnalyticPlanner.trajectory`` at 36cd0d9: ``P``, ``Q``, the particular and the ZMP
@@ -27,7 +28,7 @@ from mpcpush.solvers.analytic import AnalyticPlanner, _closed_form
 from mpcpush.trajectory import ClosedFormCOG
 
 DATA = np.load(Path(__file__).parent / "data" / "analytic_replans.npz")
-EXAMPLES = Path(mpcpush.__file__).parent / "examples"
+EXAMPLES = Path(__file__).parent / "data" / "golden_scenarios"
 
 
 def cases() -> Iterator[tuple[str, PlanningProblem]]:

@@ -40,13 +40,13 @@ def coarse(three_steps: dict) -> dict:
 
 @pytest.fixture
 def kicked(coarse: dict) -> dict:
-    """Two steps with two 0.1 m/s COG velocity kicks: large enough for lmpc's ZMP constraints
+    """Two steps with two 0.12 m/s COG velocity kicks (per axis): large enough for lmpc's ZMP constraints
     to become active, small enough to be recoverable without changing the footsteps."""
     sc = copy.deepcopy(coarse)
-    sc["footsteps"] = [{"side": "right", "x": 0.15, "y": -0.1}, {"side": "left", "x": 0.3, "y": 0.1}]
+    sc["footsteps"] = [{"side": "right", "x": 0.15, "y": -0.09}, {"side": "left", "x": 0.3, "y": 0.09}]
     sc["timing"]["final_stop"] = 2.0
-    sc["disturbances"] = [{"t": 2.2, "com_vel_delta": [0.1, 0.1]},
-                          {"t": 4.0, "com_vel_delta": [0.1, -0.1]}]
+    sc["disturbances"] = [{"t": 2.2, "com_vel_delta": [0.12, 0.12]},
+                          {"t": 4.0, "com_vel_delta": [0.12, -0.12]}]
     return sc
 
 
@@ -97,7 +97,7 @@ def test_lmpc_zmp_inside_support_polygon(kicked: dict, solver: str) -> None:
 
 def test_analytic_has_no_zmp_constraints(kicked: dict) -> None:
     """The same kicks push the unconstrained analytic connection's ZMP out of the polygon
-    (measured -48 mm): the reason the constrained backends exist."""
+    (measured -61 mm): the reason the constrained backends exist."""
     assert mpcpush.plan(kicked, "analytic").zmp_margin.min() < -0.01
 
 

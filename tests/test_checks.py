@@ -128,7 +128,7 @@ def test_kick_must_match_the_disturbance() -> None:
     problems = [problem_at(sc, tl, initial_state(sc))]
     for d in sc.disturbances:
         problems.append(problem_at(sc, tl, mpcpush.planning.state_at(p.trajectory, d.t)))
-    with pytest.raises(SolverError, match=r"COG velocity jumps by 0\.05 at the connection t = 1\.2000"):
+    with pytest.raises(SolverError, match=r"COG velocity jumps by 0\.05 at the connection t = 2\.2000"):
         check_plan(p, problems)
     check_plan(p, problems, [(d.t, d.com_vel_delta) for d in sc.disturbances])
 

@@ -348,7 +348,8 @@ def _cli_example(tmp: Path, data: st.DataObject) -> None:
             rc = main(argv)
         except SystemExit as exc:  # --help (0) or an argparse error (2)
             rc = exc.code if isinstance(exc.code, int) else 2
-    lines = err.getvalue().splitlines()
+    lines = [line for line in err.getvalue().splitlines()
+             if not line.startswith("compare: ")]  # compare's progress lines, one per planner
     assert rc in (0, 1, 2), (argv, rc, err.getvalue())
     assert "Traceback" not in err.getvalue()
     if rc == 2:

@@ -199,7 +199,7 @@ def test_walk_sweep_with_a_bundled_scenario() -> None:
     spec = load_sweep({"job": "walk", "scenario": "three_steps", "axes": {"planner": ["analytic", "lmpc"]}})
     assert [r.options["planner"] for r in spec.runs] == ["analytic", "lmpc"]
     assert all(not r.options["progress"] and not r.options["viewer"] for r in spec.runs)
-    assert spec.runs[0].inputs["scenario"]["com_height"] == pytest.approx(0.8)
+    assert spec.runs[0].inputs["scenario"]["com_height"] == pytest.approx(0.74)
 
 
 def test_scenario_only_for_walk() -> None:

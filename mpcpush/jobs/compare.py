@@ -8,8 +8,8 @@ plans over time (a matplotlib ``Figure``).
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +58,7 @@ class ComparisonRow:
     solve_ms_per_call: float
     build_ms: float
     wall_ms: float
+    plan: Plan | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -73,10 +74,13 @@ class Check:
 
 def compare(scenario: str | Path | Mapping[str, Any] | Scenario,
             planners: Sequence[str] = ("analytic", "preview", "lmpc"),
-            options: Mapping[str, Mapping[str, Any]] | None = None) -> list[ComparisonRow]:
+            options: Mapping[str, Mapping[str, Any]] | None = None,
+            progress: Callable[[str, float | None], None] | None = None) -> list[ComparisonRow]:
     """Plan ``scenario`` with every planner (``options[name]`` to its constructor).
 
-    The analytic plan is the baseline of the differences.
+    The analytic plan is the baseline of the differences; each row keeps its plan
+    (:attr:`ComparisonRow.plan`). ``progress(name, None)`` is called before each planner plans
+    and ``progress(name, seconds)`` after it (the receding-horizon planners take seconds).
     """
     sc = load_scenario(scenario)
     planners = check_planner_names(planners)
@@ -84,13 +88,21 @@ def compare(scenario: str | Path | Mapping[str, Any] | Scenario,
     final = FootstepTimeline.from_scenario(sc).final_zmp
     for r in sc.replans:
         final = FootstepTimeline.from_scenario(sc).replan(r.t, r.footsteps).final_zmp
-    base = plan(sc, "analytic", **options.get("analytic", {}))
+    def timed(name: str) -> tuple[Plan, float]:
+        if progress is not None:
+            progress(name, None)
+        t = time.perf_counter()
+        result = plan(sc, name, **options.get(name, {}))
+        wall = time.perf_counter() - t
+        if progress is not None:
+            progress(name, wall)
+        return result, wall
+
+    base, base_wall = timed("analytic")
     rows = []
     for name in planners:
-        t = time.perf_counter()
-        p = base if name == "analytic" else plan(sc, name, **options.get(name, {}))
-        wall = time.perf_counter() - t
-        rows.append(row(name, p, base, wall, final))
+        p, wall = (base, base_wall) if name == "analytic" else timed(name)
+        rows.append(replace(row(name, p, base, wall, final), plan=p))
     return rows
 
 
@@ -159,11 +171,8 @@ def format_checks(results: Sequence[Check]) -> str:
                      f"{1e3 * c.bound:>8g} mm: {1e3 * c.value:9.4f} mm" for c in results)
 
 
-def plot_overlay(scenario: str | Path | Mapping[str, Any] | Scenario, planners: Sequence[str],
-                 options: Mapping[str, Mapping[str, Any]] | None = None) -> Figure:
-    """COG and ZMP of each planner over time, both axes."""
+def plot_overlay(rows: Sequence[ComparisonRow]) -> Figure:
+    """COG and ZMP of each compared planner over time, both axes (the rows' plans)."""
     from mpcpush.figures.plan import plans_figure
 
-    sc = load_scenario(scenario)
-    options = options or {}
-    return plans_figure({name: plan(sc, name, **options.get(name, {})) for name in planners})
+    return plans_figure({r.planner: r.plan for r in rows if r.plan is not None})

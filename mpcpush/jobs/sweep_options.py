@@ -43,12 +43,17 @@ class JobKind:
 @cache
 def job_kinds() -> dict[str, JobKind]:
     """The jobs a sweep can run, by name."""
-    from mpcpush.jobs.push import PushOptions, parse_disturbance
+    from mpcpush.jobs.push import PushOptions, parse_disturbance, parse_hold, parse_pelvis_push
     from mpcpush.jobs.walk import WalkOptions
-    from mpcpush.sim.perturbations import ObjectForce
+    from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
 
-    return {"push": JobKind("push", PushOptions, {ObjectForce: parse_disturbance}),
-            "walk": JobKind("walk", WalkOptions, fixed={"progress": False, "viewer": False})}
+    def hold(text: str) -> ObjectHold:  # FMAX defaults to the default desired force, as the CLI's
+        return parse_hold(text, PushOptions().impedance.desired_force)
+
+    perturbations = {ObjectForce: parse_disturbance, ObjectHold: hold, PelvisPush: parse_pelvis_push}
+    return {"push": JobKind("push", PushOptions, perturbations),
+            "walk": JobKind("walk", WalkOptions, {PelvisPush: parse_pelvis_push},
+                            fixed={"progress": False, "viewer": False})}
 
 
 def unwrap(hint: Any) -> tuple[Any, bool]:

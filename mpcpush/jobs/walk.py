@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import contextlib
 import math
+import sys
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -185,7 +187,12 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
 
 def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
           hooks: tuple[Hook, ...], video: Video | None) -> WalkResult:
+    if options.progress:  # a receding-horizon planner takes seconds to plan a whole walk
+        print(f"walk: planning with {options.planner} ...", file=sys.stderr, flush=True)
+    wall = time.perf_counter()
     plan = plan_scenario(sc, options.planner, **options.planner_options)
+    if options.progress:
+        print(f"walk: planned in {time.perf_counter() - wall:.1f} s", file=sys.stderr, flush=True)
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
     timeline = timelines[-1][1]
