@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -13,6 +14,14 @@ if sys.platform.startswith("linux"):  # before anything imports mujoco, which re
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "mpcpush" / "examples"
+
+
+def default_signals() -> None:
+    """``preexec_fn`` of the subprocesses that tests interrupt: SIGINT and SIGTERM at their
+    default dispositions, as in a terminal (a test runner started in the background, e.g. by
+    ``nohup ... &``, passes SIGINT on ignored, and Python then never raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def example(name: str) -> dict:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import default_signals
 
 from mpcpush.cli import main
 from mpcpush.errors import ScenarioError
@@ -145,7 +146,8 @@ HOLD = textwrap.dedent("""
 def hold(path: Path) -> subprocess.Popen:
     """A process that holds ``path`` as its run directory (until killed)."""
     proc = subprocess.Popen([sys.executable, "-c", HOLD, str(path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals)
     assert proc.stdout is not None and proc.stdout.readline().strip() == "locked"
     return proc
 
@@ -218,7 +220,8 @@ def test_signal_leaves_nothing_half_written(tmp_path: Path, sig: int, moment: st
     128 + signal, one message, no summary, no temporary file, no lock; finished files intact."""
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-c", JOB, str(out), moment], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals)
     assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=30)
@@ -245,7 +248,8 @@ def test_cli_interrupted_while_planning(tmp_path: Path, sig: int) -> None:
     out = tmp_path / "p.npz"
     proc = subprocess.Popen([sys.executable, "-c", CLI, "plan", "three_steps", "--planner",
                              "preview-qp", "--out", str(out)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+                            stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            preexec_fn=default_signals)
     assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
     time.sleep(1.0)
     proc.send_signal(sig)

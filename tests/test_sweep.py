@@ -14,6 +14,7 @@ import signal
 
 import numpy as np
 import pytest
+from conftest import default_signals
 
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.sweep import (
@@ -254,8 +255,9 @@ def test_cli_killed_and_resumed(tmp_path) -> None:
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "mpcpush", "sweep", str(spec), "--out", str(out), "--workers", "1",
            "--quiet"]
+    # its workers share its process group
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # its workers share its process group
+                            start_new_session=True, preexec_fn=default_signals)
     while not list(out.glob("runs/*/summary.json")):
         assert proc.poll() is None, proc.communicate()
         time.sleep(0.05)
