@@ -1,0 +1,83 @@
+"""The built-in robot's short push and walk, digested: ``builtin_reference.json``.
+
+``python tests/data/builtin_reference.py`` writes, for a 6 s push (the default options: one
+pushing phase, its replan and a step) and a generated walk of 2 steps, the SHA-256 of every
+logged array (the log and the video log, bit for bit) and the summary without its wall-clock
+numbers, its options and its versions. ``builtin_reference.json`` was written at commit e899dd4,
+before the jobs read the robot from a profile; ``tests/test_robot_jobs.py`` runs the same two
+jobs with ``robot="builtin"`` and compares.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+PUSH_DURATION = 6.0  # [s]
+WALK_STEPS = 2
+WALL = {"wall_time", "real_time_factor", "replan_times_us", "plan_solve_s", "options", "versions",
+        "robot"}
+"""Summary keys left out: measured on the wall clock, or the record of the inputs."""
+PACKAGES = ("numpy", "scipy", "mujoco", "placo", "pin")
+"""The builds the bits depend on."""
+PATH = Path(__file__).with_suffix(".json")
+
+
+def digest(array: np.ndarray) -> str:
+    """SHA-256 of an array's dtype, shape and bytes."""
+    a = np.ascontiguousarray(array)
+    return hashlib.sha256(f"{a.dtype.str}{a.shape}".encode() + a.tobytes()).hexdigest()
+
+
+def digests(arrays: dict[str, np.ndarray]) -> dict[str, str]:
+    return {name: digest(np.asarray(value)) for name, value in sorted(arrays.items())}
+
+
+def kept(summary: dict[str, Any]) -> dict[str, Any]:
+    return json.loads(json.dumps({k: v for k, v in summary.items() if k not in WALL}))
+
+
+def builds() -> dict[str, str]:
+    """The machine and the versions of :data:`PACKAGES`."""
+    from importlib import metadata
+
+    return {"machine": platform.machine(), **{p: metadata.version(p) for p in PACKAGES}}
+
+
+def push_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
+    """Digests of the log (and video log) and the kept summary of the short default push."""
+    from mpcpush.jobs.push import PushOptions, run_push
+
+    result = run_push(PushOptions(duration=PUSH_DURATION, **robot))
+    return digests({**result.arrays, **result.video_log}), kept(result.summary)
+
+
+def walk_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
+    """Digests of the log (and video log) and the kept summary of the short generated walk."""
+    from mpcpush.jobs.walk import WalkOptions, walk
+
+    result = walk(None, WalkOptions(steps=WALK_STEPS, progress=False, plots=False, **robot))
+    arrays = {**result.log.arrays(), **result.video_log, "zmp_margin": result.zmp_margin,
+              "plan_com": result.plan.com, "plan_zmp": result.plan.zmp}
+    return digests(arrays), kept(result.summary.to_dict())
+
+
+def main() -> None:
+    commit = sys.argv[1] if len(sys.argv) > 1 else "unknown"
+    push_arrays, push_summary = push_run()
+    walk_arrays, walk_summary = walk_run()
+    PATH.write_text(json.dumps({"commit": commit, "builds": builds(),
+                                "push": {"arrays": push_arrays, "summary": push_summary},
+                                "walk": {"arrays": walk_arrays, "summary": walk_summary}},
+                               indent=1) + "\n")
+    print(f"wrote {PATH}")
+
+
+if __name__ == "__main__":
+    main()
