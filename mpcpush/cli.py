@@ -69,6 +69,19 @@ def cmd_planners(args: argparse.Namespace) -> int:
     return 0
 
 
+@command("robots")
+def cmd_robots(args: argparse.Namespace) -> int:
+    """List the robots known by name (--robot NAME), whether their model files are installed here
+    (and how to install them if not); any other robot is a .toml profile (--robot PATH.toml)."""
+    from .models.robots import known_robots
+
+    for robot in known_robots():
+        state = "available" if robot.available else f"missing: {robot.hint}"
+        print(f"{robot.name:10s} {state:12s} {robot.summary}")
+    print("a robot of your own: --robot PATH.toml (one profile file, see README \"Robots\")")
+    return 0
+
+
 @command("plan")
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a scenario, print a summary, optionally write the arrays and a plot."""
@@ -163,6 +176,15 @@ def video_of(args: argparse.Namespace) -> Video | None:
     return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
 
 
+def robot_arg(arg: str) -> str:
+    """The ``--robot`` of a command: a known name or a ``.toml`` profile path, checked (and the
+    profile read) before any work."""
+    from .models.robots import robot_profile
+
+    robot_profile(arg)  # RobotNotFound / ProfileError: one line, exit 2
+    return arg
+
+
 @command("walk")
 def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
@@ -176,13 +198,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
 
     given = {k: v for k, v in (("steps", args.steps), ("step_length", args.step_length),
                                ("dt", args.dt)) if v is not None}
+    robot = robot_arg(args.robot)
     if args.scenario is not None and ({"steps", "step_length"} & set(given)):
         raise ScenarioError("--steps/--step-length", args.scenario,
                             "generate a walk only without a SCENARIO")
     solvers.planner_class(args.planner)  # an unknown planner fails before anything runs
     push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
-                          push_robot=push, **given)
+                          push_robot=push, robot=robot, **given)
     source = None if args.scenario is None else scenario_source(args.scenario)
     result = walk(source, options, args.out, video=video)
     s = result.summary
@@ -212,13 +235,16 @@ def cmd_push(args: argparse.Namespace) -> int:
         run_push,
         write_outputs,
     )
+    from .models.robots import robot_profile
 
-    hold = None if args.hold is None else parse_hold(args.hold, PushOptions().impedance.desired_force)
+    robot = robot_arg(args.robot)
+    hold = None if args.hold is None else parse_hold(args.hold, robot_profile(robot).push.desired_force)
     options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
                           planner=args.planner, mode=args.mode, distance=args.distance,
                           disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
                           hold=hold,
-                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot))
+                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot),
+                          robot=robot)
     if args.viewer:
         from .sim.viewer import check_display
 
@@ -273,6 +299,12 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action) or text
 
 
+def add_robot_flag(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--robot", default="builtin", metavar="NAME|PATH.toml",
+                    help="the robot: builtin, g1, talos (`mpcpush robots`) or a robot profile file; "
+                    "its profile sets the defaults of the robot-dependent options")
+
+
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
     sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
                     help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
@@ -291,6 +323,7 @@ def parser() -> argparse.ArgumentParser:
 
     add("planners", cmd_planners)
     add("examples", cmd_examples)
+    add("robots", cmd_robots)
     sp = add("plan", cmd_plan)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
@@ -308,10 +341,11 @@ def parser() -> argparse.ArgumentParser:
     sp = add("walk", cmd_walk)
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
                     "(default: a straight walk from the robot's soles)")
+    add_robot_flag(sp)
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
     sp.add_argument("--steps", type=int, help="steps of the generated walk (default 6)")
     sp.add_argument("--step-length", type=float, help="step length of the generated walk [m] "
-                    "(default 0.17, at most the legs' reach, about 0.28)")
+                    "(default: the robot's, builtin 0.17; at most the legs' reach, builtin about 0.28)")
     sp.add_argument("--dt", type=float, help="planner period [s] (default: the scenario's)")
     sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
                     help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
@@ -321,15 +355,18 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", type=Path, required=True, help="output directory")
     add_video_flags(sp)
     sp = add("push", cmd_push)
-    sp.add_argument("--mass", type=float, default=5.0,
-                    help="object mass [kg] (default 5; 0: no object, the hands push air)")
+    add_robot_flag(sp)
+    sp.add_argument("--mass", type=float,
+                    help="object mass [kg] (default: the robot's, builtin 5; 0: no object, the hands "
+                    "push air)")
     sp.add_argument("--friction", type=float, default=0.3, help="object-floor friction (default 0.3)")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
     sp.add_argument("--mode", default="force", help="force (impedance, replanned steps) or position "
                     "(fixed steps planned in advance, the paper's Fig. 1 baseline)")
     sp.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
-    sp.add_argument("--distance", type=float, default=0.28,
-                    help="object's near face ahead of the soles [m] (default 0.28, within the arms' reach)")
+    sp.add_argument("--distance", type=float,
+                    help="object's near face ahead of the soles [m] (default: the robot's, builtin "
+                    "0.28; within the arms' reach)")
     sp.add_argument("--disturb", metavar="T0:T1:FORCE",
                     help="a constant FORCE >= 0 [N] on the object toward the robot (-x) between T0 "
                     "and T1 [s], whatever the object does: above the floor friction mu m g it "

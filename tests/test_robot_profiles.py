@@ -3,9 +3,7 @@ the known robots' registry."""
 
 from __future__ import annotations
 
-import inspect
 import sys
-from dataclasses import fields
 
 import mujoco
 import numpy as np
@@ -123,34 +121,25 @@ def test_builtin_profile_reads_the_humanoid():
     assert {j for names in profile.limbs.values() for j in names} == joints
 
 
-def test_builtin_profile_limits_are_the_jobs_defaults():
-    """Until the jobs read the profile, its walk, push and fall numbers are their defaults."""
-    from mpcpush.control.cycle import PushingTiming
-    from mpcpush.control.impedance import ImpedanceParams
-    from mpcpush.control.pushing import PushingSetup
-    from mpcpush.jobs.push import PushOptions
-    from mpcpush.jobs.reach import generated_walk
+def test_builtin_robot_resolves_to_the_jobs_former_constants():
+    """The built-in robot's walk, push and fall options resolve to the constants the jobs had
+    before they read a profile (0.17 m steps, palms at 0.95 m, 5 kg, 70 N, ...)."""
+    from mpcpush.jobs.push import MIN_STEP, TRANSFER, PushOptions
     from mpcpush.jobs.walk import WalkOptions
-    from mpcpush.sim.fall import FallThresholds
 
-    profile = robot_profile("builtin")
-    assert profile.fall.min_base_height == FallThresholds().min_base_height
-    assert profile.fall.max_tilt == FallThresholds().max_tilt
-    assert profile.walk.step_length == WalkOptions().step_length
-    assert profile.walk.step_height == WalkOptions().step_height
-    defaults = inspect.signature(generated_walk).parameters
-    assert profile.walk.single_support == defaults["single_support"].default
-    assert profile.walk.double_support == defaults["double_support"].default
-    push = {f.name: f.default for f in fields(PushOptions)}
-    assert (profile.push.hand_height, profile.push.distance, profile.push.object_mass) == (
-        push["hand_height"], push["distance"], push["mass"])
-    assert profile.push.hand_y == PushingSetup.hand_y
-    assert (profile.push.object_width, profile.push.object_height) == (PushedObject.width,
-                                                                       PushedObject.height)
-    assert (profile.push.desired_force, profile.push.max_push) == (
-        ImpedanceParams.desired_force, ImpedanceParams.max_push)
-    assert (profile.push.step_time, profile.push.step_double_support) == (
-        PushingTiming.step, PushingTiming.step_double_support)
+    walk = WalkOptions().resolved()
+    assert (walk.step_length, walk.step_height) == (0.17, 0.05)
+    push = PushOptions().resolved()
+    assert (push.mass, push.distance, push.hand_height, push.position_step) == (5.0, 0.28, 0.95, 0.17)
+    assert (push.impedance.desired_force, push.impedance.max_push) == (70.0, 0.17)
+    assert (push.timing.step, push.timing.step_double_support) == (0.8, 0.2)
+    assert (push.timing.transfer, push.timing.min_step) == (TRANSFER, MIN_STEP)
+    for loop in (walk.loop, push.loop):
+        assert (loop.fall.min_base_height, loop.fall.max_tilt, loop.moment_scale) == (0.45, 0.7, 0.11)
+    setup = push.setup()
+    assert (setup.hand_y, setup.sole, setup.palm_reach) == (0.2, (0.22, 0.12), 0.02)
+    assert (push.object.width, push.object.height) == (0.7, 1.0)
+    assert push.near_face == 0.02 + 0.28  # the sole centres 0.02 m ahead of the ankles
 
 
 def test_toml_profile_loads(user_toml):

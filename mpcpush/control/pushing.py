@@ -3,8 +3,9 @@
 Cycles of :func:`~mpcpush.control.cycle.pushing_cycle` follow each other: a stepping phase
 (two steps of the last push amount, no pushing) then a pushing phase (double support, Tp) in
 which only the hands move. In ``"force"`` mode the hands follow the arm impedance (eqs 3-4)
-driven by the wrist force sensors; the hand travel of the phase, capped at 0.17 m, is the push
-amount. When a pushing phase ends the controller replans, explicitly and logged
+driven by the wrist force sensors; the hand travel of the phase, capped (``max_push``: 0.17 m
+as in the paper for the built-in robot), is the push amount. When a pushing phase ends the
+controller replans, explicitly and logged
 (:attr:`~mpcpush.control.references.Controller.replans`): the next cycle is built from that
 push amount and the selected planner connects its COG trajectory to the current one, from the
 current plan state (COG position and velocity, ZMP position and velocity) at the connection
@@ -20,6 +21,7 @@ whatever the force.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -44,13 +46,12 @@ from mpcpush.control.references import Controller, References, Replan
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm import LIPMState, hand_force_zmp_shift
 from mpcpush.models import humanoid
+from mpcpush.models.profile import HAND_FRAMES
 from mpcpush.planner import Planner
 from mpcpush.scenario import positive_fields
 from mpcpush.sim.measurement import Measurement
 from mpcpush.trajectory import Trajectory, state_at
 
-PALM_REACH = 0.02
-"""Distance from the hand frame (palm centre) to the palm's contact face [m]."""
 PALM_FORWARD = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
 """Hand orientation with the palm (hand -z) facing forward (+x)."""
 PHASES = ("stand", "stepping, double support", "stepping, single support", "pushing")
@@ -88,6 +89,11 @@ class PushingSetup:
             held in the world at full weight while the feet move, the arms' reaction flexes the
             leg servos and the feet land 6-12 mm off.
         robot_mass: the robot's mass [kg] (eq 1).
+        sole: the robot's sole length (x) and width (y) [m] (support polygons, lean cap).
+        palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
+
+    The robot's numbers default to the built-in robot's; the pushing job passes its robot
+    profile's (:meth:`~mpcpush.jobs.push.PushOptions.setup`).
     """
 
     near_face: float
@@ -109,11 +115,15 @@ class PushingSetup:
     hand_weight: float = 30.0
     free_hand_weight: float = 6.0
     robot_mass: float = field(default_factory=lambda: humanoid.humanoid_description().total_mass())
+    sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
+    palm_reach: float = field(default_factory=lambda: humanoid.humanoid_profile().palm_reach)
 
     def __post_init__(self) -> None:
         positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
                                "plan_dt": "s", "back_off_time": "s", "hand_weight": "-",
-                               "free_hand_weight": "-", "robot_mass": "kg"}, "setup.")
+                               "free_hand_weight": "-", "robot_mass": "kg", "palm_reach": "m"}, "setup.")
+        if not all(math.isfinite(v) and v > 0.0 for v in self.sole):
+            raise ScenarioError("setup.sole", self.sole, "needs a length and a width > 0 [m]")
         if self.mode not in ("force", "position"):
             raise ScenarioError("mode", self.mode, "expected 'force' or 'position'")
         if self.back_off_time > self.timing.release:
@@ -128,11 +138,11 @@ class PushingSetup:
         """Forward COG shift while pushing [m]: eq (1)'s offset for ``f_xd``, at most
         ``lean_margin`` inside the toes, so that the ZMP stays in the feet for any hand force
         between 0 (the object slid away from the palms stopped at the push cap) and ``f_xd``
-        (an object that does not move): with f_xd = 70 N at 0.95 m, eq (1) asks 0.117 m, the
-        sole reaches 0.11 m ahead of the feet's middle; 0.08 m leaves the ZMP in
-        [-0.037, 0.08] m."""
+        (an object that does not move): for the built-in robot, with f_xd = 70 N at 0.95 m,
+        eq (1) asks 0.117 m, the sole reaches 0.11 m ahead of the feet's middle; 0.08 m leaves
+        the ZMP in [-0.037, 0.08] m."""
         full = lean_offset(self.impedance.desired_force, self.hand_height, self.robot_mass)
-        return min(full, 0.5 * humanoid.SOLE_LENGTH - self.lean_margin)
+        return min(full, 0.5 * self.sole[0] - self.lean_margin)
 
 
 _STAGE_OF_KIND = {"stop": 0, "double": 1, "single": 2, "push": 3}
@@ -173,7 +183,7 @@ class PushingController(Controller):
     - transfer (the first double support of the pushing phase): the hands return to where they
       left the object, weight back to ``hand_weight``;
     - pushing: eq (4) from the measured force, from that contact point, within the arms'
-      reach (:attr:`PushingSetup.hand_reach`); the forward hand travel, capped at 0.17 m, is
+      reach (:attr:`PushingSetup.hand_reach`); the forward hand travel, capped at ``max_push``, is
       the push amount and the next step (negative: the object pushed the hands back).
 
     A cycle without a step (an object too heavy to move) keeps the hands on the object.
@@ -197,7 +207,7 @@ class PushingController(Controller):
         self.lean = setup.lean
         self.feet_xy = (pose.left_foot, pose.right_foot)
         self.com0 = np.asarray(pose.com, dtype=float)
-        self.x_contact = setup.near_face - PALM_REACH - setup.approach_gap
+        self.x_contact = setup.near_face - setup.palm_reach - setup.approach_gap
         self.impedance = ArmImpedance(setup.impedance, dt, self.x_contact)
         self.hand_x = self.x_contact
         self.contact = self.x_contact  # hand target x at the last push end (touching the object)
@@ -211,7 +221,7 @@ class PushingController(Controller):
         # rotation and rotation vector (what Slerp([0, 1], ...)(blend) composes, without its
         # per-call overhead: the same scipy operations, the same bits)
         self._hands: list[tuple[str, list[float], float, Rotation, np.ndarray]] = []
-        for f in humanoid.HAND_FRAMES:
+        for f in HAND_FRAMES:
             start = pose.hands[f]
             slerp = Slerp([0.0, 1.0], Rotation.from_matrix([start[:3, :3], PALM_FORWARD]))
             y = setup.hand_y if f.startswith("left") else -setup.hand_y
@@ -229,8 +239,7 @@ class PushingController(Controller):
         left, right = self.feet_xy if first else (self.cycles[-1].left, self.cycles[-1].right)
         t0 = state.t + s.approach if first else state.t
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, self.lean,
-                              s.impedance.desired_force, s.timing, humanoid.SOLE_LENGTH,
-                              humanoid.SOLE_WIDTH)
+                              s.impedance.desired_force, s.timing, *s.sole)
         problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal)
         wall = time.perf_counter()
         piece = self.planner.trajectory(problem)

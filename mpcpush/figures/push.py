@@ -117,10 +117,19 @@ def force_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     return fig
 
 
-def support_extent(arrays: Arrays, axis: int) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper extent along ``axis`` (0: x, 1: y) of the soles carrying more than
-    ``LOADED`` [N], per row [m]; NaN where none does."""
-    half = 0.5 * (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)[axis]
+def sole_size(summary: Mapping[str, Any]) -> tuple[float, float]:
+    """The robot's sole length and width [m] (``summary["robot"]``; the built-in robot's in a
+    summary written before runs named their robot)."""
+    length, width = summary.get("robot", {}).get("sole", (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH))
+    return float(length), float(width)
+
+
+def support_extent(arrays: Arrays, axis: int,
+                   sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH),
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper extent along ``axis`` (0: x, 1: y) of the soles (``sole``: length,
+    width [m]) carrying more than ``LOADED`` [N], per row [m]; NaN where none does."""
+    half = 0.5 * sole[axis]
     feet = np.stack([arrays["left_foot"][:, axis], arrays["right_foot"][:, axis]])
     loaded = np.stack([arrays["left_force_z"], arrays["right_force_z"]]) > LOADED
     lo = np.where(loaded, feet - half, np.inf).min(axis=0)
@@ -135,7 +144,7 @@ def zmp_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     t = arrays["t"]
     fig, axes = _time_axes(3, 9.0)
     for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=False)):
-        lo, hi = support_extent(arrays, k)
+        lo, hi = support_extent(arrays, k, sole_size(summary))
         ax.fill_between(t, lo, hi, color="C2", alpha=0.2, lw=0, label=NAMES["support_loaded"])
         ax.plot(t, arrays["zmp"][:, k], color="C1", lw=0.6, label=NAMES["zmp"])
         ax.plot(t, arrays["zmp_expected"][:, k], "k--", lw=1.0, label=NAMES["zmp_expected"])
@@ -193,7 +202,7 @@ def top_view(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     t = arrays["t"]
     fig = new_figure(11, 5.2)
     ax = fig.subplots()
-    length, width = humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH
+    length, width = sole_size(summary)
     box = box_size(summary) if "object_pos" in arrays else None
     pushes = phase_runs(arrays, PUSHING)
     for k, (t0, t1) in enumerate(pushes):

@@ -10,7 +10,6 @@ from matplotlib.figure import Figure
 
 from mpcpush.figures import NAMES, new_figure
 from mpcpush.figures.marks import COLORS, events, fall, finish, shade, sole
-from mpcpush.models import humanoid
 
 if TYPE_CHECKING:
     from mpcpush.jobs.walk import WalkResult
@@ -57,7 +56,7 @@ def walk_figure(result: WalkResult, arrays: Mapping[str, np.ndarray]) -> Figure:
                       f"rms {1e3 * s.com_tracking_error_rms:.1f} mm, min ZMP margin "
                       f"{1e3 * s.min_zmp_margin:.1f} mm{', FELL' if s.fell else ''}", fontsize=9)
     top = fig.add_subplot(grid[2])
-    length, width = humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH
+    length, width = result.scenario.foot_length, result.scenario.foot_width
     first = result.timeline.phases[0]
     prints = [("left", first.left), ("right", first.right)]
     prints += [(f.side, (f.x, f.y)) for f in result.timeline.footsteps]

@@ -19,7 +19,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, TextIO
 
 import placo
@@ -30,6 +30,8 @@ from mpcpush.jobs.log import RunLog
 from mpcpush.limits import LIMITS
 from mpcpush.lipm import dcm
 from mpcpush.models.mjcf import SceneOptions
+from mpcpush.models.profile import RobotProfile
+from mpcpush.models.robots import robot_profile
 from mpcpush.sim.fall import FallThresholds
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.perturbations import Perturbation
@@ -37,7 +39,7 @@ from mpcpush.sim.plant import Plant, PlantOptions
 from mpcpush.sim.scene import Scene
 from mpcpush.wholebody.controller import WholeBody, WholeBodyOptions
 from mpcpush.wholebody.ik import IKWeights
-from mpcpush.wholebody.robot import load_robot
+from mpcpush.wholebody.robot import load_profile_robot
 from mpcpush.wholebody.stabilizer import DCMGains
 
 Hook = Callable[[float, Any], None]
@@ -63,10 +65,12 @@ class LoopOptions:
 
     Attributes:
         control_every: MuJoCo steps per control step [-] (1: 500 Hz with the 2 ms MuJoCo step).
-        fall: fall thresholds; the run stops at the first fall.
+        fall: fall thresholds; the run stops at the first fall. ``None``: the robot's
+            (its profile's ``[fall]`` table).
         stabilizer: DCM feedback gains.
         feedforward: apply the gravity feed-forward torques.
-        moment_scale: length weighting foot moments in the feed-forward split [m].
+        moment_scale: length weighting foot moments in the feed-forward split [m]; ``None``:
+            half the robot's sole length (0.11 m for the built-in robot).
         init_iterations: IK iterations that bring the robot onto the references at t = 0.
         feet_relative: the stabilizer compares the COM with the measured soles (see
             :meth:`~mpcpush.wholebody.controller.WholeBody.drift`).
@@ -75,10 +79,10 @@ class LoopOptions:
     """
 
     control_every: int = 1
-    fall: FallThresholds = field(default_factory=FallThresholds)
+    fall: FallThresholds | None = None
     stabilizer: DCMGains = field(default_factory=DCMGains)
     feedforward: bool = True
-    moment_scale: float = 0.11
+    moment_scale: float | None = None
     init_iterations: int = 300
     feet_relative: bool = True
     anchor_feet: bool = True
@@ -86,6 +90,8 @@ class LoopOptions:
     def __post_init__(self) -> None:
         self.plant()  # validates control_every
         self.whole_body(None)
+        if self.moment_scale is not None and not self.moment_scale > 0.0:
+            raise ScenarioError("loop.moment_scale", self.moment_scale, "must be > 0 m")
         lo, hi = LIMITS.control_dt
         period = self.control_every * SceneOptions().timestep
         if not lo <= period <= hi:
@@ -93,13 +99,25 @@ class LoopOptions:
                                 f"a control period of {1e3 * period:g} ms; must be in "
                                 f"[{1e3 * lo:g}, {1e3 * hi:g}] ms (limits.control_dt)")
 
+    def for_robot(self, profile: RobotProfile) -> LoopOptions:
+        """These options with the robot's fall thresholds and moment scale where ``None``."""
+        fall = FallThresholds(profile.fall.min_base_height, profile.fall.max_tilt) \
+            if self.fall is None else self.fall
+        scale = 0.5 * profile.sole_length if self.moment_scale is None else self.moment_scale
+        return self if (fall, scale) == (self.fall, self.moment_scale) else \
+            replace(self, fall=fall, moment_scale=scale)
+
     def plant(self) -> PlantOptions:
-        """The plant's part."""
-        return PlantOptions(self.control_every, self.fall)
+        """The plant's part (the built-in robot's fall thresholds where :attr:`fall` is
+        ``None``: resolve them first with :meth:`for_robot`)."""
+        return PlantOptions(self.control_every, FallThresholds() if self.fall is None else self.fall)
 
     def whole_body(self, com_height: float | None) -> WholeBodyOptions:
-        """The whole body's part, for a COG height [m] (the home one if ``None``)."""
-        return WholeBodyOptions(com_height, self.stabilizer, self.feedforward, self.moment_scale,
+        """The whole body's part, for a COG height [m] (the home one if ``None``; the
+        built-in robot's moment scale where :attr:`moment_scale` is ``None``: resolve it
+        first with :meth:`for_robot`)."""
+        scale = WholeBodyOptions.moment_scale if self.moment_scale is None else self.moment_scale
+        return WholeBodyOptions(com_height, self.stabilizer, self.feedforward, scale,
                                 self.init_iterations, self.feet_relative, self.anchor_feet)
 
 
@@ -169,13 +187,18 @@ class ClosedLoop:
     def humanoid(cls, scene: Scene | None = None, robot: placo.HumanoidRobot | None = None,
                  weights: IKWeights | None = None, loop: LoopOptions | None = None,
                  perturbations: Sequence[Perturbation] = (),
-                 com_height: float | None = None) -> ClosedLoop:
-        """The built-in humanoid: ``scene`` (the humanoid alone if ``None``), its placo model,
-        the IK ``weights``, the ``loop`` options, the plant's ``perturbations`` and the COG
-        height of the whole body [m] (the home pose's if ``None``)."""
-        scene = Scene.humanoid() if scene is None else scene
-        robot = load_robot() if robot is None else robot
-        loop = LoopOptions() if loop is None else loop
+                 com_height: float | None = None,
+                 profile: str | RobotProfile = "builtin") -> ClosedLoop:
+        """A humanoid (the built-in one unless ``profile`` names another robot, its name, TOML
+        path or profile): ``scene`` (the robot alone if ``None``), its placo model (the
+        profile's at home if ``None``), the IK ``weights``, the ``loop`` options (``None``
+        entries from the profile: :meth:`LoopOptions.for_robot`), the plant's
+        ``perturbations`` and the COG height of the whole body [m] (the home pose's if
+        ``None``)."""
+        profile = robot_profile(profile)
+        scene = Scene.of(profile) if scene is None else scene
+        robot = load_profile_robot(profile) if robot is None else robot
+        loop = (LoopOptions() if loop is None else loop).for_robot(profile)
         plant = Plant(scene, JointMap(robot.model, scene.model), loop.plant(), perturbations)
         return cls(plant, WholeBody(robot, plant.dt_control, weights, loop.whole_body(com_height)))
 

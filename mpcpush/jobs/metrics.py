@@ -62,6 +62,8 @@ class WalkSummary:
             [m] (:func:`tracking_ok`); final_com_error [m].
         options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the
             scenario walked: the run is reproducible from them.
+        robot: the robot walked (:meth:`~mpcpush.jobs.robot.JobRobot.describe`: name, mass,
+            soles, COM height).
         versions: Python and package versions.
     """
 
@@ -88,6 +90,7 @@ class WalkSummary:
     tracking_bound_m: float = float("nan")
     final_com_error: float = float("nan")
     options: Mapping[str, Any] = field(default_factory=dict)
+    robot: Mapping[str, Any] = field(default_factory=dict)
     versions: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:

@@ -17,8 +17,9 @@ at 70 N) and 88 N for 30 kg (too heavy: it stays).
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,7 @@ import numpy as np
 
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
-from mpcpush.control.pushing import PALM_REACH, PushingController, PushingSetup, StartPose
+from mpcpush.control.pushing import PushingController, PushingSetup, StartPose
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
 from mpcpush.jobs.log import RunLog
@@ -40,10 +41,11 @@ from mpcpush.jobs.metrics import (
 )
 from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
+from mpcpush.jobs.reach import ArmReach
+from mpcpush.jobs.robot import JobRobot, job_robot
 from mpcpush.jobs.video import Recording, Video
 from mpcpush.limits import LIMITS
-from mpcpush.models import humanoid
-from mpcpush.models.description import forward_kinematics
+from mpcpush.models.profile import HAND_FRAMES
 from mpcpush.outputs import OutputDir
 from mpcpush.scenario import positive_fields
 from mpcpush.sim.objects import PushedObject
@@ -106,22 +108,32 @@ def parse_pelvis_push(text: str) -> PelvisPush:
 class PushOptions:
     """Inputs of one pushing run.
 
+    The robot-dependent inputs default to ``None``: the robot's, from its profile's ``[push]``
+    table (:meth:`resolved`; for the built-in robot the numbers in brackets), so that another
+    ``robot`` (also on a sweep axis) brings its own.
+
     Attributes:
-        mass: object mass [kg]; 0 for no object (the hands push air). friction: object-floor
-        friction [-]. duration: simulated time [s]. planner: registry name. mode: ``"force"``
-        or ``"position"``. disturbance: a constant force on the object toward the robot.
-        hold: a person holding the object (dry friction up to a force). push_robot: a force on
-        the robot's pelvis.
-        distance: x of the object's near face from the feet's sole centres [m].
+        mass: object mass [kg] (5); 0 for no object (the hands push air). friction:
+        object-floor friction [-]. duration: simulated time [s]. planner: registry name. mode:
+        ``"force"`` or ``"position"``. disturbance: a constant force on the object toward the
+        robot. hold: a person holding the object (dry friction up to a force). push_robot: a
+        force on the robot's pelvis.
+        distance: x of the object's near face from the feet's sole centres [m] (0.28).
         depth: box extent along x [m]; by default 0.8 m, deeper when the friction asks for it
         (``TIP_SAFETY`` times ``2 mu h``) so that the push slides the box rather than tips it.
-        hand_height: palm height [m]. impedance, timing: eqs 3-4 and cycle parameters (Tp =
-        2.7 s, Ts = 0.8 s; ``TRANSFER`` and no step below ``MIN_STEP`` by default).
-        position_step: fixed step of the position baseline [m].
-        loop: closed-loop options (control period, stabilizer, feed-forward, fall limits).
+        hand_height: palm height [m] (0.95). impedance: eqs 3-4 (the robot's desired force
+        ``f_xd`` and push cap, 70 N and 0.17 m, with :class:`ImpedanceParams`' mass and
+        damping); a given one is used as it is. timing: cycle parameters (Tp = 2.7 s; the
+        robot's step time and its double support, 0.8 and 0.2 s; ``TRANSFER`` and no step
+        below ``MIN_STEP``); a given one is used as it is.
+        position_step: fixed step of the position baseline [m] (the push cap).
+        loop: closed-loop options (control period, stabilizer, feed-forward, fall limits; the
+        robot's fall limits and moment scale where ``None``).
+        robot: ``builtin``, ``g1``, ``talos`` or the path of a ``.toml`` robot profile
+        (``mpcpush robots``).
     """
 
-    mass: float = 5.0
+    mass: float | None = None
     friction: float = 0.3
     duration: float = 20.0
     planner: str = "analytic"
@@ -129,21 +141,24 @@ class PushOptions:
     disturbance: ObjectForce | None = None
     hold: ObjectHold | None = None
     push_robot: PelvisPush | None = None
-    distance: float = 0.28
+    distance: float | None = None
     depth: float | None = None
-    hand_height: float = 0.95
-    impedance: ImpedanceParams = field(default_factory=ImpedanceParams)
-    timing: PushingTiming = field(default_factory=lambda: PushingTiming(transfer=TRANSFER,
-                                                                        min_step=MIN_STEP))
-    position_step: float = 0.17
+    hand_height: float | None = None
+    impedance: ImpedanceParams | None = None
+    timing: PushingTiming | None = None
+    position_step: float | None = None
     loop: LoopOptions = field(default_factory=LoopOptions)
+    robot: str = "builtin"
 
     def __post_init__(self) -> None:
-        positive_fields(self, {"friction": "-", "duration": "s", "hand_height": "m",
-                               "position_step": "m"})
-        if isinstance(self.mass, bool) or not isinstance(self.mass, (int, float)) \
-                or not (math.isfinite(self.mass) and self.mass >= 0.0):
+        given = ("friction", "duration", "hand_height", "position_step", "distance")
+        positive_fields(self, {n: u for n, u in zip(given, ("-", "s", "m", "m", "m"), strict=True)
+                               if getattr(self, n) is not None})
+        if self.mass is not None and (isinstance(self.mass, bool) or not isinstance(self.mass, (int, float))
+                                      or not (math.isfinite(self.mass) and self.mass >= 0.0)):
             raise ScenarioError("mass", self.mass, "must be >= 0 kg (0: no object)")
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ScenarioError("robot", self.robot, "expected a robot name or a .toml profile path")
         lo, hi = LIMITS.sim_duration
         if not lo <= self.duration <= hi:
             raise ScenarioError("duration", self.duration, f"must be in [{lo:g}, {hi:g}] s "
@@ -160,25 +175,82 @@ class PushOptions:
         from mpcpush.solvers import planner_class
 
         planner_class(self.planner)  # PlannerNotFound for unknown or unavailable names
-        if self.object is not None:
-            self.object.check(self.hand_height)
-        self.check_reach()
+        body = self.body  # RobotNotFound / ProfileError for a bad robot
+        if body.arms is None:
+            raise ScenarioError("robot", self.robot, "has no arms to push with (joints.left_arm)")
+        if self.resolved() is self:  # else the resolved options checked themselves
+            obj = self.object
+            if obj is not None:
+                obj.check(self.push_height)
+            self.check_reach()
+
+    @property
+    def body(self) -> JobRobot:
+        """The robot (:func:`~mpcpush.jobs.robot.job_robot`, loaded once per process)."""
+        return job_robot(self.robot)
+
+    def resolved(self) -> PushOptions:
+        """These options with every ``None`` robot-dependent input set to the robot's."""
+        if "_resolved" in self.__dict__:
+            return typing.cast(PushOptions, self.__dict__["_resolved"])
+        body = self.body
+        p = body.profile.push
+        impedance = self.impedance if self.impedance is not None else \
+            ImpedanceParams(desired_force=p.desired_force, max_push=p.max_push)
+        timing = self.timing if self.timing is not None else \
+            PushingTiming(step=p.step_time, step_double_support=p.step_double_support,
+                          transfer=TRANSFER, min_step=MIN_STEP)
+        values: dict[str, Any] = {
+            "mass": p.object_mass if self.mass is None else self.mass,
+            "distance": p.distance if self.distance is None else self.distance,
+            "hand_height": p.hand_height if self.hand_height is None else self.hand_height,
+            "impedance": impedance, "timing": timing,
+            "position_step": impedance.max_push if self.position_step is None else self.position_step,
+            "loop": body.loop(self.loop)}
+        out = self
+        if any(getattr(self, k) is not v for k, v in values.items()):
+            out = replace(self, **values)
+            out.__dict__["_resolved"] = out
+        self.__dict__["_resolved"] = out
+        return out
+
+    @property
+    def object_mass(self) -> float:
+        """The object's mass [kg] (0: no object)."""
+        return typing.cast(float, self.resolved().mass)
+
+    @property
+    def push_height(self) -> float:
+        """The palms' height while pushing [m]."""
+        return typing.cast(float, self.resolved().hand_height)
+
+    @property
+    def impedance_params(self) -> ImpedanceParams:
+        """Eqs 3-4 parameters (the robot's desired force and push cap unless given)."""
+        return typing.cast(ImpedanceParams, self.resolved().impedance)
+
+    @property
+    def desired_force(self) -> float:
+        """The desired pushing force ``f_xd`` [N]."""
+        return self.impedance_params.desired_force
 
     @property
     def near_face(self) -> float:
         """x of the object's near face (where the palms push) [m]."""
-        return humanoid.SOLE_OFFSET_X + self.distance
+        return self.body.mid_x + typing.cast(float, self.resolved().distance)
 
     @property
     def object(self) -> PushedObject | None:
         """The box, ``None`` for mass 0 (the hands push air)."""
-        if self.mass == 0.0:
+        mass = self.object_mass
+        if mass == 0.0:
             return None
         depth = self.depth
         if depth is None:
-            depth = max(PushedObject.depth, TIP_SAFETY * 2.0 * self.friction * self.hand_height)
-        return PushedObject(mass=self.mass, friction=self.friction, depth=depth,
-                            near_face=self.near_face)
+            depth = max(PushedObject.depth, TIP_SAFETY * 2.0 * self.friction * self.push_height)
+        p = self.body.profile.push
+        return PushedObject(mass=mass, friction=self.friction, depth=depth, width=p.object_width,
+                            height=p.object_height, near_face=self.near_face)
 
     @property
     def lean(self) -> float:
@@ -189,30 +261,39 @@ class PushOptions:
         """The hand frame's x range relative to the middle of the feet at home [m]
         (:attr:`PushingSetup.hand_reach`): from ``CHEST_GAP`` ahead of the chest to
         ``ARM_REACH_USE`` of the arm at the push height."""
-        shoulder, arm, chest_front = arm_geometry()
-        rise = self.hand_height - shoulder[2]
+        body = self.body
+        arms = typing.cast(ArmReach, body.arms)
+        (sx, sz), arm = arms.shoulder, arms.arm_length
+        rise = self.push_height - sz
         horizontal = math.sqrt(max((ARM_REACH_USE * arm) ** 2 - rise * rise, 0.0))
-        mid = humanoid.SOLE_OFFSET_X
-        return (float(shoulder[0] + chest_front + CHEST_GAP - mid), float(shoulder[0] + horizontal - mid))
+        mid = body.mid_x
+        return (float(arms.chest_front + CHEST_GAP - mid), float(sx + horizontal - mid))
 
     def check_reach(self) -> None:
         """Refuse an object the palms cannot reach or that the leaning chest would hit."""
-        shoulder, arm, chest_front = arm_geometry()
-        start = self.near_face - PALM_REACH
-        reach = [math.hypot(x - shoulder[0], self.hand_height - shoulder[2])
-                 for x in (start, start + self.impedance.max_push - self.lean)]
+        r = self.resolved()
+        arms = typing.cast(ArmReach, self.body.arms)
+        (sx, sz), arm = arms.shoulder, arms.arm_length
+        start = self.near_face - arms.palm_reach
+        reach = [math.hypot(x - sx, self.push_height - sz)
+                 for x in (start, start + self.impedance_params.max_push - self.lean)]
         if max(reach) > ARM_REACH_USE * arm:
-            raise ScenarioError("distance", self.distance,
+            raise ScenarioError("distance", r.distance,
                                 f"object out of reach: the palms would need {max(reach):.3f} m from "
-                                f"the shoulder, the arm reaches {ARM_REACH_USE * arm:.3f} m")
-        if self.near_face < chest_front + self.lean + 0.02:
-            raise ScenarioError("distance", self.distance,
+                                f"the shoulder, the {self.body.name} robot's arm reaches "
+                                f"{ARM_REACH_USE * arm:.3f} m")
+        if self.near_face < arms.chest_front + self.lean + 0.02:
+            raise ScenarioError("distance", r.distance,
                                 f"object too close: the chest leaning by {self.lean:.3f} m would hit it")
 
     def setup(self) -> PushingSetup:
         """The pushing controller's parameters."""
-        return PushingSetup(self.near_face, self.mode, self.impedance, self.timing, self.hand_height,
-                            hand_reach=self.hand_reach(), position_step=self.position_step)
+        r, body = self.resolved(), self.body
+        return PushingSetup(self.near_face, self.mode, self.impedance_params,
+                            typing.cast(PushingTiming, r.timing), self.push_height,
+                            hand_y=body.profile.push.hand_y, hand_reach=self.hand_reach(),
+                            position_step=typing.cast(float, r.position_step), robot_mass=body.mass,
+                            sole=body.sole, palm_reach=body.profile.palm_reach)
 
     def perturbations(self) -> list[ObjectForce | ObjectHold | PelvisPush]:
         """What the plant applies during the run."""
@@ -228,22 +309,9 @@ class PushOptions:
         return options_from_dict(cls, raw)
 
 
-def arm_geometry() -> tuple[np.ndarray, float, float]:
-    """The built-in humanoid's left shoulder at home (world) [m], its arm length (shoulder to
-    palm) [m] and the chest's front face ahead of the chest link [m]."""
-    d = humanoid.humanoid_description()
-    home, zero = forward_kinematics(d, d.home), forward_kinematics(d, {})
-    arm = float(np.linalg.norm(zero["left_hand"][:3, 3] - zero["left_shoulder_pitch_link"][:3, 3]))
-    shoulder = home["left_shoulder_pitch_link"][:3, 3] + humanoid.home_base_position()
-    chest = next(link for _, link in d.links() if link.name == "chest")
-    chest_front = max(g.pos[0] + 0.5 * g.size[0] for g in chest.geoms if g.kind == "box")
-    return shoulder, arm, float(chest_front)
-
-
 def push_scene(options: PushOptions) -> Scene:
-    """The scene of a push: the humanoid and the object of ``options`` (none for mass 0)."""
-    obj = options.object
-    return Scene.humanoid(extra_bodies=[obj.mjcf()] if obj is not None else [])
+    """The scene of a push: the robot and the object of ``options`` (none for mass 0)."""
+    return options.body.scene(options.object)
 
 
 @dataclass
@@ -280,9 +348,9 @@ def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.
         "tracking_bound_m": TRACKING_BOUND,
         "com_tracking_error_max": float(error.max()), "final_com_error": final,
         "mode": options.mode, "planner": options.planner,
-        "object_mass": options.mass, "friction": options.friction,
+        "object_mass": options.object_mass, "friction": options.friction,
         "friction_force": 0.0 if options.object is None else options.object.friction_force,
-        "desired_force": options.impedance.desired_force,
+        "desired_force": options.desired_force,
         "object_displacement": float(obj[-1, 0] - obj[0, 0]) if obj is not None else 0.0,
         "push_amounts": [float(a) for a in ctl.push_amounts],
         "step_lengths": [float(s) for s in taken],
@@ -303,6 +371,7 @@ def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.
         "sim_time": sim_time, "wall_time": float(log.wall_time),
         "real_time_factor": float(log.real_time_factor),
         "options": options.to_dict(),
+        "robot": options.body.describe(),
         "versions": versions(),
     }
 
@@ -324,23 +393,28 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
         check_display()  # before anything is built or simulated
     if video is not None:
         video.check()
+    options = options.resolved()
+    body = options.body
     setup = options.setup()
     obj = options.object
     scene = push_scene(options)
     # while pushing the hands must track their targets against the COM lean: hand weight 30,
-    # a softer trunk orientation (with equal weights the hands drag the COM onto the box)
-    loop = ClosedLoop.humanoid(scene, weights=IKWeights(hand_position=setup.hand_weight, trunk=0.3),
-                               loop=options.loop, perturbations=options.perturbations())
+    # a softer trunk orientation (with equal weights the hands drag the COM onto the box); the
+    # same weights served the built-in robot, G1 and TALOS
+    loop = ClosedLoop.humanoid(scene, body.placo(),
+                               weights=IKWeights(hand_position=setup.hand_weight, trunk=0.3),
+                               loop=options.loop, perturbations=options.perturbations(),
+                               com_height=body.profile.com.height, profile=body.profile)
     robot = loop.robot
     left, right = robot.get_T_world_left(), robot.get_T_world_right()
     pose = StartPose((float(left[0, 3]), float(left[1, 3])), (float(right[0, 3]), float(right[1, 3])),
                      robot.com_world()[:2].copy(),
-                     {f: robot.get_T_world_frame(f).copy() for f in humanoid.HAND_FRAMES})
+                     {f: robot.get_T_world_frame(f).copy() for f in HAND_FRAMES})
     ctl = PushingController(get_planner(options.planner), setup, pose, loop.plant.dt_control,
                             loop.body.omega)
     with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
         handle, sync = passive_viewer(scene) if viewer else (None, None)
-        label = f"{options.mass:g} kg" if obj is not None else "no object"
+        label = f"{options.object_mass:g} kg" if obj is not None else "no object"
         line = ProgressLine(f"push [{options.mode}, {label}]", options.duration) if progress else None
         try:
             log = loop.run(ctl, options.duration,
@@ -351,7 +425,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
             if handle is not None:
                 handle.close()
     arrays = log.arrays()
-    arrays["zmp_margin"] = loaded_support_margin(arrays, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
+    arrays["zmp_margin"] = loaded_support_margin(arrays, *body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])
     return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
 

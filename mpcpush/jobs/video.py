@@ -132,8 +132,7 @@ def run_scene(summary: Mapping[str, Any]) -> Scene:
     if "scenario" in options:  # a walk records the scenario it walked with its options
         from mpcpush.jobs.walk import WalkOptions, walk_scene
 
-        WalkOptions.from_dict(options)
-        return walk_scene()
+        return walk_scene(WalkOptions.from_dict(options).robot)
     from mpcpush.jobs.push import PushOptions, push_scene
 
     return push_scene(PushOptions.from_dict(options))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -32,19 +33,18 @@ from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
-from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
+from mpcpush.jobs.reach import generated_walk, place_on_robot, robot_scenario
+from mpcpush.jobs.robot import JobRobot, job_robot
 from mpcpush.jobs.video import Recording, Video
 from mpcpush.limits import LIMITS
-from mpcpush.models import humanoid
 from mpcpush.outputs import OutputDir
 from mpcpush.planner import Plan
 from mpcpush.planning import event_timelines
 from mpcpush.planning import plan as plan_scenario
-from mpcpush.scenario import Scenario, load_scenario, positive_fields
+from mpcpush.scenario import Scenario, positive_fields
 from mpcpush.sim.perturbations import PelvisPush, Perturbation, VelocityKick
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.viewer import check_display, passive_viewer
-from mpcpush.wholebody.robot import load_robot
 
 
 @dataclass(frozen=True)
@@ -55,30 +55,37 @@ class WalkOptions:
         planner: registry name of the COG planner (``mpcpush planners``).
         planner_options: keyword arguments of the planner's constructor.
         steps: number of steps of a generated walk (no scenario given) [-], >= 1.
-        step_length: step length of a generated walk [m], > 0 and within the legs' reach.
+        step_length: step length of a generated walk [m], > 0 and within the legs' reach;
+            ``None``: the robot's (its profile's ``walk.step_length``, 0.17 m for the built-in
+            robot).
         dt: planner sampling / control period [s]; ``None`` keeps the scenario's.
-        step_height: swing-foot apex height [m].
+        step_height: swing-foot apex height [m]; ``None``: the robot's (0.05 m).
         settle: simulated time after the end of the plan [s].
-        loop: closed-loop options (control period, stabilizer, feed-forward, fall limits);
-            the COG height is the scenario's.
+        loop: closed-loop options (control period, stabilizer, feed-forward, fall limits: the
+            robot's fall limits and moment scale where ``None``); the COG height is the
+            scenario's.
         push_robot: a force on the robot's pelvis during the walk.
         progress: print the simulated time on stderr (carriage-return updates).
         viewer: show the run in MuJoCo's passive viewer, paced to real time (needs a display).
         plots: write ``walk.png`` next to the summary.
+        robot: ``builtin``, ``g1``, ``talos`` or the path of a ``.toml`` robot profile
+            (``mpcpush robots``); a generated walk takes the robot's COM height, step timing and
+            soles, a scenario without ``foot`` the robot's soles.
     """
 
     planner: str = "analytic"
     planner_options: Mapping[str, Any] = field(default_factory=dict)
     steps: int = 6
-    step_length: float = 0.17
+    step_length: float | None = None
     dt: float | None = None
-    step_height: float = 0.05
+    step_height: float | None = None
     settle: float = 0.5
     loop: LoopOptions = field(default_factory=LoopOptions)
     push_robot: PelvisPush | None = None
     progress: bool = True
     viewer: bool = False
     plots: bool = True
+    robot: str = "builtin"
 
     def __post_init__(self) -> None:
         most = LIMITS.max_walk_steps
@@ -91,8 +98,28 @@ class WalkOptions:
             raise ScenarioError("dt", self.dt, f"must be in [{lo:g}, {hi:g}] s (limits.dt)")
         for name in ("step_height", "settle"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
+            if v is not None and not (math.isfinite(v) and v >= 0.0):
                 raise ScenarioError(name, v, "must be >= 0")
+        if not isinstance(self.robot, str) or not self.robot:
+            raise ScenarioError("robot", self.robot, "expected a robot name or a .toml profile path")
+        job_robot(self.robot)  # RobotNotFound / ProfileError for a bad robot
+
+    @property
+    def body(self) -> JobRobot:
+        """The robot (:func:`~mpcpush.jobs.robot.job_robot`, loaded once per process)."""
+        return job_robot(self.robot)
+
+    def resolved(self) -> WalkOptions:
+        """These options with the robot's step length, step height and loop options where
+        ``None``."""
+        body = self.body
+        w = body.profile.walk
+        values: dict[str, Any] = {"step_length": w.step_length if self.step_length is None else self.step_length,
+                  "step_height": w.step_height if self.step_height is None else self.step_height,
+                  "loop": body.loop(self.loop)}
+        if all(getattr(self, k) is v for k, v in values.items()):
+            return self
+        return replace(self, **values)
 
     def to_dict(self) -> dict[str, Any]:
         """Every option as JSON values (:func:`~mpcpush.jobs.provenance.options_to_dict`)."""
@@ -130,22 +157,27 @@ class WalkResult:
     files: dict[str, Path] = field(default_factory=dict)
 
 
-def walk_scene() -> Scene:
-    """The scene of every walk: the humanoid alone on the floor."""
-    return Scene.humanoid()
+def walk_scene(robot: str = "builtin") -> Scene:
+    """The scene of every walk: the robot alone on the floor."""
+    return job_robot(robot).scene()
 
 
 def prepare(scenario: str | Path | Mapping[str, Any] | Scenario | None,
             options: WalkOptions) -> tuple[Scenario, placo.HumanoidRobot]:
-    """The scenario to walk (placed on the robot, checked against its reach) and the robot."""
-    robot = load_robot()
+    """The scenario to walk (placed on the robot, checked against its reach) and the robot's
+    placo model at home."""
+    options = options.resolved()
+    body = options.body
+    robot = body.placo()
     left, right = robot.get_T_world_left()[:2, 3], robot.get_T_world_right()[:2, 3]
-    reach = LegReach.of(robot)
+    reach = body.legs
     if scenario is None:
-        sc = generated_walk(left, right, reach.home_com_height, options.steps,
-                            options.step_length)
+        w = body.profile.walk
+        sc = generated_walk(left, right, body.com_height, options.steps,
+                            typing.cast(float, options.step_length), w.single_support,
+                            w.double_support, foot=body.sole)
     else:
-        sc = place_on_robot(load_scenario(scenario), left, right)
+        sc = place_on_robot(robot_scenario(scenario, body.sole), left, right)
     if options.dt is not None:
         sc = replace(sc, dt=options.dt)
     reach.check(sc)
@@ -169,7 +201,7 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     called with the simulated time and the MuJoCo data after every control step; ``video``
     records the run's MP4 (``files["video"]``).
     """
-    options = WalkOptions() if options is None else options
+    options = (WalkOptions() if options is None else options).resolved()
     if options.viewer:
         check_display()
     sc, robot = prepare(scenario, options)
@@ -194,11 +226,13 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
         perturbations.append(VelocityKick([(d.t, d.com_vel_delta) for d in sc.disturbances]))
     if options.push_robot is not None:
         perturbations.append(options.push_robot)
-    scene = walk_scene()
+    body = options.body
+    scene = body.scene()
     loop = ClosedLoop.humanoid(scene, robot=robot, loop=options.loop, perturbations=perturbations,
-                               com_height=sc.com_height)
+                               com_height=sc.com_height, profile=body.profile)
     z = float(robot.get_T_world_left()[2, 3])
-    feet = SwitchedFeet([(t, TimelineFeet(tl, options.step_height, z)) for t, tl in timelines])
+    height = typing.cast(float, options.step_height)
+    feet = SwitchedFeet([(t, TimelineFeet(tl, height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
     with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
@@ -212,13 +246,13 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
                 progress.close()
             if viewer is not None:
                 viewer.close()
-    margins = loaded_support_margin(log, humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
+    margins = loaded_support_margin(log, *body.sole)
     planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
     summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
                         len(timeline.footsteps), plan.timings.get("solve_s", math.nan),
                         TRACKING_BOUND)
     summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
-                      versions=versions())
+                      robot=body.describe(), versions=versions())
     result = WalkResult(sc, plan, timeline, log, margins, summary, recording.arrays())
     if recording.path is not None:
         result.files["video"] = recording.path

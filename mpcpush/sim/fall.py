@@ -12,11 +12,12 @@ from mpcpush.errors import ModelError
 
 @dataclass(frozen=True)
 class FallThresholds:
-    """Limits beyond which the robot is considered fallen.
+    """Limits beyond which the robot is considered fallen (the defaults are the built-in
+    robot's; the jobs take them from the robot profile's ``[fall]`` table).
 
     Attributes:
-        min_base_height: lowest admissible root body height [m] (the home waist is at 0.74 m;
-            a deep crouch still stays above 0.5 m).
+        min_base_height: lowest admissible root body height [m] (the built-in robot's home
+            waist is at 0.74 m; a deep crouch still stays above 0.5 m).
         max_tilt: largest admissible angle between the root body z axis and the vertical
             [rad].
     """

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ModelError
-from mpcpush.models import humanoid
+from mpcpush.models.profile import FOOT_FRAMES
 from mpcpush.sim.fall import FallDetector, FallThresholds
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.measurement import FloorReaction, JointCommand, Measurement
@@ -32,8 +32,13 @@ from mpcpush.sim.perturbations import Perturbation
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor, measured_com
 
-FOOT_BODIES = ("left_foot_link", "right_foot_link")
-"""Bodies of the feet (their contacts with the floor are the support)."""
+
+def foot_bodies(scene: Scene) -> tuple[str, str]:
+    """The left and right foot bodies: those carrying the sole sites (``left_foot``,
+    ``right_foot``, :mod:`models.profile`); their contacts with the floor are the support."""
+    model = scene.model
+    left, right = (model.body(int(model.site_bodyid[scene.site_id(f)])).name for f in FOOT_FRAMES)
+    return left, right
 
 
 @dataclass(frozen=True)
@@ -73,9 +78,9 @@ class Plant:
         if np.any(jmap.mj_actuator < 0):
             missing = [n for n, a in zip(jmap.names, jmap.mj_actuator, strict=True) if a < 0]
             raise ModelError(f"Plant: joints without actuator: {missing}")
-        self.contacts = FloorContactSensor(model, jmap.root_body, FOOT_BODIES)
+        self.contacts = FloorContactSensor(model, jmap.root_body, foot_bodies(scene))
         self.fall = FallDetector(jmap.root_body, self.options.fall)
-        self.sole_sites = [scene.site_id(f) for f in humanoid.FOOT_FRAMES]
+        self.sole_sites = [scene.site_id(f) for f in FOOT_FRAMES]
         self.hand_sensor = HandForceSensor(model) if HandForceSensor.present(model) else None
         self._hands = [scene.site_id(h) for h in HAND_SITES] if self.hand_sensor else []
         self.object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)

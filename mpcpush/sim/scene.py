@@ -1,4 +1,5 @@
-"""MuJoCo model and data of the scene, from the generated MJCF (or a given MJCF text)."""
+"""MuJoCo model and data of the scene: any robot profile's (:meth:`Scene.of`), the generated
+humanoid's MJCF, or a given MJCF text."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import mujoco
 from mpcpush.errors import ModelError
 from mpcpush.models import humanoid
 from mpcpush.models.mjcf import SceneOptions
+from mpcpush.models.profile import RobotProfile
+from mpcpush.models.spec import SceneObject, scene_spec
 
 
 @dataclass
@@ -51,6 +54,27 @@ class Scene:
                  extra_sensors: Sequence[str] = ()) -> Scene:
         """The generated humanoid on the floor, plus optional extra MJCF bodies and sensors."""
         return cls.from_xml(humanoid.humanoid_mjcf(options, extra_bodies, extra_sensors))
+
+    @classmethod
+    def of(cls, profile: RobotProfile, obj: SceneObject | None = None,
+           options: SceneOptions | None = None) -> Scene:
+        """The robot of ``profile`` on the floor with ``obj`` (anything with an ``mjcf()``
+        ``<body>``) in front of it, reset to its ``"home"`` keyframe.
+
+        The built-in robot's scene is :meth:`humanoid`'s (its MJCF text, the same model); any
+        other robot's is :func:`models.spec.scene_spec`'s, compiled from the spec (``xml`` is
+        the spec's export, which rounds numbers: it names the model, it does not rebuild it).
+        """
+        if profile.model.kind == "builtin":
+            return cls.humanoid(options, extra_bodies=[obj.mjcf()] if obj is not None else [])
+        spec = scene_spec(profile, obj, options)
+        try:
+            model = spec.compile()
+        except ValueError as exc:
+            raise ModelError(f"Scene.of: MuJoCo cannot compile the {profile.name!r} scene: {exc}") from exc
+        scene = cls(model, mujoco.MjData(model), spec.to_xml())
+        scene.reset()
+        return scene
 
     @property
     def dt(self) -> float:

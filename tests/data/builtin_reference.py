@@ -1,11 +1,12 @@
 """The built-in robot's short push and walk, digested: ``builtin_reference.json``.
 
-``python tests/data/builtin_reference.py`` writes, for a 6 s push (the default options: one
-pushing phase, its replan and a step) and a generated walk of 2 steps, the SHA-256 of every
+``python tests/data/builtin_reference.py COMMIT`` writes, for a 6 s push (the default options:
+one pushing phase, its replan and a step) and a generated walk of 2 steps, the SHA-256 of every
 logged array (the log and the video log, bit for bit) and the summary without its wall-clock
-numbers, its options and its versions. ``builtin_reference.json`` was written at commit e899dd4,
-before the jobs read the robot from a profile; ``tests/test_robot_jobs.py`` runs the same two
-jobs with ``robot="builtin"`` and compares.
+numbers, its options and its versions; ``builtin_reference.npz`` holds the arrays of
+:data:`NEAR` themselves. Both were written at commit e899dd4, before the jobs read the robot
+from a profile (``PYTHONPATH`` set to an export of that commit); ``tests/test_robot_jobs.py``
+runs the same two jobs with ``robot="builtin"`` and compares.
 """
 
 from __future__ import annotations
@@ -26,6 +27,10 @@ WALL = {"wall_time", "real_time_factor", "replan_times_us", "plan_solve_s", "opt
 """Summary keys left out: measured on the wall clock, or the record of the inputs."""
 PACKAGES = ("numpy", "scipy", "mujoco", "placo", "pin")
 """The builds the bits depend on."""
+NEAR = ("zmp_expected",)
+"""Push log channels kept as arrays: eq (1)'s robot mass is now the whole-body model's sum
+(57.99999999999999 kg), no longer the description's (58.00000000000001 kg), which moves the
+logged expected ZMP by an ulp (it is logged, not used by a controller)."""
 PATH = Path(__file__).with_suffix(".json")
 
 
@@ -50,12 +55,14 @@ def builds() -> dict[str, str]:
     return {"machine": platform.machine(), **{p: metadata.version(p) for p in PACKAGES}}
 
 
-def push_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
-    """Digests of the log (and video log) and the kept summary of the short default push."""
+def push_run(**robot: str) -> tuple[dict[str, str], dict[str, Any], dict[str, np.ndarray]]:
+    """Digests of the log (and video log), the kept summary and the :data:`NEAR` arrays of the
+    short default push."""
     from mpcpush.jobs.push import PushOptions, run_push
 
     result = run_push(PushOptions(duration=PUSH_DURATION, **robot))
-    return digests({**result.arrays, **result.video_log}), kept(result.summary)
+    arrays = {**result.arrays, **result.video_log}
+    return digests(arrays), kept(result.summary), {k: arrays[k] for k in NEAR}
 
 
 def walk_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
@@ -70,13 +77,14 @@ def walk_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
 
 def main() -> None:
     commit = sys.argv[1] if len(sys.argv) > 1 else "unknown"
-    push_arrays, push_summary = push_run()
+    push_arrays, push_summary, near = push_run()
     walk_arrays, walk_summary = walk_run()
     PATH.write_text(json.dumps({"commit": commit, "builds": builds(),
                                 "push": {"arrays": push_arrays, "summary": push_summary},
                                 "walk": {"arrays": walk_arrays, "summary": walk_summary}},
                                indent=1) + "\n")
-    print(f"wrote {PATH}")
+    np.savez_compressed(PATH.with_suffix(".npz"), **near)
+    print(f"wrote {PATH} and {PATH.with_suffix('.npz')}")
 
 
 if __name__ == "__main__":
