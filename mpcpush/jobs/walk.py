@@ -114,9 +114,10 @@ class WalkOptions:
         ``None``."""
         body = self.body
         w = body.profile.walk
-        values: dict[str, Any] = {"step_length": w.step_length if self.step_length is None else self.step_length,
-                  "step_height": w.step_height if self.step_height is None else self.step_height,
-                  "loop": body.loop(self.loop)}
+        values: dict[str, Any] = {
+            "step_length": w.step_length if self.step_length is None else self.step_length,
+            "step_height": w.step_height if self.step_height is None else self.step_height,
+            "loop": body.loop(self.loop)}
         if all(getattr(self, k) is v for k, v in values.items()):
             return self
         return replace(self, **values)
