@@ -76,8 +76,8 @@ def cmd_robots(args: argparse.Namespace) -> int:
     from .models.robots import known_robots
 
     for robot in known_robots():
-        state = "available" if robot.available else f"missing: {robot.hint}"
-        print(f"{robot.name:10s} {state:12s} {robot.summary}")
+        hint = "" if robot.available else f"; install: {robot.hint}"
+        print(f"{robot.name:10s} {'available' if robot.available else 'missing':10s} {robot.summary}{hint}")
     print("a robot of your own: --robot PATH.toml (one profile file, see README \"Robots\")")
     return 0
 

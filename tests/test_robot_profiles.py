@@ -137,7 +137,7 @@ def test_builtin_robot_resolves_to_the_jobs_former_constants():
     for loop in (walk.loop, push.loop):
         assert (loop.fall.min_base_height, loop.fall.max_tilt, loop.moment_scale) == (0.45, 0.7, 0.11)
     setup = push.setup()
-    assert (setup.hand_y, setup.sole, setup.palm_reach) == (0.2, (0.22, 0.12), 0.02)
+    assert (setup.hand_y, setup.sole, setup.palm_reach, setup.step_height) == (0.2, (0.22, 0.12), 0.02, 0.05)
     assert (push.object.width, push.object.height) == (0.7, 1.0)
     assert push.near_face == 0.02 + 0.28  # the sole centres 0.02 m ahead of the ankles
 

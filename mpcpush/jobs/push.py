@@ -292,7 +292,8 @@ class PushOptions:
         return PushingSetup(self.near_face, self.mode, self.impedance_params,
                             typing.cast(PushingTiming, r.timing), self.push_height,
                             hand_y=body.profile.push.hand_y, hand_reach=self.hand_reach(),
-                            position_step=typing.cast(float, r.position_step), robot_mass=body.mass,
+                            position_step=typing.cast(float, r.position_step),
+                            step_height=body.profile.walk.step_height, robot_mass=body.mass,
                             sole=body.sole, palm_reach=body.profile.palm_reach)
 
     def perturbations(self) -> list[ObjectForce | ObjectHold | PelvisPush]:
