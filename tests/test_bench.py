@@ -17,6 +17,7 @@ EXPECTED = {
     "peer_placo": {"rows", "targets"},
     "closed_loop": {"runs", "parts", "push_status", "rates"},
     "push_cases": {"cases"},
+    "robots": {"rows"},
 }
 
 
@@ -42,7 +43,7 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
     assert {"cpu", "cores", "versions", "load_average"} <= data["machine"].keys()
     assert data["args"]["quick"] is True
     assert EXPECTED[name] <= data["results"].keys()
-    assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases")
+    assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases", "robots")
     if name == "replan":
         for h in data["results"]["horizons"]:
             a = h["agreement"]
@@ -55,3 +56,6 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
         assert data["results"]["runs"][0]["ticks"] > 0
     if name == "push_cases":
         assert [c["summary"]["object_mass"] for c in data["results"]["cases"]] == [5.0, 30.0]
+    if name == "robots":
+        assert [(r["robot"], r["job"]) for r in data["results"]["rows"]] == [
+            ("builtin", "walk, 1 step"), ("builtin", "push, 2 s")]
