@@ -32,6 +32,9 @@ from mpcpush.sim.perturbations import Perturbation
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor, measured_com
 
+FOOT_BODIES = ("left_foot_link", "right_foot_link")
+"""The built-in robot's foot bodies (the plant finds any robot's with :func:`foot_bodies`)."""
+
 
 def foot_bodies(scene: Scene) -> tuple[str, str]:
     """The left and right foot bodies: those carrying the sole sites (``left_foot``,
