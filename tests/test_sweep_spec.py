@@ -7,6 +7,7 @@ import json
 import pytest
 
 from mpcpush.cli import main
+from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.push import PushOptions
 from mpcpush.jobs.sweep_spec import SweepSpecError, bundled_sweeps, load_sweep, run_hash
@@ -78,8 +79,8 @@ def test_dotted_paths_and_tables_are_the_same_option() -> None:
     ids = {load_sweep(push(base=b)).runs[0].run_id for b in (
         {"impedance": {"desired_force": 60.0}}, {"impedance.desired_force": 60.0})}
     assert len(ids) == 1
-    assert ids == {run_hash("push", PushOptions(impedance=PushOptions().impedance.__class__(
-        desired_force=60.0)).to_dict(), {})}
+    assert ids == {run_hash("push", PushOptions(impedance=ImpedanceParams(
+        desired_force=60.0)).resolved().to_dict(), {})}
 
 
 def test_axis_must_be_a_non_empty_list() -> None:
@@ -179,13 +180,14 @@ def test_sample_rules() -> None:
 
 
 def test_run_hash_is_the_complete_options() -> None:
-    """The run id is the hash of the job, the complete options and the version: 5 and 5.0 name
-    one run, any other option value another."""
+    """The run id is the hash of the job, the complete options (the robot's defaults filled in)
+    and the version: 5 and 5.0 name one run, any other option value another."""
     (r,) = load_sweep(push(base={"mass": 5})).runs
-    assert r.options == PushOptions(mass=5.0).to_dict()
-    assert r.run_id == run_hash("push", PushOptions(mass=5.0).to_dict(), {})
-    assert r.run_id != run_hash("push", PushOptions(mass=5.0, friction=0.31).to_dict(), {})
-    assert r.run_id != run_hash("walk", PushOptions(mass=5.0).to_dict(), {})
+    complete = PushOptions(mass=5.0).resolved().to_dict()
+    assert r.options == complete and None not in (complete["distance"], complete["impedance"])
+    assert r.run_id == run_hash("push", complete, {})
+    assert r.run_id != run_hash("push", PushOptions(mass=5.0, friction=0.31).resolved().to_dict(), {})
+    assert r.run_id != run_hash("walk", complete, {})
 
 
 def test_optional_option_set_to_none() -> None:

@@ -167,6 +167,8 @@ def run_row(out: Path, run: Run) -> dict[str, Any]:
                            "message": info.get("message", ""), "push_result": None,
                            "run_wall_time": info.get("wall_time"), "run_cpu_time": info.get("cpu_time")}
     row |= flatten(run.options)
+    # the options the run resolved (a robot's defaults in place of None), as summary.json has them
+    row |= {k: v for k, v in flatten(summary.get("options") or {}).items() if v is not None}
     for k, v in flatten({k: v for k, v in summary.items() if k not in ("options", "versions")}).items():
         row.setdefault(k, v)
     row |= flatten(summary.get("versions") or info.get("versions") or {}, "versions.")

@@ -47,8 +47,11 @@ def job_kinds() -> dict[str, JobKind]:
     from mpcpush.jobs.walk import WalkOptions
     from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
 
-    def hold(text: str) -> ObjectHold:  # FMAX defaults to the default desired force, as the CLI's
-        return parse_hold(text, PushOptions().impedance.desired_force)
+    def hold(text: str) -> ObjectHold:
+        """FMAX defaults to the built-in robot's desired force (give it for another robot)."""
+        impedance = PushOptions().resolved().impedance
+        assert impedance is not None
+        return parse_hold(text, impedance.desired_force)
 
     perturbations = {ObjectForce: parse_disturbance, ObjectHold: hold, PelvisPush: parse_pelvis_push}
     return {"push": JobKind("push", PushOptions, perturbations),

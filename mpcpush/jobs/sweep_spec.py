@@ -108,7 +108,8 @@ class Run:
 
     Attributes:
         index: position in the sweep. job: job name. options: the complete options
-        (``options.to_dict()``). inputs: job inputs besides the options (a walk's scenario).
+        (``options.resolved().to_dict()``: a robot's defaults filled in). inputs: job inputs
+        besides the options (a walk's scenario).
         point: the value of each axis in this run. run_id: hash naming its directory.
     """
 
@@ -392,7 +393,8 @@ def _runs(kind: JobKind, base: Mapping[str, Any], axes: list[Axis], samples: int
     for k, point in enumerate(points):
         label = ", ".join(f"{p}={v!r}" for p, v in point.items())
         try:
-            options = build(kind, {**base, **point}).to_dict()
+            # complete: a robot's defaults in place of the options left None
+            options = build(kind, {**base, **point}).resolved().to_dict()
         except BUILD_ERRORS as exc:
             failed += 1
             if failed <= MAX_RUN_ERRORS:
