@@ -105,7 +105,6 @@ def test_six_steps_soles_end_on_the_last_footsteps(six_steps) -> None:
         assert np.linalg.norm(log[f"{side}_foot"][-1, :2] - [last.x, last.y]) < 0.02
 
 
-@pytest.mark.slow
 def test_six_steps_keep_the_state_at_the_video_rate(six_steps) -> None:
     """The walk keeps 30 qpos per simulated second of the scene rebuilt from its summary, each
     the simulated state: its COG is the logged measured COG of that instant (to 1e-12 m)."""
@@ -116,10 +115,11 @@ def test_six_steps_keep_the_state_at_the_video_rate(six_steps) -> None:
     assert logged_state_matches(scene.xml, log | {"com": six_steps.log["com"]}, 0.002) < 1e-12
 
 
+@pytest.mark.slow
 def test_every_planner_walks_six_steps() -> None:
     """Every registered planner's plan is walked: no fall, COG error below 2 cm, ZMP margin above
-    1 cm. Measured (max/RMS COG error, margin): analytic 9.8/4.4/28, preview 9.9/4.5/28,
-    preview-qp (dt 0.02 s) 10.0/4.5/28, lmpc 8.6/3.9/28, nmpc 8.6/3.9/28 mm."""
+    1 cm. Measured (max/RMS COG error, margin): analytic 7.9/3.6/27, preview 8.1/3.6/27,
+    preview-qp (dt 0.02 s) 8.0/3.6/27, lmpc 7.7/3.5/26, nmpc 7.7/3.5/26 mm."""
     rows = []
     for name in mpcpush.available_planners():
         dt = 0.02 if name == "preview-qp" else None  # ~12 ms per receding-horizon tick
