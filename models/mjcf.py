@@ -6,7 +6,8 @@ explicit ``<inertial>`` per body (``pos`` always set), no joint origin rotation,
 ``<position>`` actuator per joint named like the joint, integrator ``implicitfast``.
 
 The scene holds a floor with friction, lights, a camera that tracks the robot (``"track"``) and
-a keyframe ``"home"``. Extra MJCF snippets (``<body>`` elements of a pushed object, extra
+a keyframe ``"home"``; the robot carries the ``<contact>`` sensors of its floor reaction
+(:func:`floor_sensors`). Extra MJCF snippets (``<body>`` elements of a pushed object, extra
 ``<sensor>`` children, ...) are inserted verbatim, so later issues can add objects without
 touching the robot.
 """
@@ -22,6 +23,7 @@ import numpy as np
 from mpcpush.lipm import GRAVITY
 
 from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
+from .profile import FOOT_FRAMES
 
 CONES = ("pyramidal", "elliptic")
 """MuJoCo friction cone types."""
@@ -33,6 +35,13 @@ FLOOR_GEOM = "floor"
 """Name of the floor plane geom."""
 TRACK_CAMERA = "track"
 """Name of the camera that follows the robot's COM."""
+FLOOR_CONTACT = "floor_contact"
+"""Name of the contact sensor of the robot on the floor: every contact of the root link's subtree
+with the floor reduced to one net force (found, force, torque, pos: 10 values, world frame; the
+torque about the force-weighted centroid ``pos`` of the contact points)."""
+FOOT_CONTACT = "floor_contact_{frame}"
+"""Name of the contact sensor of the link holding sole frame ``frame`` on the floor (found, net
+force: 4 values, world frame)."""
 
 
 @dataclass(frozen=True)
@@ -167,10 +176,32 @@ def to_mjcf(robot: RobotDescription, base_pos: Sequence[float] | np.ndarray,
     sensors = [s for site in force_sensor_sites for s in (
         f"    <force name={quoteattr(site + '_force')} site={quoteattr(site)}/>",
         f"    <torque name={quoteattr(site + '_torque')} site={quoteattr(site)}/>")]
+    sensors += ["    " + s for s in floor_sensors(robot)]
     sensors += ["    " + s for s in extra_sensors]
     key = f'    <key name="home" qpos="{fmt(*base_pos, 1.0, 0.0, 0.0, 0.0, *home)}" ctrl="{fmt(*home)}"/>'
     return scene_mjcf(robot.name, opt, [*body, *("    " + b for b in extra_bodies)],
                       _actuators(robot), sensors, [key], extra_assets)
+
+
+def floor_sensors(robot: RobotDescription) -> list[str]:
+    """The ``<contact>`` sensors of the robot on the floor: :data:`FLOOR_CONTACT` (the whole
+    robot) and one :data:`FOOT_CONTACT` per sole frame of :data:`~models.profile.FOOT_FRAMES`
+    the robot has (its link's geoms).
+
+    MuJoCo sums the contact forces in C at every step (``reduce="netforce"``), in contact order
+    and with the rotation from the contact frames that a loop over ``mj_contactForce`` would
+    use, so the plant reads the floor reaction in one slice of ``sensordata``. The floor is
+    ``geom1``: the forces are those of the floor on the robot. Sensors do not act on the
+    physics.
+    """
+    data = 'reduce="netforce"'
+    out = [f'<contact name="{FLOOR_CONTACT}" geom1="{FLOOR_GEOM}" subtree2={quoteattr(robot.root.name)} '
+           f'data="found force torque pos" {data}/>']
+    holder = {f.name: link.name for _, link in robot.links() for f in link.frames}
+    out += [f'<contact name="{FOOT_CONTACT.format(frame=frame)}" geom1="{FLOOR_GEOM}" '
+            f'body2={quoteattr(holder[frame])} data="found force" {data}/>'
+            for frame in FOOT_FRAMES if frame in holder]
+    return out
 
 
 def track_camera(options: SceneOptions) -> tuple[tuple[float, float, float], tuple[float, ...]]:

@@ -23,6 +23,9 @@ from mpcpush.jobs.harness import ClosedLoop
 from mpcpush.jobs.log import Channels, RunLog
 from mpcpush.lipm import dcm
 from mpcpush.scenario import load_scenario
+from mpcpush.sim.plant import FOOT_BODIES
+from mpcpush.sim.scene import Scene
+from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.robot import load_robot
@@ -119,7 +122,8 @@ def test_floor_contact_sensor_matches_the_numpy_sums() -> None:
     mid = 0.5 * (left[:2, 3] + right[:2, 3])
     sim.run(ScriptedController(lambda t: (mid, np.zeros(2)), lambda t: FeetTarget(left, right, 0.5)),
             0.3)
-    model, data, sensor = sim.plant.scene.model, sim.plant.scene.data, sim.plant.contacts
+    model, data = sim.plant.scene.model, sim.plant.scene.data
+    sensor = FloorContactSensor(model, sim.plant.jmap.root_body, FOOT_BODIES)
     got = sensor.measure(data)
     rows, f6 = [], np.zeros(6)
     for i in range(data.ncon):
@@ -129,16 +133,37 @@ def test_floor_contact_sensor_matches_the_numpy_sums() -> None:
             if other == sensor.floor and sensor._robot_geom[robot_geom]:
                 mujoco.mj_contactForce(model, data, i, f6)
                 world = sign * c.frame.reshape(3, 3).T @ f6[:3]
-                rows.append((world, c.pos[:2].copy(), model.geom_bodyid[robot_geom]))
+                rows.append((world, c.pos.copy(), model.geom_bodyid[robot_geom]))
     assert got.n_contacts == len(rows) > 0
     world = np.array([r[0] for r in rows])
     pos = np.array([r[1] for r in rows])
     np.testing.assert_allclose(got.force, world.sum(axis=0), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(got.zmp, (pos * world[:, 2:]).sum(axis=0) / world[:, 2].sum(),
-                               rtol=0, atol=1e-12)
+    moment = pos[:, :2] * world[:, 2:] - pos[:, 2:] * world[:, :2]  # sum(x w_z - z w_x), y likewise
+    np.testing.assert_allclose(got.zmp, moment.sum(axis=0) / world[:, 2].sum(), rtol=0, atol=1e-12)
     for body, name in sensor._foot_of_body.items():
         on = np.array([r[2] == body for r in rows])
         assert getattr(got, f"{name}_force_z") == pytest.approx(world[on, 2].sum(), abs=1e-12)
+
+
+def test_hand_forces_stacked_are_each_hands_formula() -> None:
+    """The stacked wrist-sensor product equals ``R_k f_k + m_k g`` hand by hand, bitwise."""
+    scene = Scene.humanoid()
+    model, data = scene.model, scene.data
+    sensor = HandForceSensor(model)
+    q0 = data.qpos.copy()
+    for _ in range(200):
+        data.qpos[:] = q0
+        data.qpos[7:] += RNG.normal(scale=0.3, size=model.nq - 7)
+        mujoco.mj_kinematics(model, data)
+        data.sensordata[:] = RNG.normal(scale=40.0, size=model.nsensordata)
+        expected = []
+        for site in HAND_SITES:
+            sid = scene.site_id(site)
+            adr = model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{site}_force")]
+            weight = model.body_subtreemass[model.site_bodyid[sid]] * model.opt.gravity
+            expected.append(data.site_xmat[sid].reshape(3, 3) @ data.sensordata[adr:adr + 3] + weight)
+        np.testing.assert_array_equal(sensor.per_hand(data), np.array(expected))
+        np.testing.assert_array_equal(sensor.measure(data), np.array(expected).sum(axis=0))
 
 
 def test_timeline_feet_are_the_pose_and_share_formulas(three_steps: dict) -> None:

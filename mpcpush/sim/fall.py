@@ -32,6 +32,12 @@ class FallThresholds:
             raise ModelError(f"FallThresholds.max_tilt={self.max_tilt!r} rad is not in (0, pi]")
 
 
+def tilt_angle(zz: float) -> float:
+    """Angle between a body's z axis and the vertical [rad], from the z component ``zz`` of that
+    axis (its rotation matrix's entry (2, 2))."""
+    return float(np.arccos(min(max(zz, -1.0), 1.0)))  # numpy's arccos: the logged bits
+
+
 class FallDetector:
     """Checks the root body of a MuJoCo model against :class:`FallThresholds`."""
 
@@ -41,8 +47,7 @@ class FallDetector:
 
     def tilt(self, data: mujoco.MjData) -> float:
         """Angle between the root z axis and the world vertical [rad]."""
-        zz = float(data.xmat[self.root_body, 8])
-        return float(np.arccos(min(max(zz, -1.0), 1.0)))  # numpy's arccos: the logged bits
+        return tilt_angle(float(data.xmat[self.root_body, 8]))
 
     def check(self, base_height: float, tilt: float) -> str | None:
         """Why a robot with its root body at ``base_height`` [m] and ``tilt`` [rad] has fallen

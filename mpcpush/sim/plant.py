@@ -24,13 +24,13 @@ import numpy as np
 
 from mpcpush.errors import ModelError
 from mpcpush.models import humanoid
-from mpcpush.sim.fall import FallDetector, FallThresholds
+from mpcpush.sim.fall import FallDetector, FallThresholds, tilt_angle
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.measurement import FloorReaction, JointCommand, Measurement
 from mpcpush.sim.objects import OBJECT_BODY
 from mpcpush.sim.perturbations import Perturbation
 from mpcpush.sim.scene import Scene
-from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor, measured_com
+from mpcpush.sim.sensors import HAND_SITES, HandForceSensor, floor_sensor
 
 FOOT_BODIES = ("left_foot_link", "right_foot_link")
 """Bodies of the feet (their contacts with the floor are the support)."""
@@ -73,7 +73,7 @@ class Plant:
         if np.any(jmap.mj_actuator < 0):
             missing = [n for n, a in zip(jmap.names, jmap.mj_actuator, strict=True) if a < 0]
             raise ModelError(f"Plant: joints without actuator: {missing}")
-        self.contacts = FloorContactSensor(model, jmap.root_body, FOOT_BODIES)
+        self.contacts = floor_sensor(model, jmap.root_body, FOOT_BODIES)
         self.fall = FallDetector(jmap.root_body, self.options.fall)
         self.sole_sites = [scene.site_id(f) for f in humanoid.FOOT_FRAMES]
         self.hand_sensor = HandForceSensor(model) if HandForceSensor.present(model) else None
@@ -85,6 +85,7 @@ class Plant:
         self._floor: FloorReaction | None = None
         self._t0 = 0.0
         self.diverged_at: float | None = None
+        self._io: _StepIO | None = None
 
     @property
     def dt(self) -> float:
@@ -109,34 +110,36 @@ class Plant:
         data.qvel[:] = 0.0
         self._t0 = float(data.time)
         self.diverged_at = None
+        self._io = _StepIO(self)
         self._actuate_joints(command)
         mujoco.mj_forward(model, data)
         self._floor = self.contacts.measure(data)
 
     def measure(self) -> Measurement:
         """Start a control step: apply the impulses due, run ``mj_step1`` and measure."""
-        model, data, t = self.scene.model, self.scene.data, self.time
+        model, data, io = self.scene.model, self.scene.data, self._io
+        assert io is not None and self._floor is not None, "Plant.measure before Plant.reset"
+        t = float(data.time) - self._t0
         for p in self.perturbations:
             p.impulse(data, t)
         mujoco.mj_step1(model, data)
-        com, com_vel = measured_com(model, data, self.jmap.root_body)
-        sites = data.site_xpos
-        hands = self._hands
-        assert self._floor is not None, "Plant.measure before Plant.reset"
+        mujoco.mj_subtreeVel(model, data)  # the COM velocity below
+        sites = io.site_xpos[io.sites]  # soles, then palms: one copy
+        hand = self.hand_sensor
         return Measurement(
-            t, com, com_vel, float(data.xpos[self.jmap.root_body, 2]), self.fall.tilt(data),
-            sites[self.sole_sites[0]].copy(), sites[self.sole_sites[1]].copy(), self._floor,
-            self.hand_sensor.measure(data) if self.hand_sensor is not None else None,
-            sites[hands[0]].copy() if hands else None, sites[hands[1]].copy() if hands else None,
-            data.xpos[self.object_body].copy() if self.object_body >= 0 else None)
+            t, io.com.copy(), io.com_vel.copy(), float(io.root_pos[2]), tilt_angle(float(io.root_xmat[8])),
+            sites[0], sites[1], self._floor, hand.measure(data) if hand is not None else None,
+            sites[2] if io.hands else None, sites[3] if io.hands else None,
+            io.object_pos.copy() if io.object_pos is not None else None)
 
     def _actuate_joints(self, command: JointCommand) -> np.ndarray:
-        data, jmap = self.scene.data, self.jmap
-        q_target = command.q[jmap.pin_q]
-        data.ctrl[jmap.mj_actuator] = q_target
-        data.qfrc_applied[:] = 0.0
+        io = self._io
+        assert io is not None
+        q_target = command.q[io.pin_q]
+        io.ctrl[io.actuators] = q_target
+        io.qfrc[:] = 0.0
         if command.tau is not None:
-            data.qfrc_applied[jmap.mj_dof] = command.tau[jmap.pin_v]
+            io.qfrc[io.dofs] = command.tau[io.pin_v]
         return q_target
 
     def actuate(self, command: JointCommand, t: float) -> np.ndarray:
@@ -152,23 +155,51 @@ class Plant:
 
     def advance(self) -> None:
         """Finish the control step: ``mj_step2``, then the remaining MuJoCo steps of the period
-        with the same actuation; measure the floor reaction of the last step.
+        with the same actuation (in C, ``mj_step(model, data, n)``); measure the floor reaction
+        of the last step.
 
         If MuJoCo reports a divergence, :attr:`diverged_at` is set to the time the step
         started (MuJoCo has then reset the state; the run must stop).
         """
-        model, data = self.scene.model, self.scene.data
-        t = self.time
-        bad = mujoco.mjtWarning.mjWARN_BADQACC
-        before = int(data.warning[bad].number)
+        model, data, io = self.scene.model, self.scene.data, self._io
+        assert io is not None
+        t = float(data.time) - self._t0
+        before = int(io.warnings[io.bad_qacc])
         mujoco.mj_step2(model, data)
         extra = self.options.control_every - 1
         if extra:
             mujoco.mj_step(model, data, extra)
-        if int(data.warning[bad].number) > before:
+        if int(io.warnings[io.bad_qacc]) > before:
             self.diverged_at = t
         self._floor = self.contacts.measure(data)
 
     def fallen(self, m: Measurement) -> str | None:
         """Why the robot of measurement ``m`` has fallen (a sentence with the value), else ``None``."""
         return self.fall.check(m.base_height, m.base_tilt)
+
+
+def _index(ix: np.ndarray) -> slice | np.ndarray:
+    """``ix`` as the slice it spans when it is a run of consecutive indices (the same elements,
+    basic instead of fancy indexing), else itself."""
+    ix = np.asarray(ix)
+    if ix.ndim == 1 and ix.size and np.array_equal(ix, np.arange(ix[0], ix[0] + ix.size)):
+        return slice(int(ix[0]), int(ix[0]) + ix.size)
+    return ix
+
+
+class _StepIO:
+    """What a control step reads and writes, bound once per run: views on the ``MjData``
+    buffers (their memory is fixed) and the joint map's indices as slices where they can be."""
+
+    def __init__(self, plant: Plant) -> None:
+        data, jmap, root = plant.scene.data, plant.jmap, plant.jmap.root_body
+        self.com, self.com_vel = data.subtree_com[root], data.subtree_linvel[root]
+        self.root_pos, self.root_xmat = data.xpos[root], data.xmat[root]
+        self.site_xpos = data.site_xpos
+        self.hands = bool(plant._hands)
+        self.sites = np.array([*plant.sole_sites, *plant._hands])
+        self.object_pos = data.xpos[plant.object_body] if plant.object_body >= 0 else None
+        self.ctrl, self.qfrc = data.ctrl, data.qfrc_applied
+        self.pin_q, self.actuators = _index(jmap.pin_q), _index(jmap.mj_actuator)
+        self.pin_v, self.dofs = _index(jmap.pin_v), _index(jmap.mj_dof)
+        self.warnings, self.bad_qacc = data.warning.number, int(mujoco.mjtWarning.mjWARN_BADQACC)

@@ -1,10 +1,19 @@
 """Sensors of the plant: whole-body COM, floor reaction and measured ZMP, wrist force sensors.
 
-The ZMP is the centre of pressure of the floor contacts of the robot: on a flat floor at
-``z = 0`` the tangential contact forces have no horizontal moment about a floor point, so
-``p_zmp = sum(p_i f_zi) / sum(f_zi)`` exactly. Contact forces come from ``mj_contactForce``
-(contact frame) rotated to the world by ``contact.frame``; the normal points from geom1 to
-geom2, so the force on the robot is ``+f`` when the robot is geom2 and ``-f`` when geom1.
+The measured ZMP is the centre of pressure of the floor reaction: the point of the floor plane
+``z = 0`` about which the floor's forces on the robot have no horizontal moment. MuJoCo applies
+each contact force ``w_i`` at its contact point ``p_i``, half-way into the penetration (0.03 to
+0.6 mm below the floor here), so the horizontal forces have a moment about the floor too::
+
+    zmp_x = sum(x_i w_zi - z_i w_xi) / sum(w_zi),   zmp_y = sum(y_i w_zi - z_i w_yi) / sum(w_zi)
+
+(:func:`floor_zmp`; neglecting the ``z_i`` terms moves it by up to 0.12 mm on the default push).
+Two sensors compute the same floor reaction: :class:`FloorWrenchSensor` reads the scene's
+MuJoCo ``<contact>`` sensors (:func:`models.mjcf.floor_sensors`, summed in C at every step),
+:class:`FloorContactSensor` loops over the contacts in Python (any scene); :func:`floor_sensor`
+picks the first the scene allows. Contact forces come from ``mj_contactForce`` (contact frame)
+rotated to the world by ``contact.frame``; the normal points from geom1 to geom2, so the force
+on the robot is ``+f`` when the robot is geom2 and ``-f`` when geom1.
 
 The hand force of eqs (1) and (3) is the sum over both hands of the force they apply to the
 object, measured by the wrist force sensors (:class:`HandForceSensor`); the palm-object contact
@@ -20,6 +29,8 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ModelError
+from mpcpush.models.mjcf import FLOOR_CONTACT, FOOT_CONTACT
+from mpcpush.models.profile import FOOT_FRAMES
 from mpcpush.sim.measurement import FloorReaction
 
 PALM_GEOMS = ("left_palm", "right_palm")
@@ -81,7 +92,7 @@ class FloorContactSensor:
         model, f6, floor, slots = self._model, self._f6, self.floor, self._slot
         contact = data.contact
         # -0.0 + x == x: every sum starts exactly at its first term, as numpy's do
-        tx = ty = tz = mx = my = -0.0
+        tx = ty = tz = sx = sy = -0.0
         foot = [[-0.0, -0.0, -0.0, 0] for _ in self._foot_of_body]  # fz, x fz, y fz, contacts
         n = 0
         frames: list[list[float]] = []
@@ -101,9 +112,9 @@ class FloorContactSensor:
             wx = sign * (r0 * fn + r3 * f1 + r6 * f2)  # world = frame^T f
             wy = sign * (r1 * fn + r4 * f1 + r7 * f2)
             wz = sign * (r2 * fn + r5 * f1 + r8 * f2)
-            px, py = pos[i][0], pos[i][1]
+            px, py, pz = pos[i]
             tx, ty, tz = tx + wx, ty + wy, tz + wz
-            mx, my = mx + px * wz, my + py * wz
+            sx, sy = sx + (px * wz - pz * wx), sy + (py * wz - pz * wy)
             if slot >= 0:
                 acc = foot[slot]
                 acc[0] += wz
@@ -112,9 +123,96 @@ class FloorContactSensor:
                 acc[3] += 1
             n += 1
         (left, _, _, n_left), (right, _, _, n_right) = foot
-        zmp = np.array((mx / tz, my / tz) if n and tz > 1e-6 else (math.nan, math.nan))
         force = np.array((tx, ty, tz)) if n else np.zeros(3)
-        return FloorReaction(force, zmp, left if n_left else 0.0, right if n_right else 0.0, n)
+        return FloorReaction(force, floor_zmp(sx, sy, tz, n), left if n_left else 0.0,
+                             right if n_right else 0.0, n)
+
+
+def floor_zmp(sx: float, sy: float, fz: float, n: int) -> np.ndarray:
+    """The centre of pressure on the floor plane (x, y) [m] from its moment numerators
+    ``sx = sum(x_i w_zi - z_i w_xi)``, ``sy = sum(y_i w_zi - z_i w_yi)`` [N m] and the vertical
+    force ``fz`` [N] of ``n`` contacts; NaN without contact (or a vertical force below 1e-6 N)."""
+    return np.array((sx / fz, sy / fz) if n and fz > 1e-6 else (math.nan, math.nan))
+
+
+class FloorWrenchSensor:
+    """The floor reaction from the scene's MuJoCo ``<contact>`` sensors (one ``sensordata`` slice).
+
+    :data:`~models.mjcf.FLOOR_CONTACT` gives the number of robot-floor contacts, their net force
+    and its torque about their force-weighted centroid ``p``, from which the centre of pressure
+    follows (moment about the world origin ``tau + p x f``); one
+    :data:`~models.mjcf.FOOT_CONTACT` sensor per foot gives its net force. MuJoCo sums the forces
+    as :class:`FloorContactSensor` does (contact order, the same rotation): the forces are the
+    same bits, the ZMP the same to rounding (1e-15 m).
+    """
+
+    def __init__(self, model: mujoco.MjModel, root_body: int, feet: tuple[str, str]) -> None:
+        """Args: as :class:`FloorContactSensor` (the sensors must cover exactly these bodies)."""
+        robot, *soles = self._sensors(model, root_body, feet)
+        if robot is None or None in soles:
+            raise ModelError("FloorWrenchSensor: the scene has no floor contact sensors of this "
+                             f"robot ({FLOOR_CONTACT!r}, one per foot {list(feet)})")
+        adr = [int(model.sensor_adr[i]) for i in (robot, *soles)]
+        lo = min(adr)
+        self._span = (lo, max(int(model.sensor_adr[i] + model.sensor_dim[i]) for i in (robot, *soles)))
+        # offsets in the slice: found, force, torque, pos of the robot; found and force z per foot
+        self._at = (adr[0] - lo, adr[1] - lo, adr[2] - lo)
+        self._view: np.ndarray | None = None
+        self._data: mujoco.MjData | None = None
+
+    @staticmethod
+    def _sensors(model: mujoco.MjModel, root_body: int,
+                 feet: tuple[str, str]) -> tuple[int | None, int | None, int | None]:
+        """Sensor ids of the robot and of each foot, ``None`` where the scene has none that fits."""
+        contact, condata = mujoco.mjtSensor.mjSENS_CONTACT, mujoco.mjtConDataField
+        bits = [1 << int(f) for f in (condata.mjCONDATA_FOUND, condata.mjCONDATA_FORCE,
+                                      condata.mjCONDATA_TORQUE, condata.mjCONDATA_POS)]
+        floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+
+        def find(name: str, spec: int, objtype: int, objid: int) -> int | None:
+            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+            ok = (i >= 0 and model.sensor_type[i] == contact and int(model.sensor_intprm[i, 0]) == spec
+                  and int(model.sensor_intprm[i, 1]) == 3  # reduce="netforce"
+                  and model.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_GEOM and model.sensor_objid[i] == floor
+                  and model.sensor_reftype[i] == objtype and model.sensor_refid[i] == objid)
+            return i if ok else None
+
+        robot = find(FLOOR_CONTACT, sum(bits), mujoco.mjtObj.mjOBJ_XBODY, root_body)
+        soles = [find(FOOT_CONTACT.format(frame=frame), bits[0] + bits[1], mujoco.mjtObj.mjOBJ_BODY,
+                      mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body))
+                 for frame, body in zip(FOOT_FRAMES, feet, strict=True)]
+        return robot, soles[0], soles[1]
+
+    @classmethod
+    def present(cls, model: mujoco.MjModel, root_body: int, feet: tuple[str, str]) -> bool:
+        """Whether ``model`` has the floor contact sensors of this robot and these feet."""
+        return None not in cls._sensors(model, root_body, feet)
+
+    def measure(self, data: mujoco.MjData) -> FloorReaction:
+        """Floor reaction held by the sensors of ``data`` (those of the last ``mj_step2`` or
+        ``mj_forward``)."""
+        if data is not self._data:  # a view on this data's sensordata (its memory is fixed)
+            self._data, self._view = data, data.sensordata[self._span[0]:self._span[1]]
+        assert self._view is not None
+        s = self._view.tolist()
+        r, left, right = self._at
+        n = int(s[r])
+        fx, fy, fz, tx, ty, _, px, py, pz = s[r + 1:r + 10]
+        force = np.array((fx, fy, fz)) if n else np.zeros(3)
+        # moment about the origin: tau + p x f; its numerators on the floor plane
+        sx = px * fz - pz * fx - ty
+        sy = py * fz - pz * fy + tx
+        return FloorReaction(force, floor_zmp(sx, sy, fz, n), s[left + 3] if s[left] else 0.0,
+                             s[right + 3] if s[right] else 0.0, n)
+
+
+def floor_sensor(model: mujoco.MjModel, root_body: int,
+                 feet: tuple[str, str]) -> FloorWrenchSensor | FloorContactSensor:
+    """The floor reaction sensor of a scene: :class:`FloorWrenchSensor` if it has the MuJoCo
+    contact sensors, else :class:`FloorContactSensor`."""
+    if FloorWrenchSensor.present(model, root_body, feet):
+        return FloorWrenchSensor(model, root_body, feet)
+    return FloorContactSensor(model, root_body, feet)
 
 
 class HandForceSensor:
@@ -128,16 +226,21 @@ class HandForceSensor:
     """
 
     def __init__(self, model: mujoco.MjModel, hands: Sequence[str] = HAND_SITES) -> None:
-        self._sensors, self._sites, self._weight = [], [], []
+        sensors: list[int] = []
+        sites: list[int] = []
+        weights: list[np.ndarray] = []
         for site in hands:
             sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{site}_force")
             sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
             if sensor < 0 or sid < 0:
                 raise ModelError(f"HandForceSensor: no site {site!r} with a '{site}_force' sensor")
             body = int(model.site_bodyid[sid])
-            self._sensors.append(int(model.sensor_adr[sensor]))
-            self._sites.append(sid)
-            self._weight.append(float(model.body_subtreemass[body]) * model.opt.gravity)
+            adr = int(model.sensor_adr[sensor])
+            sensors += range(adr, adr + 3)
+            sites.append(sid)
+            weights.append(float(model.body_subtreemass[body]) * model.opt.gravity)
+        self._sensors, self._sites = np.array(sensors), np.array(sites)
+        self._weight = np.array(weights)
 
     @staticmethod
     def present(model: mujoco.MjModel, hands: Sequence[str] = HAND_SITES) -> bool:
@@ -146,13 +249,13 @@ class HandForceSensor:
                    and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, h) >= 0 for h in hands)
 
     def per_hand(self, data: mujoco.MjData) -> np.ndarray:
-        """Force of each hand on the object (n_hands, 3), world frame [N]."""
-        out = np.empty((len(self._sites), 3))
-        for k, (adr, sid, weight) in enumerate(zip(self._sensors, self._sites, self._weight,
-                                                   strict=True)):
-            rot = data.site_xmat[sid].reshape(3, 3)
-            out[k] = rot @ data.sensordata[adr:adr + 3] + weight
-        return out
+        """Force of each hand on the object (n_hands, 3), world frame [N]: the site rotation
+        times the sensor value plus the hand's weight, ``R_k f_k + m_k g``, for all hands in one
+        stacked product (the same BLAS products, the same bits as one hand at a time)."""
+        n = len(self._sites)
+        rot = data.site_xmat[self._sites].reshape(n, 3, 3)
+        force = data.sensordata[self._sensors].reshape(n, 3, 1)
+        return (rot @ force)[:, :, 0] + self._weight
 
     def measure(self, data: mujoco.MjData) -> np.ndarray:
         """Total force of the hands on the object, world frame (x, y, z) [N]."""
