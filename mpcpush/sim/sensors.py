@@ -27,6 +27,7 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from mpcpush.errors import ModelError
 from mpcpush.models.mjcf import FLOOR_CONTACT, FOOT_CONTACT
@@ -241,6 +242,8 @@ class HandForceSensor:
             weights.append(float(model.body_subtreemass[body]) * model.opt.gravity)
         self._sensors, self._sites = np.array(sensors), np.array(sites)
         self._weight = np.array(weights)
+        self._data: mujoco.MjData | None = None
+        self._strided: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @staticmethod
     def present(model: mujoco.MjModel, hands: Sequence[str] = HAND_SITES) -> bool:
@@ -258,8 +261,31 @@ class HandForceSensor:
         return (rot @ force)[:, :, 0] + self._weight
 
     def measure(self, data: mujoco.MjData) -> np.ndarray:
-        """Total force of the hands on the object, world frame (x, y, z) [N]."""
-        return self.per_hand(data).sum(axis=0)
+        """Total force of the hands on the object, world frame (x, y, z) [N].
+
+        For two hands (whose sites and sensors ``data`` stores in increasing order) the product
+        runs on strided views of ``data``'s buffers bound on the first call, into a buffer: the
+        same product and sums as :meth:`per_hand` without its gathers.
+        """
+        if data is not self._data:
+            self._data, self._strided = data, self._bind(data)
+        if self._strided is None:
+            return self.per_hand(data).sum(axis=0)
+        rot, force, out = self._strided
+        np.matmul(rot, force, out=out)
+        hands = out[:, :, 0] + self._weight
+        return hands[0] + hands[1]  # = hands.sum(axis=0), the same additions
+
+    def _bind(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        if len(self._sites) != 2:
+            return None
+        (s0, s1), adr = self._sites.tolist(), self._sensors.tolist()
+        if not (s1 > s0 and adr[3] > adr[0]):
+            return None
+        xmat, values = data.site_xmat, data.sensordata
+        rot = as_strided(xmat[s0:], (2, 3, 3), ((s1 - s0) * xmat.strides[0], 24, 8), writeable=False)
+        force = as_strided(values[adr[0]:], (2, 3, 1), ((adr[3] - adr[0]) * 8, 8, 8), writeable=False)
+        return rot, force, np.empty((2, 3, 1))
 
 
 def palm_contact_force(model: mujoco.MjModel, data: mujoco.MjData, object_geom: str,

@@ -9,6 +9,7 @@ IK configuration is the position servos' target. No MuJoCo here: the plant takes
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -100,18 +101,20 @@ class WholeBody:
         """LIPM rate of the COG height ``sqrt(g / z_c)`` [1/s]."""
         return omega(self.com_height)
 
-    def _targets(self, com_xy: np.ndarray, refs: References, feet: FeetTarget) -> None:
-        self.ik.set_com(np.array([com_xy[0], com_xy[1], self.com_height]))
-        self.ik.set_feet(feet.left, feet.right)
+    def _targets(self, com_xy: Sequence[float], refs: References, feet: FeetTarget) -> None:
+        ik = self.ik
+        ik.set_com_xyz(float(com_xy[0]), float(com_xy[1]), self.com_height)
+        ik.set_feet(feet.left, feet.right)
         if refs.hand_weight is not None:
-            self.ik.set_hand_weight(refs.hand_weight)
-        for frame, pose in (refs.hands or {}).items():
-            self.ik.set_hand(frame, pose)
+            ik.set_hand_weight(refs.hand_weight)
+        if refs.hands:
+            for frame, pose in refs.hands.items():
+                ik.set_hand(frame, pose)
 
     def _joints(self, left_share: float) -> JointCommand:
         tau = None
         if self.options.feedforward:
-            tau = self.feedforward.solve(min(max(float(left_share), 0.0), 1.0)).tau
+            tau = self.feedforward.torques(min(max(float(left_share), 0.0), 1.0))
         return JointCommand(self.ik.q, tau)
 
     def start(self, refs: References) -> JointCommand:
@@ -129,18 +132,31 @@ class WholeBody:
         COM, so it compares the COM with the feet where they really are, not where they were
         planned.
         """
+        return np.array(WholeBody._drift(target, m))
+
+    @staticmethod
+    def _drift(target: FeetTarget, m: Measurement) -> list[float]:
         s = target.left_share
         ml, mr = m.left_sole.tolist(), m.right_sole.tolist()
         pl, pr = target.left[:2, 3].tolist(), target.right[:2, 3].tolist()
-        return np.array([(s * ml[a] + (1 - s) * mr[a]) - (s * pl[a] + (1 - s) * pr[a])
-                         for a in range(2)])
+        return [(s * ml[a] + (1 - s) * mr[a]) - (s * pl[a] + (1 - s) * pr[a]) for a in range(2)]
 
     def command(self, refs: References, m: Measurement) -> Command:
-        """One control step: stabilizer, one IK step, feed-forward."""
-        drift = self.drift(refs.feet, m)
-        com_meas = m.com[:2] - drift if self.options.feet_relative else m.com[:2]
-        com_cmd = self.stabilizer.command(refs.com, refs.com_vel, com_meas, m.com_vel[:2])
+        """One control step: stabilizer, one IK step, feed-forward.
+
+        In floats per axis (the operations of :meth:`drift` and
+        :meth:`~mpcpush.wholebody.stabilizer.DCMStabilizer.command` on arrays, the same bits).
+        """
+        drift = self._drift(refs.feet, m)
+        com, com_vel = m.com.tolist(), m.com_vel.tolist()
+        if self.options.feet_relative:
+            com_meas = [com[0] - drift[0], com[1] - drift[1]]
+        else:
+            com_meas = com[:2]
+        com_cmd = self.stabilizer.command_xy(np.asarray(refs.com, dtype=float).tolist(),
+                                             np.asarray(refs.com_vel, dtype=float).tolist(),
+                                             com_meas, com_vel[:2])
         feet = refs.feet if self.anchors is None else self.anchors.update(refs.feet, m)
         self._targets(com_cmd, refs, feet)
         self.ik.solve()
-        return Command(self._joints(refs.feet.left_share), com_cmd, drift)
+        return Command(self._joints(refs.feet.left_share), np.array(com_cmd), np.array(drift))

@@ -15,6 +15,7 @@ near its sole centre). The joint rows then give :math:`\tau = g_j - \sum_i J_{i,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,9 @@ try:  # numpy's LAPACK gufunc behind np.linalg.solve, without its per-call check
 
     def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         x = _umath_linalg.solve1(a, b, signature="dd->d")
-        return x if np.isfinite(x).all() else np.linalg.solve(a, b)  # singular: numpy raises
+        # a NaN or inf anywhere makes the sum non-finite: then numpy's own solve (which raises
+        # on a singular matrix) decides
+        return x if math.isfinite(sum(x.tolist())) else np.linalg.solve(a, b)
 except ImportError:  # pragma: no cover - a numpy without the private module
     _solve = np.linalg.solve
 
@@ -69,12 +72,20 @@ class GravityFeedForward:
 
     def solve(self, left_share: float) -> FootWrenches:
         """Feed-forward torques with ``left_share`` [0, 1] of the support on the left foot."""
+        tau, wrench = self._solve(left_share)
+        return FootWrenches(tau, wrench[:6], wrench[6:])
+
+    def torques(self, left_share: float) -> np.ndarray:
+        """Only the torques of :meth:`solve` (the control loop's call)."""
+        return self._solve(left_share)[0]
+
+    def _solve(self, left_share: float) -> tuple[np.ndarray, np.ndarray]:
         if not 0.0 <= left_share <= 1.0:
             raise ControlError(f"GravityFeedForward: left_share={left_share!r} is not in [0, 1]")
-        robot = self.robot
+        robot, (left, right) = self.robot, self.feet
         g = robot.generalized_gravity()
-        j_left = robot.frame_jacobian(self.feet[0], "local_world_aligned")
-        j_right = robot.frame_jacobian(self.feet[1], "local_world_aligned")
+        j_left = robot.frame_jacobian(left, "local_world_aligned")
+        j_right = robot.frame_jacobian(right, "local_world_aligned")
         a, weight = self._a, self._weight
         a[:, :6] = j_left[:, :6].T
         a[:, 6:] = j_right[:, :6].T
@@ -82,7 +93,6 @@ class GravityFeedForward:
         np.multiply(self._metric, 1.0 - left_share, out=weight[6:])
         aw = a * weight
         wrench = aw.T @ _solve(aw @ a.T, g[:6])
-        w_left, w_right = wrench[:6], wrench[6:]
-        tau = g - j_left.T @ w_left - j_right.T @ w_right
+        tau = g - j_left.T @ wrench[:6] - j_right.T @ wrench[6:]
         tau[:6] = 0.0
-        return FootWrenches(tau, w_left, w_right)
+        return tau, wrench

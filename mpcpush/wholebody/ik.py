@@ -103,6 +103,7 @@ class WholeBodyIK:
         self.solver = solver
         self._hands: dict[str, placo.FrameTask] = {}
         self._hand_weight = w.hand_position
+        self._feet: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
 
     @property
     def q(self) -> np.ndarray:
@@ -110,9 +111,17 @@ class WholeBodyIK:
         return self.robot.state.q
 
     def set_feet(self, left: np.ndarray, right: np.ndarray) -> None:
-        """Targets of the sole frames (4x4 world poses)."""
-        self.left_foot.T_world_frame = left
-        self.right_foot.T_world_frame = right
+        """Targets of the sole frames (4x4 world poses).
+
+        A read-only pose that is the one set last is not sent again (a planted foot's target,
+        the same array from tick to tick: :class:`~mpcpush.control.feet.TimelineFeet`).
+        """
+        last_left, last_right = self._feet
+        if left is not last_left or left.flags.writeable:
+            self.left_foot.T_world_frame = left
+        if right is not last_right or right.flags.writeable:
+            self.right_foot.T_world_frame = right
+        self._feet = (left, right)
 
     def set_com(self, com: np.ndarray) -> None:
         """Target of the whole-body COM in the world [m] (3 coordinates)."""
@@ -120,6 +129,10 @@ class WholeBodyIK:
         if com.shape != (3,):
             raise ControlError(f"WholeBodyIK.set_com: com={com!r} must have 3 coordinates [m]")
         self.com.target_world = com
+
+    def set_com_xyz(self, x: float, y: float, z: float) -> None:
+        """:meth:`set_com` from three floats [m] (the control loop's call)."""
+        self.com.target_world = np.array((x, y, z))
 
     def set_hand(self, frame: str, pose: np.ndarray | None) -> None:
         """Target pose (4x4) of hand ``frame``; ``None`` removes the hand task."""

@@ -59,10 +59,15 @@ class DCMStabilizer:
         Per axis in plain floats (the same operations as :func:`dcm` on arrays, a tenth of the
         cost at two elements).
         """
+        return np.array(self.command_xy(*(np.asarray(a, dtype=float).tolist() for a in (
+            com_ref, com_vel_ref, com_meas, com_vel_meas))))
+
+    def command_xy(self, com_ref: list[float], com_vel_ref: list[float], com_meas: list[float],
+                   com_vel_meas: list[float]) -> list[float]:
+        """:meth:`command` on lists of floats (one per axis)."""
         w, k, limit = self.omega, self.gains.k, self.gains.max_offset
         out = []
-        for c, v, cm, vm in zip(*(np.asarray(a, dtype=float).tolist()
-                                  for a in (com_ref, com_vel_ref, com_meas, com_vel_meas)), strict=True):
+        for c, v, cm, vm in zip(com_ref, com_vel_ref, com_meas, com_vel_meas, strict=True):
             error = dcm(cm, vm, w) - dcm(c, v, w)
             out.append(c + min(max(-k * error, -limit), limit))
-        return np.array(out)
+        return out
