@@ -119,7 +119,7 @@ class WholeBody:
 
     def start(self, refs: References) -> JointCommand:
         """Bring the IK onto ``refs`` (``init_iterations`` steps); the initial command."""
-        self._targets(np.asarray(refs.com), refs, refs.feet)
+        self._targets(np.asarray(refs.com, dtype=float).tolist(), refs, refs.feet)
         for _ in range(self.options.init_iterations):
             self.ik.solve()
         return self._joints(refs.feet.left_share)
