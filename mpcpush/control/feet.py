@@ -49,6 +49,11 @@ def sole_pose(x: float, y: float, z: float, yaw: float) -> np.ndarray:
     return pose
 
 
+def _same(a: float, b: float) -> bool:
+    """Whether two floats have the same bits (equal, and of the same sign if zero; NaN never)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
 def zmp_share(zmp: np.ndarray, left: np.ndarray, right: np.ndarray) -> float:
     """Left support share of a ZMP between two soles: its projection on right → left, in [0, 1]."""
     axis = np.asarray(left, dtype=float) - np.asarray(right, dtype=float)
@@ -85,6 +90,7 @@ class TimelineFeet:
         self.z = float(z)
         self.yaw = float(yaw)
         self._template = sole_pose(0.0, 0.0, 0.0, self.yaw)  # the rotation; x, y, z set per call
+        self._last: list[tuple[float, float, float, np.ndarray] | None] = [None, None]  # per side
         # double support: the sole axis right → left of each phase and its squared length
         self._axes: list[tuple[np.ndarray, float]] = []
         for p in timeline.phases:
@@ -100,13 +106,24 @@ class TimelineFeet:
         """The gait phase at ``t`` [s]."""
         return self.timeline.phase_at(t)
 
-    def _pose(self, x: float, y: float, lift: float) -> np.ndarray:
+    def _pose(self, side: int, x: float, y: float, lift: float) -> np.ndarray:
+        """The sole pose of ``side`` (0 left, 1 right), read-only: the previous call's array when
+        its position is the same floats (a planted foot: the IK then keeps its target)."""
+        z = self.z + lift
+        last = self._last[side]
+        if last is not None and _same(x, last[0]) and _same(y, last[1]) and _same(z, last[2]):
+            return last[3]
         pose = self._template.copy()
-        pose[0, 3], pose[1, 3], pose[2, 3] = x, y, self.z + lift
+        pose[0, 3], pose[1, 3], pose[2, 3] = x, y, z
+        pose.flags.writeable = False
+        self._last[side] = (x, y, z, pose)
         return pose
 
     def __call__(self, t: float) -> FeetTarget:
-        """Sole poses and left support share at time ``t`` [s] (plain floats per axis)."""
+        """Sole poses and left support share at time ``t`` [s] (plain floats per axis).
+
+        The poses are read-only arrays (copy one to change it).
+        """
         k = self.timeline.phase_index(t)
         p: Phase = self.timeline.phases[k]
         s = min(max((t - p.t_begin) / p.duration, 0.0), 1.0)
@@ -124,7 +141,7 @@ class TimelineFeet:
             blend, (bx, by), (ex, ey) = cubic_blend(s), p.zmp_begin, p.zmp_end
             zx, zy = bx + (ex - bx) * blend, by + (ey - by) * blend
             share = _projection(np.array((zx - rx, zy - ry)), *self._axes[k])
-        return FeetTarget(self._pose(lx, ly, lift_left), self._pose(rx, ry, lift_right), share)
+        return FeetTarget(self._pose(0, lx, ly, lift_left), self._pose(1, rx, ry, lift_right), share)
 
 
 class SwitchedFeet:

@@ -73,9 +73,17 @@ class PlanReference:
         return self._blend(com, i, a), self._blend(com_vel, i, a)
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Planned COM [m], its velocity [m/s] and the plan's ZMP [m] at ``t`` [s] (one lookup)."""
+        """Planned COM [m], its velocity [m/s] and the plan's ZMP [m] at ``t`` [s] (one lookup;
+        :meth:`_blend` written out for the two axes)."""
         i, a = self._index(t)
         com, com_vel, zmp = self._rows
         if i == self._last and t > self.tf:
             return np.array(com[i]), np.zeros(2), np.array(zmp[i])
-        return self._blend(com, i, a), self._blend(com_vel, i, a), self._blend(zmp, i, a)
+        if a == 0.0:
+            return np.array(com[i]), np.array(com_vel[i]), np.array(zmp[i])
+        b, j = 1.0 - a, i + 1
+        (c0, c1), (d0, d1) = com[i], com[j]
+        (v0, v1), (w0, w1) = com_vel[i], com_vel[j]
+        (z0, z1), (y0, y1) = zmp[i], zmp[j]
+        return (np.array((b * c0 + a * d0, b * c1 + a * d1)), np.array((b * v0 + a * w0, b * v1 + a * w1)),
+                np.array((b * z0 + a * y0, b * z1 + a * y1)))

@@ -63,9 +63,15 @@ class FootAnchors:
         self.planted = [True, True]
         self.weight = [0.0, 0.0]
         self.offset = [np.zeros(2), np.zeros(2)]
+        # per foot: the last anchored pose and what it was made of (planned pose, blend, offset)
+        self._made: list[tuple[np.ndarray, float, np.ndarray, np.ndarray] | None] = [None, None]
 
     def update(self, feet: FeetTarget, m: Measurement) -> FeetTarget:
-        """The sole targets of the IK for the planned ``feet`` and the measurement ``m``."""
+        """The sole targets of the IK for the planned ``feet`` and the measurement ``m``.
+
+        An anchored pose is read-only, and the previous call's array when it is made of the
+        same read-only planned pose, blend and offset (a planted foot).
+        """
         step = self.dt / self.options.fade
         forces = (m.floor.left_force_z, m.floor.right_force_z)
         soles = (m.left_sole, m.right_sole)
@@ -84,7 +90,14 @@ class FootAnchors:
             if w == 0.0:
                 poses.append(pose)
                 continue
+            made, offset = self._made[i], self.offset[i]
+            if made is not None and made[0] is pose and made[1] == w and made[2] is offset \
+                    and not pose.flags.writeable:  # the same read-only plan: the same anchor
+                poses.append(made[3])
+                continue
             anchored = pose.copy()
-            anchored[:2, 3] += w * self.offset[i]
+            anchored[:2, 3] += w * offset
+            anchored.flags.writeable = False
+            self._made[i] = (pose, w, offset, anchored)
             poses.append(anchored)
         return FeetTarget(poses[0], poses[1], feet.left_share)
