@@ -117,39 +117,38 @@ def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: fl
     if objects:
         shapes |= OBJECT_CHANNELS
     shapes |= controller.channels
-    log.start(shapes, capacity=steps)
-    w = body.omega
+    log.start(shapes, capacity=steps, derived=("dcm",))
+    measure, step, command, actuate, advance, fallen, add = (
+        plant.measure, controller.step, body.command, plant.actuate, plant.advance, plant.fallen,
+        log.add)
+    data = plant.scene.data
     wall = time.perf_counter()
     for _ in range(steps):
-        m = plant.measure()
-        refs = controller.step(m)
-        cmd = body.command(refs, m)
-        q_target = plant.actuate(cmd.joints, m.t)
-        plant.advance()
-        (cx, cy, _), (vx, vy, _) = m.com.tolist(), m.com_vel.tolist()
+        m = measure()
+        refs = step(m)
+        cmd = command(refs, m)
+        q_target = actuate(cmd.joints, m.t)
+        advance()
         f, feet = m.floor, refs.feet
-        row: tuple[Any, ...] = (m.t, refs.com, refs.com_vel, refs.zmp, cmd.com_cmd, m.com, m.com_vel,
-               (dcm(cx, vx, w), dcm(cy, vy, w)), f.zmp, f.force, f.left_force_z, f.right_force_z,
-               feet.left[:3, 3], feet.right[:3, 3], feet.left_share, m.left_sole, m.right_sole,
-               cmd.drift, q_target, m.base_tilt)
-        if hands:
-            row += (m.left_hand, m.right_hand)
-        if objects:
-            row += (m.object_pos,)
-        log.add(*row, *controller.row)
+        add(m.t, refs.com, refs.com_vel, refs.zmp, cmd.com_cmd, m.com, m.com_vel, f.zmp, f.force,
+            f.left_force_z, f.right_force_z, feet.left[:3, 3], feet.right[:3, 3], feet.left_share,
+            m.left_sole, m.right_sole, cmd.drift, q_target, m.base_tilt,
+            *((m.left_hand, m.right_hand) if hands else ()), *((m.object_pos,) if objects else ()),
+            *controller.row)
         if hooks:
-            now, data = plant.time, plant.scene.data
+            now = plant.time
             for hook in hooks:
                 hook(now, data)
         if plant.diverged_at is not None:
             log.diverged_at = plant.diverged_at
             break
-        reason = plant.fallen(m)
+        reason = fallen(m)
         if reason is not None:
             log.fell_at, log.fall_reason = m.t, reason
             break
     log.wall_time = time.perf_counter() - wall
     log.sim_time = plant.time if log.diverged_at is None else log.diverged_at + plant.dt_control
+    log.fill("dcm", dcm(log["com"][:, :2], log["com_vel"][:, :2], body.omega))  # float by float
     return log
 
 

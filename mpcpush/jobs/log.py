@@ -69,23 +69,42 @@ class Channels:
     so logging costs a few microseconds per tick.
     """
 
-    def __init__(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024) -> None:
+    def __init__(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024,
+                 derived: tuple[str, ...] = ()) -> None:
         """Args:
             shapes: channel name → shape of one row (``()`` for a scalar), in row order.
             capacity: rows allocated up front (more are added as needed).
+            derived: channels computed from the others once all rows are in (:meth:`fill`);
+                :meth:`add` takes no value for them.
         """
         self.names = tuple(shapes)
+        unknown = [d for d in derived if d not in shapes]
+        if unknown:
+            raise ChannelError(f"Channels: derived channels {unknown} are not channels")
+        self._derived = frozenset(derived)
         self._buffers = [np.empty((max(capacity, 1), *shape)) for shape in shapes.values()]
+        self._bind()
         self._size = 0
 
+    def _bind(self) -> None:
+        self._added = [b for name, b in zip(self.names, self._buffers, strict=True)
+                       if name not in self._derived]
+
     def add(self, *values: Any) -> None:
-        """Append one row: one value per channel, in :attr:`names` order."""
+        """Append one row: one value per channel that is not derived, in :attr:`names` order."""
         n = self._size
         if n == len(self._buffers[0]):
             self._buffers = [np.concatenate([b, np.empty_like(b)]) for b in self._buffers]
-        for buffer, value in zip(self._buffers, values, strict=True):
+            self._bind()
+        for buffer, value in zip(self._added, values, strict=True):
             buffer[n] = value
         self._size = n + 1
+
+    def fill(self, name: str, rows: Any) -> None:
+        """Write every row of the derived channel ``name`` at once (after the last :meth:`add`)."""
+        if name not in self._derived:
+            raise ChannelError(f"Channels.fill: {name!r} is not a derived channel")
+        self._buffers[self.names.index(name)][:self._size] = rows
 
     def __len__(self) -> int:
         return self._size
@@ -129,17 +148,24 @@ class RunLog:
     dt: float = 0.0
     _rows: Channels | None = field(default=None, repr=False)
 
-    def start(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024) -> None:
-        """Allocate the channels ``shapes`` (name → row shape, in row order) for :meth:`add`."""
+    def start(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024,
+              derived: tuple[str, ...] = ()) -> None:
+        """Allocate the channels ``shapes`` (name → row shape, in row order) for :meth:`add`;
+        the ``derived`` ones are written by :meth:`fill` at the end."""
         unknown = [k for k in shapes if k not in CHANNELS]
         if unknown:
             raise ChannelError(f"RunLog.start: channels without a description in CHANNELS: {unknown}")
-        self._rows = Channels(shapes, capacity)
+        self._rows = Channels(shapes, capacity, derived)
 
     def add(self, *values: Any) -> None:
         """Add one row, values in the order of the channels given to :meth:`start` (fast path)."""
         assert self._rows is not None, "RunLog.add before RunLog.start"
         self._rows.add(*values)
+
+    def fill(self, name: str, rows: Any) -> None:
+        """Write all rows of the derived channel ``name`` (:meth:`Channels.fill`)."""
+        assert self._rows is not None, "RunLog.fill before RunLog.start"
+        self._rows.fill(name, rows)
 
     def __getitem__(self, key: str) -> np.ndarray:
         """The array of channel ``key`` (rows in time)."""
