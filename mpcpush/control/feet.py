@@ -96,6 +96,12 @@ class TimelineFeet:
         for p in timeline.phases:
             axis = np.asarray(p.left, dtype=float) - np.asarray(p.right, dtype=float)
             self._axes.append((axis, float(axis @ axis)))
+        # per phase what a call reads, fetched once: the knots (phase k holds
+        # [knots[k], knots[k + 1])) and the phase's fields
+        self._knots = timeline.knots.tolist()
+        self._phases = [(p.t_begin, p.duration, p.left, p.right, p.swing if p.landing is not None
+                         else None, p.landing, p.zmp_begin, p.zmp_end) for p in timeline.phases]
+        self._k = 0
 
     @property
     def duration(self) -> float:
@@ -104,15 +110,26 @@ class TimelineFeet:
 
     def phase_at(self, t: float) -> Phase:
         """The gait phase at ``t`` [s]."""
-        return self.timeline.phase_at(t)
+        return self.timeline.phases[self._phase_index(t)]
+
+    def _phase_index(self, t: float) -> int:
+        """``timeline.phase_index(t)``, checking first the phase of the last call."""
+        k, knots = self._k, self._knots
+        if not knots[k] <= t < knots[k + 1]:
+            self._k = k = self.timeline.phase_index(t)
+        return k
 
     def _pose(self, side: int, x: float, y: float, lift: float) -> np.ndarray:
         """The sole pose of ``side`` (0 left, 1 right), read-only: the previous call's array when
         its position is the same floats (a planted foot: the IK then keeps its target)."""
         z = self.z + lift
         last = self._last[side]
-        if last is not None and _same(x, last[0]) and _same(y, last[1]) and _same(z, last[2]):
-            return last[3]
+        if last is not None:
+            px, py, pz, previous = last
+            # equal floats have equal bits unless they are zeros of opposite signs
+            if x == px and y == py and z == pz and (
+                    (x and y and z) or (_same(x, px) and _same(y, py) and _same(z, pz))):
+                return previous
         pose = self._template.copy()
         pose[0, 3], pose[1, 3], pose[2, 3] = x, y, z
         pose.flags.writeable = False
@@ -124,21 +141,20 @@ class TimelineFeet:
 
         The poses are read-only arrays (copy one to change it).
         """
-        k = self.timeline.phase_index(t)
-        p: Phase = self.timeline.phases[k]
-        s = min(max((t - p.t_begin) / p.duration, 0.0), 1.0)
-        (lx, ly), (rx, ry) = p.left, p.right
+        k = self._phase_index(t)
+        t_begin, duration, (lx, ly), (rx, ry), swing, landing, zmp_begin, zmp_end = self._phases[k]
+        s = min(max((t - t_begin) / duration, 0.0), 1.0)
         lift_left = lift_right = 0.0
-        if p.swing is not None and p.landing is not None:
-            blend, (gx, gy) = min_jerk(s), p.landing
+        if swing is not None:
+            blend, (gx, gy) = min_jerk(s), landing
             lift = self.step_height * math.sin(math.pi * s) ** 2
-            if p.swing == "left":
+            if swing == "left":
                 lx, ly, lift_left = lx + (gx - lx) * blend, ly + (gy - ly) * blend, lift
             else:
                 rx, ry, lift_right = rx + (gx - rx) * blend, ry + (gy - ry) * blend, lift
-            share = 0.0 if p.swing == "left" else 1.0
+            share = 0.0 if swing == "left" else 1.0
         else:
-            blend, (bx, by), (ex, ey) = cubic_blend(s), p.zmp_begin, p.zmp_end
+            blend, (bx, by), (ex, ey) = cubic_blend(s), zmp_begin, zmp_end
             zx, zy = bx + (ex - bx) * blend, by + (ey - by) * blend
             share = _projection(np.array((zx - rx, zy - ry)), *self._axes[k])
         return FeetTarget(self._pose(0, lx, ly, lift_left), self._pose(1, rx, ry, lift_right), share)
