@@ -146,6 +146,7 @@ class TimelineFeet:
         s = min(max((t - t_begin) / duration, 0.0), 1.0)
         lift_left = lift_right = 0.0
         if swing is not None:
+            assert landing is not None
             blend, (gx, gy) = min_jerk(s), landing
             lift = self.step_height * math.sin(math.pi * s) ** 2
             if swing == "left":
