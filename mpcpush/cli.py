@@ -163,6 +163,13 @@ def video_of(args: argparse.Namespace) -> Video | None:
     return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
 
 
+def loop_options(args: argparse.Namespace) -> Any:
+    """The closed-loop options of ``--control-rate`` (the defaults without it)."""
+    from .jobs.harness import LoopOptions
+
+    return LoopOptions() if args.control_rate is None else LoopOptions.at_rate(args.control_rate)
+
+
 @command("walk")
 def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
@@ -182,7 +189,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     solvers.planner_class(args.planner)  # an unknown planner fails before anything runs
     push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
-                          push_robot=push, **given)
+                          push_robot=push, loop=loop_options(args), **given)
     source = None if args.scenario is None else scenario_source(args.scenario)
     result = walk(source, options, args.out, video=video)
     s = result.summary
@@ -218,7 +225,8 @@ def cmd_push(args: argparse.Namespace) -> int:
                           planner=args.planner, mode=args.mode, distance=args.distance,
                           disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
                           hold=hold,
-                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot))
+                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot),
+                          loop=loop_options(args))
     if args.viewer:
         from .sim.viewer import check_display
 
@@ -316,6 +324,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
                     help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
                     "from T for DURATION [s]")
+    sp.add_argument("--control-rate", type=float, metavar="HZ",
+                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
+                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
@@ -342,6 +353,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
                     help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
                     "from T for DURATION [s]")
+    sp.add_argument("--control-rate", type=float, metavar="HZ",
+                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
+                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")

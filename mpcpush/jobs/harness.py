@@ -16,6 +16,7 @@ time and the MuJoCo data after every control step.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -92,6 +93,31 @@ class LoopOptions:
             raise ScenarioError("loop.control_every", self.control_every,
                                 f"a control period of {1e3 * period:g} ms; must be in "
                                 f"[{1e3 * lo:g}, {1e3 * hi:g}] ms (limits.control_dt)")
+
+    @classmethod
+    def at_rate(cls, rate: float, **options: Any) -> LoopOptions:
+        """The options with the controller, the IK, the feed-forward and the stabilizer run at
+        ``rate`` [Hz] (``mpcpush push/walk --control-rate``): ``control_every`` MuJoCo steps per
+        control step, so ``rate`` must divide the MuJoCo rate (500 Hz with the 2 ms step: 500,
+        250, 500/3, 125 or 100 Hz within ``LIMITS.control_dt``); ``options`` are the other
+        fields."""
+        step = SceneOptions().timestep
+        lo, hi = LIMITS.control_dt
+        rates = [1.0 / (k * step) for k in range(1, int(hi / step + 1e-9) + 1) if k * step >= lo]
+        listed = ", ".join(f"{r:g}" for r in rates)
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (
+                math.isfinite(rate) and rate > 0.0):
+            raise ScenarioError("control_rate", rate, f"must be a rate in Hz: one of {listed}")
+        every = round(1.0 / (rate * step))
+        if every < 1 or abs(every * step * rate - 1.0) > 1e-4 or not lo <= every * step <= hi:
+            raise ScenarioError("control_rate", rate, f"must divide the MuJoCo rate of {1.0 / step:g} "
+                                f"Hz within limits.control_dt: one of {listed} Hz")
+        return cls(control_every=every, **options)
+
+    @property
+    def control_rate(self) -> float:
+        """Rate of the control steps [Hz]."""
+        return 1.0 / (self.control_every * SceneOptions().timestep)
 
     def plant(self) -> PlantOptions:
         """The plant's part."""
