@@ -53,9 +53,14 @@ def new_figure(width: float, height: float) -> Figure:
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
-    """Lay out ``fig`` and write it as a PNG at ``path``."""
+    """Lay out ``fig`` and write it as a PNG at ``path``.
+
+    The tight layout is computed once and kept (no layout engine left on the figure), so
+    ``savefig`` draws the figure once instead of laying it out again first: the same pixels.
+    """
     path = Path(path)
     fig.tight_layout()
+    fig.set_layout_engine(None)
     fig.savefig(path, dpi=dpi)
     return path
 

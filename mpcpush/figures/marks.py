@@ -37,10 +37,17 @@ def spans(t: np.ndarray, mask: np.ndarray) -> list[Span]:
 
 
 def shade(ax: Axes, runs: Sequence[Span], name: str, alpha: float = 0.12) -> None:
-    """Shade the time ``runs`` [s] of quantity ``name`` (a :data:`NAMES` key)."""
+    """Shade the time ``runs`` [s] of quantity ``name`` (a :data:`NAMES` key).
+
+    Each run is the rectangle ``axvspan`` would draw (x in data, y over the whole axes), added
+    without ``axvspan``'s update of the data limits (the time axes set their x range): a tenth
+    of the cost for the same pixels.
+    """
+    transform = ax.get_xaxis_transform()
     for k, (t0, t1) in enumerate(runs):
-        ax.axvspan(t0, t1, color=COLORS[name], alpha=alpha, lw=0, gid=name,
-                   label=NAMES[name] if k == 0 else "_nolegend_")
+        ax.add_artist(Rectangle((t0, 0.0), t1 - t0, 1.0, transform=transform, color=COLORS[name],
+                                alpha=alpha, lw=0, gid=name,
+                                label=NAMES[name] if k == 0 else "_nolegend_"))
 
 
 def events(ax: Axes, times: Sequence[float], name: str, detail: str = "") -> None:
