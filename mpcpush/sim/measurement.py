@@ -2,18 +2,18 @@
 :class:`JointCommand` out.
 
 Pure data (numpy only): the controllers and the whole body read measurements and write
-commands without importing MuJoCo.
+commands without importing MuJoCo. They are immutable named tuples (built once per control
+step: a tuple costs a quarter of a frozen dataclass); their arrays are not to be written.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass(frozen=True, slots=True)
-class FloorReaction:
+class FloorReaction(NamedTuple):
     """Floor contact forces on the robot over the last physics step.
 
     Attributes:
@@ -30,8 +30,7 @@ class FloorReaction:
     n_contacts: int
 
 
-@dataclass(frozen=True, slots=True)
-class Measurement:
+class Measurement(NamedTuple):
     """The plant's state at the start of a control step (time ``t`` since the run started).
 
     Positions and velocities are those of the state at ``t``; forces (floor reaction, wrist
@@ -64,8 +63,7 @@ class Measurement:
     object_pos: np.ndarray | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class JointCommand:
+class JointCommand(NamedTuple):
     """What the whole body asks of the plant for one control step.
 
     Attributes:

@@ -111,11 +111,11 @@ class WholeBody:
             for frame, pose in refs.hands.items():
                 ik.set_hand(frame, pose)
 
-    def _joints(self, left_share: float) -> JointCommand:
+    def _joints(self, left_share: float, q: np.ndarray | None = None) -> JointCommand:
         tau = None
         if self.options.feedforward:
             tau = self.feedforward.torques(min(max(float(left_share), 0.0), 1.0))
-        return JointCommand(self.ik.q, tau)
+        return JointCommand(self.ik.q if q is None else q, tau)
 
     def start(self, refs: References) -> JointCommand:
         """Bring the IK onto ``refs`` (``init_iterations`` steps); the initial command."""
@@ -158,5 +158,5 @@ class WholeBody:
                                              com_meas, com_vel[:2])
         feet = refs.feet if self.anchors is None else self.anchors.update(refs.feet, m)
         self._targets(com_cmd, refs, feet)
-        self.ik.solve()
-        return Command(self._joints(refs.feet.left_share), np.array(com_cmd), np.array(drift))
+        q = self.ik.solve()
+        return Command(self._joints(refs.feet.left_share, q), np.array(com_cmd), np.array(drift))
