@@ -28,6 +28,7 @@ from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.wholebody.feedforward import GravityFeedForward
+from mpcpush.wholebody.ik import WholeBodyIK
 from mpcpush.wholebody.robot import load_robot
 from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer
 
@@ -189,6 +190,31 @@ def test_timeline_feet_are_the_pose_and_share_formulas(three_steps: dict) -> Non
             expected = sole_pose(float(pos[side][0]), float(pos[side][1]), 0.01 + lift[side], 0.0)
             np.testing.assert_array_equal(getattr(got, side), expected)
         assert got.left_share == share
+
+
+def test_planted_sole_poses_are_reused_read_only(three_steps: dict) -> None:
+    """While a foot stays planted TimelineFeet returns its previous (read-only) pose array; a
+    swinging foot gets a new one at every step."""
+    timeline = FootstepTimeline.from_scenario(load_scenario(three_steps))
+    feet = TimelineFeet(timeline, 0.05)
+    single = next(p for p in timeline.phases if p.swing is not None)
+    t = np.linspace(single.t_begin + 0.01, single.t_end - 0.01, 20)
+    targets = [feet(float(x)) for x in t]
+    stance = "right" if single.swing == "left" else "left"
+    assert all(getattr(f, stance) is getattr(targets[0], stance) for f in targets)
+    assert len({id(getattr(f, single.swing)) for f in targets}) == len(targets)
+    assert not any(f.left.flags.writeable or f.right.flags.writeable for f in targets)
+
+
+def test_ik_resends_a_writable_foot_target_changed_in_place() -> None:
+    """The IK skips only a read-only target it already has: an array edited in place is sent."""
+    robot = load_robot()
+    ik = WholeBodyIK(robot, 0.002)
+    left, right = robot.get_T_world_left().copy(), robot.get_T_world_right().copy()
+    ik.set_feet(left, right)
+    left[0, 3] += 0.01
+    ik.set_feet(left, right)
+    np.testing.assert_array_equal(ik.left_foot.T_world_frame, left)
 
 
 def test_channels_grow_and_keep_every_row() -> None:
