@@ -1,39 +1,50 @@
-"""Is the whole-body simulation real time, and where does each control tick go?
+"""Is the whole-body simulation real time, where does each control tick go, and what does the
+rest of ``mpcpush push`` cost?
 
-The closed loop (:func:`mpcpush.jobs.harness.run_loop`, 500 Hz: plant, controller, whole body)
-is timed part by part, per control step (tick): the controller's step (planner sampling,
-replans, and for the push the arm impedance), the DCM stabilizer, the IK step (placo), the
-gravity feed-forward, the contact measurement, the fall check and ``mj_step`` (``mj_step1`` +
-``mj_step2``, plus the other MuJoCo steps of a longer control period). The timers are installed
-by patching the classes for the duration of a run (:func:`instrumented`, nothing is edited in
-the loop), so any runner built on these classes is measured as it is. Three runs:
+Four measurements:
 
-- :func:`walk_run`: ``mpcpush walk`` (:func:`mpcpush.jobs.walk.walk`) of a generated straight
-  walk on the analytic plan, sampled on the control grid (``PlanReference``);
-- :func:`evaluated_walk_run`: the same kind of walk with the closed-form COG evaluated at every
-  tick (a :class:`~mpcpush.control.scripted.ScriptedController` on the trajectory);
-- :func:`push_run`: the pushing job (:func:`mpcpush.jobs.push.run_push`), with its replans.
+- **Jobs** (:func:`job_rounds`): ``mpcpush push`` and ``mpcpush walk`` with their defaults, each
+  in a fresh process run as the command line runs (``mpcpush.cli.main``), for the working tree
+  and, with ``--before REV``, for git revision REV (its tree from ``git archive``), interleaved
+  round by round. Per process: the loop's wall and CPU time per control step (tick), the
+  distribution of the ticks' wall and CPU times (a hook after every step reads both clocks),
+  and the time outside the loop split into imports, the rest of the setup (scene, robot, plan,
+  initial IK, summary), the import of matplotlib, ``log.npz`` and the figures. CPU time
+  (``time.process_time``, and the children's ``getrusage`` for the whole process) is what the
+  machine's other jobs do not inflate; the wall time is reported beside it with the load
+  average.
+- **Parts** (:func:`instrumented`): the cost of each part of a tick, timed by patching the
+  classes during a run (nothing edited in the loop): the controller's step, the DCM
+  stabilizer, the IK step (placo), the gravity feed-forward, the floor reaction, the wrist
+  sensors, the fall check and ``mj_step`` (``mj_step1`` + ``mj_step2``, plus the other MuJoCo
+  steps of a longer control period); *glue* is everything but ``mj_step`` and the IK step.
+  Three runs: ``mpcpush walk``, a walk evaluating the closed-form COG at every tick, the push.
+- **Control rates** (:func:`rate_rows`): the 5, 15 and 30 kg pushes and ``mpcpush walk`` at
+  500, 250 and 125 Hz (``--control-rate``), with their tracking, ZMP margin, sole slip, hand
+  force in single support, outcome and real-time factor.
 
-The real-time factor is the simulated time over the loop's wall time (setup, planning and the
-initial IK excluded, reported apart). :func:`rate_rows` then runs ``mpcpush walk`` and the push
-uninstrumented at lower control rates (``LoopOptions.control_every`` 2 and 4), with their COM
-tracking error over the whole run and whether they fall.
-
-Run ``python bench/closed_loop.py [--quick] [--out DIR]``.
+Run ``python bench/closed_loop.py [--quick] [--before REV] [--rounds N] [--out DIR]``.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import resource
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
-from common import Column, Stats, header, parser, pyplot, save_figure, table, walk_scenario
+from common import BENCH_DIR, Column, Stats, header, parser, pyplot, save_figure, table, walk_scenario
 from common import machine as machine_report
 from common import write_json as write_results
 
@@ -47,24 +58,29 @@ from mpcpush.gait import FootstepTimeline
 from mpcpush.jobs.harness import ClosedLoop, LoopOptions
 from mpcpush.scenario import load_scenario
 from mpcpush.sim.fall import FallDetector
-from mpcpush.sim.sensors import FloorContactSensor
+from mpcpush.sim.sensors import FloorContactSensor, FloorWrenchSensor, HandForceSensor
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.ik import WholeBodyIK
 from mpcpush.wholebody.stabilizer import DCMStabilizer
 
 NAME = "closed_loop"
 PARTS: dict[str, tuple[type, str]] = {
-    "stabilizer": (DCMStabilizer, "command"),
+    "stabilizer": (DCMStabilizer, "command_xy"),
     "ik": (WholeBodyIK, "solve"),
-    "feedforward": (GravityFeedForward, "solve"),
-    "contacts": (FloorContactSensor, "measure"),
+    "feedforward": (GravityFeedForward, "torques"),
+    "floor_sensors": (FloorWrenchSensor, "measure"),
+    "floor_contact_loop": (FloorContactSensor, "measure"),
+    "hand_sensors": (HandForceSensor, "measure"),
     "fall_check": (FallDetector, "check"),
 }
 """Timed methods of the loop, by part name (patched on the class during a run)."""
+NATIVE = ("mj_step", "ik")
+"""The parts that are MuJoCo's and placo's own work; the rest of a tick is glue."""
 WALK_TIMING = {"single_support": 0.7, "double_support": 0.3, "start": 0.3, "final_stop": 0.5}
 """The evaluated walk's timing, that of the whole-body tests (0.3 s double, 0.7 s single) [s]."""
 
 
+# --- parts of a tick, instrumented ------------------------------------------------------------
 @dataclass
 class Timers:
     """Per-call wall times [ns] by part, and the end time of every MuJoCo step (tick)."""
@@ -72,7 +88,8 @@ class Timers:
     samples: dict[str, list[int]] = field(default_factory=dict)
     tick_ends: list[int] = field(default_factory=list)
     started: bool = False  # set by the first MuJoCo step: the reset's IK iterations are not ticks
-    timestep: float = float("nan")  # MuJoCo step [s]
+    timestep: float = float("nan")  # control period [s]
+    cpu: list[float] = field(default_factory=list)  # process time at the first and last tick [s]
 
     def record(self, name: str) -> list[int]:
         return self.samples.setdefault(name, [])
@@ -92,7 +109,8 @@ class Timers:
 
 
 class TimedMujoco:
-    """Stand-in for the ``mujoco`` module in the loop: times ``mj_step1`` + ``mj_step2`` per tick."""
+    """Stand-in for the ``mujoco`` module in the plant: times ``mj_step1`` + ``mj_step2`` (and
+    the other steps of the control period) per tick."""
 
     def __init__(self, timers: Timers) -> None:
         self._timers = timers
@@ -105,7 +123,7 @@ class TimedMujoco:
     def mj_step1(self, model: Any, data: Any) -> None:
         if not self._timers.started:
             self._timers.started = True
-            self._timers.timestep = float(model.opt.timestep)
+            self._timers.cpu.append(time.process_time())
         t = time.perf_counter_ns()
         mujoco.mj_step1(model, data)
         self._t1 = time.perf_counter_ns() - t
@@ -141,13 +159,15 @@ def instrumented(extra: dict[str, tuple[type, str]] | None = None) -> Iterator[T
     def advance_and_mark(plant: Any) -> None:
         advance(plant)
         if timers.started:
+            timers.timestep = plant.dt_control
             timed.tick_end()
 
-    plant_module.mujoco = timed
+    plant_module.mujoco = timed  # type: ignore[assignment]
     plant_module.Plant.advance = advance_and_mark  # type: ignore[method-assign]
     try:
         yield timers
     finally:
+        timers.cpu.append(time.process_time())
         plant_module.mujoco = mujoco
         plant_module.Plant.advance = advance  # type: ignore[method-assign]
         for cls, attr, orig in saved:
@@ -159,12 +179,13 @@ class RunCost:
     """The measured cost of one closed-loop run."""
 
     name: str
-    sim_time: float  # [s] ticks x MuJoCo step
+    sim_time: float  # [s] ticks x control period
     wall_time: float  # [s] of the loop: ticks x mean tick
     setup_time: float  # [s] the rest of the runner's wall time (models, plan, initial IK, outputs)
+    cpu_time: float  # [s] process time from the first tick to the end of the run
     ticks: int
     fell: bool
-    tick: Stats  # wall time between the ends of consecutive MuJoCo steps
+    tick: Stats  # wall time between the ends of consecutive control steps
     parts: dict[str, Stats]
     per_tick_mean_us: dict[str, float]  # mean cost of each part per tick
     extra: dict[str, Any] = field(default_factory=dict)
@@ -173,11 +194,20 @@ class RunCost:
     def real_time_factor(self) -> float:
         return self.sim_time / self.wall_time if self.wall_time > 0 else float("nan")
 
+    @property
+    def glue_share(self) -> float:
+        """Share of the mean tick outside ``mj_step`` and the IK step [%]."""
+        native = sum(self.per_tick_mean_us.get(k, 0.0) for k in NATIVE)
+        return 100.0 * (1.0 - native / self.tick.mean_us) if self.tick.n else float("nan")
+
     def as_dict(self) -> dict[str, Any]:
         return {"name": self.name, "sim_time_s": self.sim_time, "wall_time_s": self.wall_time,
-                "setup_time_s": self.setup_time, "real_time_factor": self.real_time_factor,
-                "ticks": self.ticks, "fell": self.fell, "tick": self.tick, "parts": self.parts,
-                "per_tick_mean_us": self.per_tick_mean_us, **self.extra}
+                "setup_time_s": self.setup_time, "cpu_time_s": self.cpu_time,
+                "real_time_factor": self.real_time_factor,
+                "cpu_real_time_factor": self.sim_time / self.cpu_time if self.cpu_time > 0 else None,
+                "glue_share_pct": self.glue_share, "ticks": self.ticks, "fell": self.fell,
+                "tick": self.tick, "parts": self.parts, "per_tick_mean_us": self.per_tick_mean_us,
+                **self.extra}
 
 
 def cost(name: str, timers: Timers, total_wall: float, fell: bool, **extra: Any) -> RunCost:
@@ -185,11 +215,12 @@ def cost(name: str, timers: Timers, total_wall: float, fell: bool, **extra: Any)
     ticks = len(timers.tick_ends)
     tick = Stats.of(np.diff(timers.tick_ends)) if ticks > 1 else Stats.of([])
     loop_wall = ticks * tick.mean_us / 1e6 if ticks > 1 else float("nan")
-    parts = {k: Stats.of(v) for k, v in timers.samples.items()}
-    means = {k: float(np.sum(v)) / 1e3 / max(ticks, 1) for k, v in timers.samples.items()}
+    parts = {k: Stats.of(v) for k, v in timers.samples.items() if v}
+    means = {k: float(np.sum(v)) / 1e3 / max(ticks, 1) for k, v in timers.samples.items() if v}
     means["other"] = tick.mean_us - sum(means.values()) if ticks > 1 else float("nan")
-    return RunCost(name, ticks * timers.timestep, loop_wall, total_wall - loop_wall, ticks, fell, tick,
-                   parts, means, extra)
+    cpu = timers.cpu[-1] - timers.cpu[0] if len(timers.cpu) > 1 else float("nan")
+    return RunCost(name, ticks * timers.timestep, loop_wall, total_wall - loop_wall, cpu, ticks, fell,
+                   tick, parts, means, extra)
 
 
 def plural(steps: int) -> str:
@@ -207,7 +238,7 @@ class PlanSampler:
         return s.com[0], s.com_vel[0]
 
 
-def walk_run(steps: int) -> RunCost | str:
+def walk_run(steps: int) -> RunCost:
     """``mpcpush walk`` of ``steps`` generated steps on the analytic plan, timed per part."""
     from mpcpush.jobs.walk import WalkOptions, walk
 
@@ -239,11 +270,9 @@ def evaluated_walk_run(steps: int, duration: float | None, planner: str = "analy
     return cost(f"walk, {plural(steps)} (plan evaluated every tick)", timers, wall, log.fell)
 
 
-def push_run(duration: float) -> RunCost | str:
-    """The pushing job (:func:`mpcpush.jobs.push.run_push`) timed per part.
-
-    Also reports the controller's own timing of its replans (``replan_times_us``).
-    """
+def push_run(duration: float) -> RunCost:
+    """The pushing job (:func:`mpcpush.jobs.push.run_push`) timed per part, with the
+    controller's own timing of its replans (``replan_times_us``)."""
     from mpcpush.jobs.push import PushOptions, run_push
 
     with instrumented({"controller": (PushingController, "step")}) as timers:
@@ -256,50 +285,8 @@ def push_run(duration: float) -> RunCost | str:
                 replans=len(replans), replan_us=replans)
 
 
-RATES = (1, 2, 4)
-"""``LoopOptions.control_every`` of the control-rate runs: controller, IK, feed-forward and
-stabilizer every k MuJoCo steps (500, 250, 125 Hz)."""
-
-
-def rate_rows(steps: int, push_s: float) -> list[dict[str, Any]]:
-    """``mpcpush walk`` and the push run at each control rate of :data:`RATES`, uninstrumented.
-
-    Real-time factor from the loop's own clock (``RunLog.wall_time``), horizontal COM tracking
-    error against the plan over the whole run (one log row per control step), fall, and the
-    object's displacement when pushing.
-    """
-    from mpcpush.jobs.push import PushOptions, run_push
-    from mpcpush.jobs.walk import WalkOptions, walk
-
-    rows = []
-    for k in RATES:
-        loop = LoopOptions(control_every=k)
-        w = walk(None, WalkOptions(steps=steps, progress=False, plots=False, loop=loop))
-        error = w.log.com_error()
-        rows.append({"run": f"mpcpush walk, {plural(steps)}", "control_every": k,
-                     "rtf": w.log.real_time_factor, "covered": float(w.log["t"][-1]),
-                     "err_max": 1e3 * error.max(), "err_rms": 1e3 * np.sqrt(np.mean(error**2)),
-                     "fell": w.log.fell, "object": None})
-        if push_s > 0:
-            p = run_push(PushOptions(duration=push_s, loop=loop))
-            a = p.arrays
-            error = np.linalg.norm(a["com"][:, :2] - a["com_ref"], axis=1)
-            rows.append({"run": "push, 5 kg", "control_every": k, "rtf": p.summary["real_time_factor"],
-                         "covered": float(a["t"][-1]),
-                         "err_max": 1e3 * error.max(), "err_rms": 1e3 * np.sqrt(np.mean(error**2)),
-                         "fell": p.summary["fell"], "object": p.summary["object_displacement"]})
-    return rows
-
-
-RATE_COLUMNS = [Column("run", "run"), Column("control_every", "control_every"),
-                Column("covered", "log covers s", "{:.2f}"),
-                Column("rtf", "real-time factor", "{:.2f}"), Column("err_max", "COM error max mm", "{:.1f}"),
-                Column("err_rms", "COM error rms mm", "{:.1f}"), Column("fell", "fell", "{}"),
-                Column("object", "object moved m", "{:.3f}")]
-
-
-PART_ORDER = ("controller", "stabilizer", "ik", "feedforward", "contacts", "fall_check", "mj_step",
-              "other")
+PART_ORDER = ("controller", "stabilizer", "ik", "feedforward", "floor_sensors", "floor_contact_loop",
+              "hand_sensors", "fall_check", "mj_step", "other")
 
 
 def part_rows(run: RunCost) -> list[dict[str, Any]]:
@@ -312,18 +299,215 @@ def part_rows(run: RunCost) -> list[dict[str, Any]]:
         rows.append({"part": name, "calls": s.n if s else None, "p50": s.median_us if s else None,
                      "p99": s.p99_us if s else None, "mean_per_tick": mean,
                      "share": 100 * mean / run.tick.mean_us})
+    native = sum(run.per_tick_mean_us.get(k, 0.0) for k in NATIVE)
+    rows.append({"part": "glue (all but mj_step and ik)", "mean_per_tick": run.tick.mean_us - native,
+                 "share": run.glue_share})
     rows.append({"part": "tick (total)", "calls": run.ticks, "p50": run.tick.median_us,
                  "p99": run.tick.p99_us, "mean_per_tick": run.tick.mean_us, "share": 100.0})
     return rows
 
 
+# --- the jobs as the command line runs them, in fresh processes --------------------------------
+CHILD = r'''
+import json, sys, time
+t_start, c_start = time.perf_counter(), time.process_time()
+kind, out, argv = sys.argv[1], sys.argv[2], sys.argv[3:]
+import mpcpush.cli
+t_cli, c_cli = time.perf_counter(), time.process_time()
+__import__(f"mpcpush.jobs.{kind}")
+t_imp, c_imp = time.perf_counter(), time.process_time()
+import importlib
+figures = importlib.import_module(f"mpcpush.figures.{kind}")  # matplotlib: imported by the job's outputs
+t_fig, c_fig = time.perf_counter(), time.process_time()
+import mpcpush.jobs.harness as harness
+from mpcpush.outputs import OutputDir
+from mpcpush.wholebody.controller import WholeBody
+spent = {"npz": [0.0, 0.0], "figures": [0.0, 0.0], "summary_json": [0.0, 0.0], "build": [0.0, 0.0]}
+def timed(cls, name, key):
+    fn = getattr(cls, name)
+    def wrapper(*a, **k):
+        w, c = time.perf_counter(), time.process_time()
+        r = fn(*a, **k)
+        spent[key][0] += time.perf_counter() - w; spent[key][1] += time.process_time() - c
+        return r
+    setattr(cls, name, wrapper)
+timed(OutputDir, "write_npz", "npz"); timed(OutputDir, "write_figure", "figures")
+timed(OutputDir, "write_summary", "summary_json")
+timed(figures, "push_figures" if kind == "push" else "walk_figure", "build")
+loop = {}
+start = WholeBody.start
+def start_and_mark(self, refs):
+    r = start(self, refs)
+    loop["c0"], loop["w0"] = time.process_time(), time.perf_counter()
+    return r
+WholeBody.start = start_and_mark
+run_loop = harness.run_loop
+walls, cpus = [], []
+def tick(t, data, clock=time.perf_counter_ns, cpu=time.process_time_ns):
+    walls.append(clock()); cpus.append(cpu())
+def timed_loop(plant, controller, body, duration, hooks=()):
+    log = run_loop(plant, controller, body, duration, (*hooks, tick))
+    loop["cpu"], loop["wall"] = time.process_time() - loop["c0"], time.perf_counter() - loop["w0"]
+    loop["ticks"], loop["sim"], loop["dt"] = len(log), log.sim_time, log.dt
+    return log
+harness.run_loop = timed_loop
+code = mpcpush.cli.main([kind, *argv, "--quiet", "--out", out])
+t_end, c_end = time.perf_counter(), time.process_time()
+import numpy as np
+w, c = np.diff(walls) / 1e3, np.diff(cpus) / 1e3
+print(json.dumps({"exit": code, "wall": t_end - t_start, "cpu": c_end - c_start,
+                  "import_cli": [t_cli - t_start, c_cli - c_start],
+                  "import_jobs": [t_imp - t_cli, c_imp - c_cli],
+                  "import_figures": [t_fig - t_imp, c_fig - c_imp],
+                  "loop": loop, "spent": spent,
+                  "tick_wall": [float(np.median(w)), float(np.percentile(w, 99))],
+                  "tick_cpu": [float(np.median(c)), float(np.percentile(c, 99))]}))
+'''
+"""One job in a fresh process: ``python -c CHILD KIND OUT_DIR ARGS...``; prints its timings as
+JSON on the last line of stdout."""
+
+
+def revision_tree(rev: str) -> Path:
+    """A temporary directory holding git revision ``rev`` of the repository (``git archive``)."""
+    root = Path(tempfile.mkdtemp(prefix=f"mpcpush_{rev.replace('/', '_')}_"))
+    archive = subprocess.run(["git", "archive", rev], cwd=BENCH_DIR.parent, capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(root)], input=archive, check=True)
+    return root
+
+
+def job_child(kind: str, tree: Path, args: Sequence[str]) -> dict[str, Any]:
+    """Run one job in a fresh process on the package in ``tree``: the child's timings plus the
+    whole process's wall time and CPU time (``getrusage`` of the children)."""
+    out = Path(tempfile.mkdtemp(prefix="mpcpush_job_"))
+    env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", CHILD, kind, str(out / "run"), *args], env=env,
+                          cwd=tempfile.gettempdir(), capture_output=True, text=True)
+    wall = time.perf_counter() - wall
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    shutil.rmtree(out, ignore_errors=True)
+    if done.returncode not in (0, 1, 3, 4):
+        raise RuntimeError(f"{kind} in {tree} failed:\n{done.stderr[-2000:]}")
+    child = json.loads(done.stdout.strip().splitlines()[-1])
+    child["process_wall"] = wall
+    child["process_cpu"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return child
+
+
+def job_rounds(jobs: dict[str, list[str]], trees: dict[str, Path], rounds: int) -> dict[str, Any]:
+    """``rounds`` rounds; in each, every job on every tree in turn (so the load hits them alike)."""
+    runs: dict[str, dict[str, list[dict[str, Any]]]] = {j: {r: [] for r in trees} for j in jobs}
+    for _ in range(rounds):
+        for job, args in jobs.items():
+            for label, tree in trees.items():
+                runs[job][label].append(job_child(job, tree, args))
+    return runs
+
+
+def job_row(job: str, label: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Medians over the rounds of one job on one tree."""
+    def med(values: list[float]) -> float:
+        return float(np.median(values))
+    ticks = [r["loop"]["ticks"] for r in runs]
+    loop_cpu = [1e6 * r["loop"]["cpu"] / n for r, n in zip(runs, ticks, strict=True)]
+    loop_wall = [1e6 * r["loop"]["wall"] / n for r, n in zip(runs, ticks, strict=True)]
+    dt = runs[0]["loop"]["dt"]
+    out_cpu = [r["process_cpu"] - r["loop"]["cpu"] for r in runs]
+    out_wall = [r["process_wall"] - r["loop"]["wall"] for r in runs]
+    p50, p99 = med([r["tick_cpu"][0] for r in runs]), med([r["tick_cpu"][1] for r in runs])
+    return {
+        "job": job, "tree": label, "rounds": len(runs), "ticks": ticks[0],
+        "loop_cpu_us": med(loop_cpu), "loop_cpu_range": [min(loop_cpu), max(loop_cpu)],
+        "loop_wall_us": med(loop_wall), "rtf_cpu": 1e6 * dt / med(loop_cpu),
+        "rtf_wall": 1e6 * dt / med(loop_wall),
+        "tick_cpu_p50": p50, "tick_cpu_p99": p99, "tick_cpu_p99_over_p50": p99 / p50,
+        "tick_wall_p50": med([r["tick_wall"][0] for r in runs]),
+        "tick_wall_p99": med([r["tick_wall"][1] for r in runs]),
+        "outside_cpu_s": med(out_cpu), "outside_wall_s": med(out_wall),
+        "imports_cpu_s": med([r["import_cli"][1] + r["import_jobs"][1] for r in runs]),
+        "figure_imports_cpu_s": med([r["import_figures"][1] for r in runs]),
+        "npz_cpu_s": med([r["spent"]["npz"][1] for r in runs]),
+        "figures_cpu_s": med([r["spent"]["figures"][1] + r["spent"]["build"][1] for r in runs]),
+        "rest_cpu_s": med([r["process_cpu"] - r["loop"]["cpu"] - r["import_cli"][1] - r["import_jobs"][1]
+                           - r["import_figures"][1] - sum(v[1] for v in r["spent"].values())
+                           for r in runs]),
+    }
+
+
+JOB_COLUMNS = [
+    Column("job", "job"), Column("tree", "tree"), Column("loop_cpu_us", "loop CPU µs/tick", "{:.1f}"),
+    Column("loop_wall_us", "loop wall µs/tick", "{:.1f}"), Column("rtf_cpu", "RTF (CPU)", "{:.2f}"),
+    Column("rtf_wall", "RTF (wall)", "{:.2f}"), Column("tick_cpu_p50", "tick CPU p50 µs", "{:.1f}"),
+    Column("tick_cpu_p99", "tick CPU p99 µs", "{:.1f}"), Column("tick_cpu_p99_over_p50", "p99/p50", "{:.2f}"),
+    Column("tick_wall_p99", "tick wall p99 µs", "{:.0f}")]
+OUTSIDE_COLUMNS = [
+    Column("job", "job"), Column("tree", "tree"), Column("outside_cpu_s", "outside the loop CPU s", "{:.2f}"),
+    Column("outside_wall_s", "wall s", "{:.2f}"), Column("imports_cpu_s", "imports s", "{:.2f}"),
+    Column("figure_imports_cpu_s", "matplotlib import s", "{:.2f}"),
+    Column("rest_cpu_s", "startup, setup, IK, summary s", "{:.2f}"),
+    Column("npz_cpu_s", "log.npz s", "{:.3f}"),
+    Column("figures_cpu_s", "figures s", "{:.2f}")]
+
+
+# --- control rates --------------------------------------------------------------------------
+RATES = (500.0, 250.0, 125.0)
+"""Control rates of :func:`rate_rows` [Hz] (``--control-rate``)."""
+MASSES = (5.0, 15.0, 30.0)
+"""Object masses of the pushes of :func:`rate_rows` [kg]."""
+
+
+def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int) -> list[dict[str, Any]]:
+    """The pushes of ``masses`` and ``mpcpush walk`` at each rate of :data:`RATES`,
+    uninstrumented: outcome, COM tracking error, minimum ZMP margin, sole slip, hand force in
+    single support, object displacement, real-time factor (wall, and CPU of the loop)."""
+    from mpcpush.jobs.metrics import sole_slip
+    from mpcpush.jobs.push import PushOptions, run_push
+    from mpcpush.jobs.walk import WalkOptions, walk
+
+    rows = []
+    for rate in RATES:
+        loop = LoopOptions.at_rate(rate)
+        for mass in masses:
+            cpu = time.process_time()
+            p = run_push(PushOptions(mass=mass, duration=push_s, loop=loop))
+            cpu = time.process_time() - cpu
+            s = p.summary
+            rows.append({"run": f"push {mass:g} kg", "rate": rate, "outcome": s["outcome"],
+                         "tracking_ok": s["tracking_ok"], "err_max": 1e3 * s["com_tracking_error_max"],
+                         "zmp_margin": 1e3 * s["min_zmp_margin"], "slip": 1e3 * s["max_sole_slip"],
+                         "hand_single": s["max_hand_force_single_support"],
+                         "object": s["object_displacement"], "steps": len(s["step_lengths"]),
+                         "rtf": s["real_time_factor"], "rtf_cpu": s["sim_time"] / cpu})
+        cpu = time.process_time()
+        w = walk(None, WalkOptions(steps=walk_steps, progress=False, plots=False, loop=loop))
+        cpu = time.process_time() - cpu
+        ws = w.summary
+        rows.append({"run": f"walk, {plural(walk_steps)}", "rate": rate, "outcome": w.log.outcome,
+                     "tracking_ok": ws.tracking_ok, "err_max": 1e3 * ws.com_tracking_error_max,
+                     "zmp_margin": 1e3 * ws.min_zmp_margin, "slip": 1e3 * sole_slip(w.log.arrays()),
+                     "hand_single": None,
+                     "object": None, "steps": None, "rtf": ws.real_time_factor,
+                     "rtf_cpu": ws.sim_time / cpu})
+    return rows
+
+
+RATE_COLUMNS = [Column("run", "run"), Column("rate", "rate Hz", "{:g}"), Column("outcome", "outcome"),
+                Column("tracking_ok", "tracking ok", "{}"), Column("err_max", "COM error max mm", "{:.1f}"),
+                Column("zmp_margin", "min ZMP margin mm", "{:.1f}"), Column("slip", "sole slip mm", "{:.2f}"),
+                Column("hand_single", "hand force in single support N", "{:.1f}"),
+                Column("object", "object moved m", "{:.3f}"), Column("steps", "steps"),
+                Column("rtf", "RTF (wall)", "{:.1f}"), Column("rtf_cpu", "RTF (CPU, whole run)", "{:.1f}")]
 PART_COLUMNS = [Column("part", "part"), Column("calls", "calls"), Column("p50", "p50 µs", "{:.1f}"),
                 Column("p99", "p99 µs", "{:.1f}"), Column("mean_per_tick", "mean µs/tick", "{:.1f}"),
                 Column("share", "% of tick", "{:.1f}")]
 RUN_COLUMNS = [Column("name", "run"), Column("sim_time_s", "sim s", "{:.2f}"),
                Column("wall_time_s", "loop wall s", "{:.2f}"), Column("setup_time_s", "setup s", "{:.2f}"),
-               Column("real_time_factor", "real-time factor", "{:.2f}"),
-               Column("ticks", "ticks"), Column("fell", "fell", "{}")]
+               Column("real_time_factor", "RTF (wall, instrumented)", "{:.2f}"),
+               Column("cpu_real_time_factor", "RTF (CPU)", "{:.2f}"),
+               Column("glue_share_pct", "glue %", "{:.0f}"), Column("ticks", "ticks"),
+               Column("fell", "fell", "{}")]
 
 
 def plot(runs: Sequence[RunCost], out: Any) -> Any:
@@ -331,7 +515,7 @@ def plot(runs: Sequence[RunCost], out: Any) -> Any:
     plt = pyplot()
     fig, axes = plt.subplots(1, len(runs), figsize=(6 * len(runs), 4), squeeze=False)
     for ax, run in zip(axes[0], runs, strict=True):
-        rows = [r for r in part_rows(run) if r["p50"] is not None]
+        rows = [r for r in part_rows(run) if r.get("p50") is not None]
         y = np.arange(len(rows))
         ax.barh(y - 0.2, [r["p50"] for r in rows], height=0.4, label="p50")
         ax.barh(y + 0.2, [r["p99"] for r in rows], height=0.4, label="p99")
@@ -345,36 +529,46 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=6, help="steps of the walks (default 6, quick 1)")
     p.add_argument("--push-duration", type=float, default=None,
-                   help="simulated seconds of the push run (default 8, quick 0.5; 0 skips it)")
+                   help="simulated seconds of the instrumented push (default 8, quick 0.5)")
+    p.add_argument("--rate-duration", type=float, default=None,
+                   help="simulated seconds of each push of the control-rate table (default 20, quick 0.5)")
+    p.add_argument("--rounds", type=int, default=None, help="rounds of the job runs (default 3, quick 1)")
+    p.add_argument("--before", default=None, help="git revision whose jobs run interleaved with these")
     args = p.parse_args(argv)
     info = machine_report()
-    header("Closed loop: real-time factor and per-tick cost", info)
+    header("Closed loop: real-time factor, per-tick cost, the rest of the process, control rates", info)
     steps = 1 if args.quick else args.steps
     push_s = args.push_duration if args.push_duration is not None else (0.5 if args.quick else 8.0)
-    results: list[RunCost | str] = [
-        walk_run(steps),
-        evaluated_walk_run(steps, 1.0 if args.quick else None),
-        push_run(push_s) if push_s > 0 else "push skipped (--push-duration 0)",
-    ]
-    runs = [r for r in results if isinstance(r, RunCost)]
-    skipped = [r for r in results if isinstance(r, str)]
-    for note in skipped:
-        print(f"{note}\n")
-    print(table([r.as_dict() for r in runs], RUN_COLUMNS), "\n")
-    for run in runs:
+    rate_s = args.rate_duration if args.rate_duration is not None else (0.5 if args.quick else 20.0)
+    rounds = args.rounds if args.rounds is not None else (1 if args.quick else 3)
+
+    trees = {"after": BENCH_DIR.parent}
+    if args.before:
+        trees = {"before": revision_tree(args.before), **trees}
+    jobs = {"push": ["--duration", "0.5"]} if args.quick else {"push": [], "walk": []}
+    runs = job_rounds(jobs, trees, rounds)
+    job_rows = [job_row(job, label, r) for job, by_tree in runs.items() for label, r in by_tree.items()]
+    print(f"jobs (fresh processes, {rounds} round(s), medians):\n{table(job_rows, JOB_COLUMNS)}\n")
+    print(f"outside the loop (CPU):\n{table(job_rows, OUTSIDE_COLUMNS)}\n")
+
+    costs = [walk_run(steps), evaluated_walk_run(steps, 1.0 if args.quick else None), push_run(push_s)]
+    print(table([r.as_dict() for r in costs], RUN_COLUMNS), "\n")
+    for run in costs:
         print(f"{run.name}:\n{table(part_rows(run), PART_COLUMNS)}\n")
         if run.extra.get("replans"):
             us = np.asarray(run.extra["replan_us"])
             print(f"  {len(us)} replans in the run (the controller's own timing): median "
                   f"{np.median(us):.0f} µs, max {us.max():.0f} µs\n")
-    rates = rate_rows(steps, push_s)
-    print(f"control rate (control_every):\n{table(rates, RATE_COLUMNS)}\n")
-    res = {"runs": [r.as_dict() for r in runs], "parts": {r.name: part_rows(r) for r in runs},
-           "rates": rates,
-           "skipped": skipped, "push_status": next((r.name for r in runs if r.name.startswith("push")),
-                                                   next((n for n in skipped if "push" in n), ""))}
+    rates = rate_rows(MASSES[:1] if args.quick else MASSES, rate_s, steps if args.quick else 6)
+    print(f"control rates:\n{table(rates, RATE_COLUMNS)}\n")
+    res = {"jobs": job_rows, "job_runs": runs, "before": args.before,
+           "runs": [r.as_dict() for r in costs], "parts": {r.name: part_rows(r) for r in costs},
+           "rates": rates, "push_status": costs[-1].name}
     payload = write_results(args.out, NAME, args, res, info)
-    plot(runs, args.out)
+    plot(costs, args.out)
+    for tree in trees.values():
+        if tree != BENCH_DIR.parent:
+            shutil.rmtree(tree, ignore_errors=True)
     return payload
 
 
