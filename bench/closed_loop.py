@@ -458,16 +458,18 @@ MASSES = (5.0, 15.0, 30.0)
 """Object masses of the pushes of :func:`rate_rows` [kg]."""
 
 
-def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int) -> list[dict[str, Any]]:
-    """The pushes of ``masses`` and ``mpcpush walk`` at each rate of :data:`RATES`,
-    uninstrumented: outcome, COM tracking error, minimum ZMP margin, sole slip, hand force in
-    single support, object displacement, real-time factor (wall, and CPU of the loop)."""
+def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int | None,
+              rates: Sequence[float] = RATES) -> list[dict[str, Any]]:
+    """The pushes of ``masses`` and ``mpcpush walk`` of ``walk_steps`` steps (none if ``None``)
+    at each of ``rates``, uninstrumented: outcome, COM tracking error, minimum ZMP margin, sole
+    slip, hand force in single support, object displacement, real-time factor (wall, and CPU
+    of the whole run)."""
     from mpcpush.jobs.metrics import sole_slip
     from mpcpush.jobs.push import PushOptions, run_push
     from mpcpush.jobs.walk import WalkOptions, walk
 
     rows = []
-    for rate in RATES:
+    for rate in rates:
         loop = LoopOptions.at_rate(rate)
         for mass in masses:
             cpu = time.process_time()
@@ -480,6 +482,8 @@ def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int) -> list[d
                          "hand_single": s["max_hand_force_single_support"],
                          "object": s["object_displacement"], "steps": len(s["step_lengths"]),
                          "rtf": s["real_time_factor"], "rtf_cpu": s["sim_time"] / cpu})
+        if walk_steps is None:
+            continue
         cpu = time.process_time()
         w = walk(None, WalkOptions(steps=walk_steps, progress=False, plots=False, loop=loop))
         cpu = time.process_time() - cpu
@@ -559,7 +563,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             us = np.asarray(run.extra["replan_us"])
             print(f"  {len(us)} replans in the run (the controller's own timing): median "
                   f"{np.median(us):.0f} µs, max {us.max():.0f} µs\n")
-    rates = rate_rows(MASSES[:1] if args.quick else MASSES, rate_s, steps if args.quick else 6)
+    rates = (rate_rows(MASSES[:1], rate_s, None, RATES[:2]) if args.quick
+             else rate_rows(MASSES, rate_s, args.steps))
     print(f"control rates:\n{table(rates, RATE_COLUMNS)}\n")
     res = {"jobs": job_rows, "job_runs": runs, "before": args.before,
            "runs": [r.as_dict() for r in costs], "parts": {r.name: part_rows(r) for r in costs},
