@@ -144,7 +144,8 @@ class FloorWrenchSensor:
     follows (moment about the world origin ``tau + p x f``); one
     :data:`~models.mjcf.FOOT_CONTACT` sensor per foot gives its net force. MuJoCo sums the forces
     as :class:`FloorContactSensor` does (contact order, the same rotation): the forces are the
-    same bits, the ZMP the same to rounding (1e-15 m).
+    same bits, the ZMP the same to rounding (1e-12 m). (Contact torques, zero with the scene's
+    three-dimensional contacts, would enter the sensor's moment and not the loop's.)
     """
 
     def __init__(self, model: mujoco.MjModel, root_body: int, feet: tuple[str, str]) -> None:
