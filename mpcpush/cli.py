@@ -194,6 +194,13 @@ def robot_arg(arg: str) -> str:
     return arg
 
 
+def loop_options(args: argparse.Namespace) -> Any:
+    """The closed-loop options of ``--control-rate`` (the defaults without it)."""
+    from .jobs.harness import LoopOptions
+
+    return LoopOptions() if args.control_rate is None else LoopOptions.at_rate(args.control_rate)
+
+
 @command("walk")
 def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
@@ -214,7 +221,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     solvers.planner_class(args.planner)  # an unknown planner fails before anything runs
     push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
-                          push_robot=push, robot=robot, **given)
+                          push_robot=push, robot=robot, loop=loop_options(args), **given)
     source = None if args.scenario is None else scenario_source(args.scenario)
     result = walk(source, options, args.out, video=video)
     s = result.summary
@@ -254,7 +261,7 @@ def cmd_push(args: argparse.Namespace) -> int:
                           disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
                           hold=hold,
                           push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot),
-                          robot=robot)
+                          robot=robot, loop=loop_options(args))
     if args.viewer:
         from .sim.viewer import check_display
 
@@ -387,6 +394,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
                     help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
                     "from T for DURATION [s]")
+    sp.add_argument("--control-rate", type=float, metavar="HZ",
+                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
+                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
@@ -416,6 +426,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
                     help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
                     "from T for DURATION [s]")
+    sp.add_argument("--control-rate", type=float, metavar="HZ",
+                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
+                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")

@@ -64,23 +64,23 @@ def builtin_walk():
 
 
 def test_builtin_push_log_is_the_former_log(builtin_push):
-    """robot="builtin": every array of the 6 s push's log (and video log) equals the one logged
-    at e899dd4 bit for bit, but the expected ZMP: within 1e-15 m (eq 1's mass, see NEAR)."""
+    """robot="builtin": every array of the 6 s push's log (and video log) equals the reference's
+    bit for bit, but the NEAR ones (within 1e-15 m)."""
     digests, _, near = builtin_push
-    assert differing(digests, REF["push"]["arrays"]) == list(reference.NEAR)
+    assert differing(digests, REF["push"]["arrays"]) == []
     for name in reference.NEAR:
         np.testing.assert_allclose(near[name], NEAR[name], rtol=0, atol=ULP_TOLERANCE, err_msg=name)
 
 
 def test_builtin_push_summary_is_the_former_summary(builtin_push):
     """robot="builtin": the push's summary (but wall-clock numbers, options, versions and the
-    new robot record) equals the one of e899dd4."""
+    new robot record) equals the reference's."""
     _, summary, _ = builtin_push
     assert summary == REF["push"]["summary"]
 
 
 def test_builtin_walk_is_the_former_walk(builtin_walk):
-    """robot="builtin": the 2-step walk's log, plan and summary equal those of e899dd4, bit for
+    """robot="builtin": the 2-step walk's log, plan and summary equal the reference's, bit for
     bit."""
     digests, summary = builtin_walk
     assert differing(digests, REF["walk"]["arrays"]) == []

@@ -16,6 +16,7 @@ time and the MuJoCo data after every control step.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -107,6 +108,31 @@ class LoopOptions:
         return self if (fall, scale) == (self.fall, self.moment_scale) else \
             replace(self, fall=fall, moment_scale=scale)
 
+    @classmethod
+    def at_rate(cls, rate: float, **options: Any) -> LoopOptions:
+        """The options with the controller, the IK, the feed-forward and the stabilizer run at
+        ``rate`` [Hz] (``mpcpush push/walk --control-rate``): ``control_every`` MuJoCo steps per
+        control step, so ``rate`` must divide the MuJoCo rate (500 Hz with the 2 ms step: 500,
+        250, 500/3, 125 or 100 Hz within ``LIMITS.control_dt``); ``options`` are the other
+        fields."""
+        step = SceneOptions().timestep
+        lo, hi = LIMITS.control_dt
+        rates = [1.0 / (k * step) for k in range(1, int(hi / step + 1e-9) + 1) if k * step >= lo]
+        listed = ", ".join(f"{r:g}" for r in rates)
+        if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (
+                math.isfinite(rate) and rate > 0.0):
+            raise ScenarioError("control_rate", rate, f"must be a rate in Hz: one of {listed}")
+        every = round(1.0 / (rate * step))
+        if every < 1 or abs(every * step * rate - 1.0) > 1e-4 or not lo <= every * step <= hi:
+            raise ScenarioError("control_rate", rate, f"must divide the MuJoCo rate of {1.0 / step:g} "
+                                f"Hz within limits.control_dt: one of {listed} Hz")
+        return cls(control_every=every, **options)
+
+    @property
+    def control_rate(self) -> float:
+        """Rate of the control steps [Hz]."""
+        return 1.0 / (self.control_every * SceneOptions().timestep)
+
     def plant(self) -> PlantOptions:
         """The plant's part (the built-in robot's fall thresholds where :attr:`fall` is
         ``None``: resolve them first with :meth:`for_robot`)."""
@@ -135,39 +161,38 @@ def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: fl
     if objects:
         shapes |= OBJECT_CHANNELS
     shapes |= controller.channels
-    log.start(shapes, capacity=steps)
-    w = body.omega
+    log.start(shapes, capacity=steps, derived=("dcm",))
+    measure, step, command, actuate, advance, fallen, add = (
+        plant.measure, controller.step, body.command, plant.actuate, plant.advance, plant.fallen,
+        log.add)
+    data = plant.scene.data
     wall = time.perf_counter()
     for _ in range(steps):
-        m = plant.measure()
-        refs = controller.step(m)
-        cmd = body.command(refs, m)
-        q_target = plant.actuate(cmd.joints, m.t)
-        plant.advance()
-        (cx, cy, _), (vx, vy, _) = m.com.tolist(), m.com_vel.tolist()
+        m = measure()
+        refs = step(m)
+        cmd = command(refs, m)
+        q_target = actuate(cmd.joints, m.t)
+        advance()
         f, feet = m.floor, refs.feet
-        row: tuple[Any, ...] = (m.t, refs.com, refs.com_vel, refs.zmp, cmd.com_cmd, m.com, m.com_vel,
-               (dcm(cx, vx, w), dcm(cy, vy, w)), f.zmp, f.force, f.left_force_z, f.right_force_z,
-               feet.left[:3, 3], feet.right[:3, 3], feet.left_share, m.left_sole, m.right_sole,
-               cmd.drift, q_target, m.base_tilt)
-        if hands:
-            row += (m.left_hand, m.right_hand)
-        if objects:
-            row += (m.object_pos,)
-        log.add(*row, *controller.row)
+        add(m.t, refs.com, refs.com_vel, refs.zmp, cmd.com_cmd, m.com, m.com_vel, f.zmp, f.force,
+            f.left_force_z, f.right_force_z, feet.left[:3, 3], feet.right[:3, 3], feet.left_share,
+            m.left_sole, m.right_sole, cmd.drift, q_target, m.base_tilt,
+            *((m.left_hand, m.right_hand) if hands else ()), *((m.object_pos,) if objects else ()),
+            *controller.row)
         if hooks:
-            now, data = plant.time, plant.scene.data
+            now = plant.time
             for hook in hooks:
                 hook(now, data)
         if plant.diverged_at is not None:
             log.diverged_at = plant.diverged_at
             break
-        reason = plant.fallen(m)
+        reason = fallen(m)
         if reason is not None:
             log.fell_at, log.fall_reason = m.t, reason
             break
     log.wall_time = time.perf_counter() - wall
     log.sim_time = plant.time if log.diverged_at is None else log.diverged_at + plant.dt_control
+    log.fill("dcm", dcm(log["com"][:, :2], log["com_vel"][:, :2], body.omega))  # float by float
     return log
 
 

@@ -4,9 +4,17 @@
 one pushing phase, its replan and a step) and a generated walk of 2 steps, the SHA-256 of every
 logged array (the log and the video log, bit for bit) and the summary without its wall-clock
 numbers, its options and its versions; ``builtin_reference.npz`` holds the arrays of
-:data:`NEAR` themselves. Both were written at commit e899dd4, before the jobs read the robot
-from a profile (``PYTHONPATH`` set to an export of that commit); ``tests/test_robot_jobs.py``
-runs the same two jobs with ``robot="builtin"`` and compares.
+:data:`NEAR` themselves. ``tests/test_robot_jobs.py`` runs the same two jobs with
+``robot="builtin"`` and compares.
+
+History: first written at commit e899dd4, before the jobs read the robot from a profile
+(``PYTHONPATH`` set to an export of that commit); the profile-driven jobs gave every array bit
+for bit but the logged expected ZMP (one ulp, see :data:`NEAR`). Rewritten at the merge of the
+closed-loop speed work (after 51e4ff0), which made the measured ZMP the centre of pressure on
+the floor plane read from MuJoCo's contact sensors and added those sensors to the scene: only
+``scene_sha256``, ``zmp``, ``zmp_margin`` (and the summary's ``min_zmp_margin``, by 45 µm in the
+push, 22 µm in the walk) differed from e899dd4's; every state, command and force array kept
+its bits.
 """
 
 from __future__ import annotations
@@ -28,9 +36,9 @@ WALL = {"wall_time", "real_time_factor", "replan_times_us", "plan_solve_s", "opt
 PACKAGES = ("numpy", "scipy", "mujoco", "placo", "pin")
 """The builds the bits depend on."""
 NEAR = ("zmp_expected",)
-"""Push log channels kept as arrays: eq (1)'s robot mass is now the whole-body model's sum
-(57.99999999999999 kg), no longer the description's (58.00000000000001 kg), which moves the
-logged expected ZMP by an ulp (it is logged, not used by a controller)."""
+"""Push log channels kept as arrays, compared within a tolerance rather than by digest (at
+e899dd4 the logged expected ZMP moved by an ulp: eq (1)'s robot mass became the whole-body
+model's sum, 57.99999999999999 kg, instead of the description's 58.00000000000001 kg)."""
 PATH = Path(__file__).with_suffix(".json")
 
 
