@@ -207,7 +207,7 @@ def _check_continuity(plan: Plan, pieces: list[Trajectory], problems: Sequence[P
         # the ZMP follows the reference: checked where the reference is continuous; its
         # velocity also where the planner imposes it (everywhere with the velocity conditions,
         # else after the re-solved first section's end t_1)
-        ref = pr.zmp_reference
+        ref = pr.virtual_zmp_reference()
         ref_jump = np.abs(ref(t, side="right") - ref(t, side="left")).max(axis=1)
         ref_vjump = np.abs(ref(t, 1, side="right") - ref(t, 1, side="left")).max(axis=1)
         checked = {"COG": np.ones(len(t), bool), "COG velocity": np.ones(len(t), bool),
@@ -224,10 +224,8 @@ def _check_continuity(plan: Plan, pieces: list[Trajectory], problems: Sequence[P
 def _check_terminal(plan: Plan, last: Trajectory, problem: PlanningProblem, tol: float) -> None:
     """The final COG state against the terminal condition of the last problem."""
     w = plan.omega
-    target = problem.final_zmp
+    target = problem.virtual_final_zmp  # the pendulum's: eq (1)'s shift of a hand force out
     exact = isinstance(last, ClosedFormCOG)
-    if not exact and problem.hand_force is not None:  # tracked with eq (1)'s shift
-        target = target - problem.hand_force.zmp_shift(problem.gravity)
     bound = tol if exact else TRACKING_TERMINAL_M
     x, v = plan.com[-1], plan.com_vel[-1]
     if problem.terminal == "position":

@@ -215,7 +215,7 @@ def cmd_push(args: argparse.Namespace) -> int:
 
     hold = None if args.hold is None else parse_hold(args.hold, PushOptions().impedance.desired_force)
     options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
-                          planner=args.planner, mode=args.mode, distance=args.distance,
+                          planner=args.planner, mode=args.mode, distance=args.distance, gait=args.gait,
                           disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
                           hold=hold,
                           push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot))
@@ -327,6 +327,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
     sp.add_argument("--mode", default="force", help="force (impedance, replanned steps) or position "
                     "(fixed steps planned in advance, the paper's Fig. 1 baseline)")
+    sp.add_argument("--gait", default="stop-and-push",
+                    help="stop-and-push (the paper's: push in double support, then step without "
+                    "pushing) or continuous (push while walking, steps from the object's progress)")
     sp.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
     sp.add_argument("--distance", type=float, default=0.28,
                     help="object's near face ahead of the soles [m] (default 0.28, within the arms' reach)")

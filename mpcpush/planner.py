@@ -18,8 +18,10 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import ScenarioError
+from .footholds import Footholds
 from .lipm import GRAVITY, LIPMState, hand_force_zmp_shift
 from .scenario import TERMINALS
 from .spline import FloatArray, PiecewisePolynomial
@@ -31,28 +33,68 @@ from .trajectory import Trajectory, state_at
 class HandForce:
     """A horizontal hand force at height ``height`` [m] above the ZMP plane (eq 1).
 
-    ``force`` [N] (x, y) is the paper's ``f``: the sum over both hands of the force the hands
-    apply to the object (x > 0 while pushing forward). Eq (1) shifts the ZMP by
-    ``-(height / (M g)) * force``, i.e. backward while pushing; ``mass`` [kg] is the robot's.
+    ``force`` [N] is the paper's ``f``: the sum over both hands of the force the hands apply
+    to the object (x > 0 while pushing forward), either constant, ``(fx, fy)``, or a profile
+    over time, a 2-D :class:`~mpcpush.spline.PiecewisePolynomial` on the sections of the ZMP
+    reference (the force expected in each section; held at its end values outside its span).
+    Eq (1) shifts the ZMP by ``-(height / (M g)) * force``, i.e. backward while pushing;
+    ``mass`` [kg] is the robot's.
     """
 
-    force: tuple[float, float]
+    force: tuple[float, float] | PiecewisePolynomial
     height: float
     mass: float
 
     def __post_init__(self) -> None:
-        for k, f in enumerate(self.force):
-            if not math.isfinite(f):
-                raise ScenarioError(f"hand_force.force[{k}]", f, "must be finite")
+        f = self.force
+        if isinstance(f, PiecewisePolynomial):
+            if f.dim != 2:
+                raise ScenarioError("hand_force.force", f"{f.dim}-D spline", "expected a 2-D (x, y) profile")
+            if not np.all(np.isfinite(f.coeffs)):
+                raise ScenarioError("hand_force.force", "profile", "coefficients must be finite")
+        else:
+            for k, v in enumerate(f):
+                if not math.isfinite(v):
+                    raise ScenarioError(f"hand_force.force[{k}]", v, "must be finite")
         if not (math.isfinite(self.height) and self.height > 0):
             raise ScenarioError("hand_force.height", self.height, "must be > 0 m")
         if not (math.isfinite(self.mass) and self.mass > 0):
             raise ScenarioError("hand_force.mass", self.mass, "must be > 0 kg")
 
-    def zmp_shift(self, gravity: float = GRAVITY) -> FloatArray:
-        """ZMP displacement caused by the force, eq (1) [m] (:func:`~mpcpush.lipm.hand_force_zmp_shift`)."""
-        return hand_force_zmp_shift(np.asarray(self.force, dtype=float), self.height, self.mass,
-                                    gravity)
+    @property
+    def profile(self) -> PiecewisePolynomial | None:
+        """The force over time, ``None`` for a constant force."""
+        return self.force if isinstance(self.force, PiecewisePolynomial) else None
+
+    def at(self, t: ArrayLike) -> FloatArray:
+        """The force [N] at times ``t`` [s], shape ``(..., 2)`` (a profile is held at its ends)."""
+        t = np.asarray(t, dtype=float)
+        f = self.force
+        if isinstance(f, PiecewisePolynomial):
+            return f(np.clip(t, f.t0, f.tf))
+        return np.broadcast_to(np.asarray(f, dtype=float), (*t.shape, 2))
+
+    def zmp_shift(self, gravity: float = GRAVITY, t: ArrayLike | None = None) -> FloatArray:
+        """ZMP displacement caused by the force, eq (1) [m]
+        (:func:`~mpcpush.lipm.hand_force_zmp_shift`): shape (2,) for a constant force, or
+        ``(..., 2)`` at times ``t`` [s] (needed for a profile)."""
+        if t is None:
+            if self.profile is not None:
+                raise ValueError("HandForce.zmp_shift: a force profile needs the times t")
+            force = np.asarray(self.force, dtype=float)
+        else:
+            force = self.at(t)
+        return hand_force_zmp_shift(force, self.height, self.mass, gravity)
+
+    def shift_coefficients(self, knots: FloatArray, gravity: float = GRAVITY) -> FloatArray:
+        """Eq (1)'s shift as spline coefficients on the sections ``knots`` (the profile's own),
+        shape ``(m, degree + 1, 2)``: the shift is linear in the force."""
+        f = self.profile
+        if f is None:
+            c = np.zeros((len(knots) - 1, 1, 2))
+            c[:, 0] = self.zmp_shift(gravity)
+            return c
+        return hand_force_zmp_shift(f.coeffs, self.height, self.mass, gravity)
 
 
 @dataclass(frozen=True)
@@ -68,7 +110,12 @@ class PlanningProblem:
         terminal: terminal condition, ``"position"`` (eq 13), ``"dcm"`` or ``"rest"``.
         zmp_velocity_conditions: also match ZMP velocity at both ends of the re-solved section.
         gravity: [m/s^2], for the hand-force term.
-        hand_force: a known hand force (eq 1) for planners that model it, else ``None``.
+        hand_force: the hand force expected over the plan (eq 1), constant or a profile on
+            the reference's sections, else ``None``. ``zmp_reference`` and ``supports`` are
+            then those of the *real* ZMP (eq 1), and the pendulum of eq (6) follows the
+            :meth:`virtual_zmp_reference`; ``initial.zmp`` is always the pendulum's (eq 6).
+        footholds: the footstep positions behind ``zmp_reference`` as variables of it, for
+            planners that move footsteps (``herdt``); the others ignore it.
     """
 
     initial: LIPMState
@@ -80,6 +127,7 @@ class PlanningProblem:
     zmp_velocity_conditions: bool = True
     gravity: float = GRAVITY
     hand_force: HandForce | None = None
+    footholds: Footholds | None = None
 
     def __post_init__(self) -> None:
         ref = self.zmp_reference
@@ -95,6 +143,17 @@ class PlanningProblem:
             raise ScenarioError("terminal", self.terminal, f"expected one of {list(TERMINALS)}")
         if self.supports is not None and len(self.supports) != ref.sections:
             raise ScenarioError("supports", len(self.supports), f"need one per section ({ref.sections})")
+        profile = None if self.hand_force is None else self.hand_force.profile
+        if profile is not None and (profile.sections != ref.sections
+                                    or np.abs(profile.knots - ref.knots).max() > 1e-9):
+            raise ScenarioError("hand_force.force", f"{profile.sections} sections",
+                                f"a force profile must have the ZMP reference's knots "
+                                f"({ref.sections} sections from {ref.t0:g} s)")
+        fh = self.footholds
+        if fh is not None and (fh.weights.sections != ref.sections
+                               or np.abs(fh.weights.knots - ref.knots).max() > 1e-9):
+            raise ScenarioError("footholds", f"{fh.weights.sections} sections",
+                                f"must be on the ZMP reference's knots ({ref.sections} sections)")
 
     @property
     def t0(self) -> float:
@@ -107,6 +166,28 @@ class PlanningProblem:
     @property
     def final_zmp(self) -> FloatArray:
         return self.zmp_reference(self.tf)
+
+    def virtual_zmp_reference(self) -> PiecewisePolynomial:
+        """The ZMP the pendulum (eq 6) must follow so that the real ZMP, shifted by the hand
+        force (eq 1), follows :attr:`zmp_reference`: the reference minus eq (1)'s shift, section
+        by section (a spline again, so the COG stays in closed form); the reference itself
+        without a hand force."""
+        ref = self.zmp_reference
+        if self.hand_force is None:
+            return ref
+        shift = self.hand_force.shift_coefficients(ref.knots, self.gravity)
+        degree = max(ref.degree, shift.shape[1] - 1)
+        coeffs = np.zeros((ref.sections, degree + 1, 2))
+        coeffs[:, : ref.degree + 1] = ref.coeffs
+        coeffs[:, : shift.shape[1]] -= shift
+        return PiecewisePolynomial(ref.knots.copy(), coeffs)
+
+    @property
+    def virtual_final_zmp(self) -> FloatArray:
+        """Where the pendulum's ZMP ends: :attr:`final_zmp` minus eq (1)'s shift at tf [m]."""
+        if self.hand_force is None:
+            return self.final_zmp
+        return self.final_zmp - self.hand_force.zmp_shift(self.gravity, self.tf)
 
 
 KEY_SCALE = 1e9

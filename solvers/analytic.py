@@ -2,7 +2,11 @@
 
 Harada et al. 2004, eqs 5-17. A replan (Section V) solves eq (17) for the new reference and
 state (:mod:`.connection`: Z assembled and factored once per timing) and returns the
-closed-form COG of every section (:class:`~mpcpush.trajectory.ClosedFormCOG`).
+closed-form COG of every section (:class:`~mpcpush.trajectory.ClosedFormCOG`). A hand force
+(eq 1, constant or a profile per section) enters the ZMP spline itself: the pendulum follows the
+virtual ZMP, the reference minus the force's shift, so the COG stays in closed form and the
+connection conditions (eqs 10-17) hold for the pendulum's ZMP
+(:meth:`~mpcpush.planner.PlanningProblem.virtual_zmp_reference`).
 
 For a fixed timing the whole connection is linear in the state and the reference
 coefficients. The first connection of a timing is banded (:func:`connect_banded`: O(m), a
@@ -89,7 +93,7 @@ class AnalyticPlanner(Planner):
         last = self._last
         if last is not None and last[0] is problem:
             return last[1], last[2]
-        ref = problem.zmp_reference
+        ref = problem.virtual_zmp_reference()  # the reference itself without a hand force
         knots = ref.knots
         if len(knots) < 3 or knots[1] - knots[0] < self.min_first_section:  # else: used as is
             ref = prepare_reference(ref, self.min_first_section)
@@ -99,6 +103,8 @@ class AnalyticPlanner(Planner):
         return ref, key
 
     def reference(self, problem: PlanningProblem) -> PiecewisePolynomial:
+        """The ZMP spline the connection follows: the virtual ZMP reference (eq 1's shift of
+        ``problem.hand_force`` taken out, section by section), prepared (:func:`prepare_reference`)."""
         return self._prepared(problem)[0]
 
     def build_key(self, problem: PlanningProblem) -> tuple:

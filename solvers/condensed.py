@@ -137,11 +137,15 @@ def initial_jerk(problem: PlanningProblem) -> FloatArray:
     return problem.omega**2 * (s.com_vel - s.zmp_vel)
 
 
-def zmp_offset(problem: PlanningProblem) -> FloatArray:
-    """Eq (1): the ZMP shift (2,) of the known hand force, zero without one [m]."""
+def zmp_shift(problem: PlanningProblem, t: FloatArray) -> FloatArray:
+    """Eq (1): the ZMP shift (..., 2) of the hand force expected at absolute times ``t`` (a
+    profile held at its end values after tf), zero without a force [m]."""
+    t = np.asarray(t, dtype=float)
     if problem.hand_force is None:
-        return np.zeros(2)
-    return problem.hand_force.zmp_shift(problem.gravity)
+        return np.zeros((*t.shape, 2))
+    if problem.hand_force.profile is None:
+        return np.broadcast_to(problem.hand_force.zmp_shift(problem.gravity), (*t.shape, 2))
+    return problem.hand_force.zmp_shift(problem.gravity, np.clip(t, problem.t0, problem.tf))
 
 
 def reference(problem: PlanningProblem, t: FloatArray) -> FloatArray:

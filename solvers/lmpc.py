@@ -9,7 +9,8 @@ predictions of :mod:`.condensed` (``z = Zx x0 + Zu U``, ``xi = Dx x0 + Du U``)::
     s.t.   lo_p <= z(t_p) <= hi_p   at every constraint point t_p
 
 ``xi = c + c'/omega`` is the divergent component: its terminal term makes the COG come to rest
-over the held final reference (capturability). A known hand force (eq 1) shifts every ZMP.
+over the held final reference (capturability). A known hand force (eq 1), constant or a
+profile over time, shifts the ZMP at every tracking and constraint point by its value there.
 
 ZMP constraints between MPC samples: the executed (first) period is constrained at every
 output sample ``dt`` (the ZMP is a cubic in time there), the predicted periods at
@@ -43,7 +44,7 @@ from .condensed import (
     initial_cart_state,
     jerk_trajectory,
     reference,
-    zmp_offset,
+    zmp_shift,
 )
 from .preview import check_weight
 from .qp import FixedQP, check_solver
@@ -194,6 +195,8 @@ class StepVectors:
     hi: FloatArray  # (n, 2P)
     refs: FloatArray  # (n, N + 1, 2): reference ZMP at the period ends, then the terminal one [m]
     boxes: FloatArray  # (n, P, 2, 2): inner box [lo, hi] of the total ZMP at each point [m]
+    shifts: FloatArray  # (n, N + 1, 2): eq (1)'s shift at the period ends, then the terminal [m]
+    box_shifts: FloatArray  # (n, P, 2): eq (1)'s shift at each constraint point [m]
 
     def at(self, k: int, x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``q, l, u`` of step ``k`` from the state ``x``."""
@@ -202,19 +205,23 @@ class StepVectors:
 
 
 def step_vectors(problem: PlanningProblem, m: MPCMatrices) -> StepVectors:
-    """References (held after tf, minus the eq (1) shift) and boxes of every step at once."""
+    """References (held after tf, minus the eq (1) shift at each point) and boxes of every
+    step at once."""
     lay = m.layout
     grid = control_grid(problem, lay.period)
     n = len(grid) - 1
-    shift = zmp_offset(problem)
-    zr = reference(problem, grid[:-1, None] + lay.track.times[None])  # (n, N, 2)
+    track = grid[:-1, None] + lay.track.times[None]  # (n, N)
+    zr = reference(problem, track)  # (n, N, 2)
     refs = np.concatenate([zr, zr[:, -1:]], axis=1)
-    q0 = np.einsum("ij,njd->ndi", m.qr, refs - shift).reshape(n, -1)
+    sr = zmp_shift(problem, track)
+    shifts = np.concatenate([sr, sr[:, -1:]], axis=1)
+    q0 = np.einsum("ij,njd->ndi", m.qr, refs - shifts).reshape(n, -1)
     times = grid[:-1, None] + lay.constrained.times[None]  # (n, P)
     lo, hi = inner_boxes(problem, times.reshape(-1))
     boxes = np.stack([lo, hi], axis=-1).reshape(n, -1, 2, 2)
-    flat = (boxes - shift[:, None]).transpose(0, 3, 2, 1).reshape(n, 2, -1)  # (n, lo|hi, 2P)
-    return StepVectors(m, grid, q0, flat[:, 0], flat[:, 1], refs, boxes)
+    box_shifts = zmp_shift(problem, times)  # (n, P, 2)
+    flat = (boxes - box_shifts[..., None]).transpose(0, 3, 2, 1).reshape(n, 2, -1)  # (n, lo|hi, 2P)
+    return StepVectors(m, grid, q0, flat[:, 0], flat[:, 1], refs, boxes, shifts, box_shifts)
 
 
 def receding_horizon(problem: PlanningProblem, m: MPCMatrices,

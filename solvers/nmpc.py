@@ -6,8 +6,9 @@ cart-table dynamics (:func:`~.condensed.cart_table`), and the ZMP is eq (1)::
 
     zmp = c - c''/omega^2 + shift,   shift = -(z_H / (M g)) f_H   (Harada et al. 2004, eq 1)
 
-with ``shift`` a parameter (zero without ``problem.hand_force``), so a measured force can be
-fed to each solve without rebuilding. The program is built once per ``(omega, dt)``; each
+with ``shift`` a parameter at every tracking and constraint point (zero without
+``problem.hand_force``; the force expected there when it is a profile), so a measured force
+can be fed to each solve without rebuilding. The program is built once per ``(omega, dt)``; each
 step sets the parameters (state, references, boxes, shift) and warm-starts from the previous
 solution. The solver is ipopt (shipped in the casadi wheel).
 With the force known and horizontal the program is a QP, so ``nmpc`` reproduces ``lmpc``
@@ -28,7 +29,7 @@ from mpcpush.planner import Planner, PlanningProblem
 from mpcpush.spline import FloatArray
 from mpcpush.trajectory import JerkTrajectory
 
-from .condensed import cart_table, zmp_offset, zmp_row
+from .condensed import cart_table, zmp_row
 from .lmpc import MPCLayout, MPCOptions, StepVectors, mpc_layout, mpc_matrices, receding_horizon
 
 NLP_SOLVERS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -50,7 +51,8 @@ class OptiProgram:
     zref: Any  # (N + 1, 2): tracking references, then the terminal DCM reference
     lo: Any  # (P, 2)
     hi: Any  # (P, 2)
-    shift: Any  # (2,) eq (1)
+    shift: Any  # (N + 1, 2) eq (1) at the tracking points, then the terminal one
+    box_shift: Any  # (P, 2) eq (1) at the constraint points
     warm: tuple[FloatArray, ...] | None = None
 
 
@@ -62,7 +64,8 @@ def build_program(lay: MPCLayout, options: MPCOptions, solver: str) -> OptiProgr
     C = zmp_row(w)
     x0, zref = opti.parameter(3, 2), opti.parameter(N + 1, 2)
     P = len(lay.constrained.times)
-    lo, hi, shift = opti.parameter(P, 2), opti.parameter(P, 2), opti.parameter(2)
+    lo, hi = opti.parameter(P, 2), opti.parameter(P, 2)
+    shift, box_shift = opti.parameter(N + 1, 2), opti.parameter(P, 2)
     pts = [(round((t - s) / T), s) for t, s in _split(lay.constrained.times, T)]
     cost = ca.MX(0)
     Xs, Us = [], []
@@ -71,22 +74,22 @@ def build_program(lay: MPCLayout, options: MPCOptions, solver: str) -> OptiProgr
         opti.subject_to(X[:, 0] == x0[:, d])
         for k in range(N):
             opti.subject_to(X[:, k + 1] == ca.mtimes(ca.DM(A), X[:, k]) + ca.DM(B) * U[k])
-        z = [ca.dot(ca.DM(C), X[:, k + 1]) + shift[d] for k in range(N)]
+        z = [ca.dot(ca.DM(C), X[:, k + 1]) + shift[k, d] for k in range(N)]
         cost += options.zmp_weight / 2 * ca.sumsqr(ca.vertcat(*z) - zref[:N, d])
         cost += options.jerk_weight / 2 * ca.sumsqr(U)
         dcm = X[0, N] + X[1, N] / w  # at rest under the hand force the COG is at zref - shift
-        cost += options.terminal_weight / 2 * (dcm + shift[d] - zref[N, d]) ** 2
+        cost += options.terminal_weight / 2 * (dcm + shift[N, d] - zref[N, d]) ** 2
         zc = []
-        for k, s in pts:
+        for p, (k, s) in enumerate(pts):
             As, Bs = cart_table(s)
-            zc.append(ca.dot(ca.DM(C @ As), X[:, k]) + float(C @ Bs) * U[k] + shift[d])
+            zc.append(ca.dot(ca.DM(C @ As), X[:, k]) + float(C @ Bs) * U[k] + box_shift[p, d])
         opti.subject_to(opti.bounded(lo[:, d], ca.vertcat(*zc), hi[:, d]))
         Xs.append(X)
         Us.append(U)
     opti.minimize(cost)
     plugin, opts = NLP_SOLVERS[solver]
     opti.solver(plugin, opts)
-    return OptiProgram(opti, Xs, Us, x0, zref, lo, hi, shift)
+    return OptiProgram(opti, Xs, Us, x0, zref, lo, hi, shift, box_shift)
 
 
 def _split(times: FloatArray, T: float) -> list[tuple[float, float]]:
@@ -118,11 +121,11 @@ class NonlinearMPCPlanner(Planner):
     def solve(self, problem: PlanningProblem, built: tuple[Any, OptiProgram]) -> JerkTrajectory:
         m, prog = built
         opti = prog.opti
-        shift = zmp_offset(problem)
 
         def step(k: int, vec: StepVectors, x: FloatArray) -> FloatArray:
             values = {"x0": x, "zref": vec.refs[k], "lo": vec.boxes[k, :, :, 0],
-                      "hi": vec.boxes[k, :, :, 1], "shift": shift}
+                      "hi": vec.boxes[k, :, :, 1], "shift": vec.shifts[k],
+                      "box_shift": vec.box_shifts[k]}
             for name, val in values.items():
                 opti.set_value(getattr(prog, name), val)
             if prog.warm is not None:

@@ -43,8 +43,8 @@ from .condensed import (
     initial_jerk,
     jerk_trajectory,
     reference,
-    zmp_offset,
     zmp_row,
+    zmp_shift,
 )
 
 
@@ -170,7 +170,7 @@ def run_incremental(problem: PlanningProblem, system: AugmentedSystem, horizon_p
     n = len(grid) - 1
     nl = horizon_periods
     t_ref = problem.t0 + dt * np.arange(n + nl + 1, dtype=float)
-    p = reference(problem, t_ref) - zmp_offset(problem)  # (n + nl + 1, 2)
+    p = reference(problem, t_ref) - zmp_shift(problem, t_ref)  # (n + nl + 1, 2)
     r = np.diff(p, axis=0)  # r[k] = r_{k+1}
     windows = sliding_window_view(r, nl, axis=0)  # (n + 1, 2, nl): window k = r_{k+1..k+nl}
     A, B, C = system.A, system.B, system.C

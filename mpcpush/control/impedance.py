@@ -90,6 +90,13 @@ class ArmImpedance:
         self.lower = lower
         self.upper = min(upper, self.x_start + self.params.max_push)
 
+    def limit(self, lower: float, upper: float) -> None:
+        """Move the hard limits to ``[lower, upper]`` [m] without the push cap: for a gait whose
+        pushing never ends (:mod:`mpcpush.control.continuous`), where the arm's reach moves with
+        the walking body and the cap limits the steps instead. A hand beyond a limit is held
+        there at the next :meth:`step`."""
+        self.lower, self.upper = float(lower), float(upper)
+
     @property
     def travel(self) -> float:
         """Hand travel since the phase start (the push amount, signed: < 0 if it yielded) [m]."""

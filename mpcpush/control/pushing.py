@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
 
 from mpcpush.control.cycle import (
     PushingCycle,
@@ -37,6 +36,7 @@ from mpcpush.control.cycle import (
     pushing_cycle,
 )
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk
+from mpcpush.control.hands import PALM_FORWARD, PALM_REACH, HandTargets
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.lean import lean_offset
 from mpcpush.control.reference import PlanReference
@@ -49,10 +49,8 @@ from mpcpush.scenario import positive_fields
 from mpcpush.sim.measurement import Measurement
 from mpcpush.trajectory import Trajectory, state_at
 
-PALM_REACH = 0.02
-"""Distance from the hand frame (palm centre) to the palm's contact face [m]."""
-PALM_FORWARD = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
-"""Hand orientation with the palm (hand -z) facing forward (+x)."""
+__all__ = ["PALM_FORWARD", "PALM_REACH", "PHASES", "PushingController", "PushingSetup", "StartPose"]
+
 PHASES = ("stand", "stepping, double support", "stepping, single support", "pushing")
 """The stages of the cycles, by the code of the log channel ``phase``: 0 standing while the
 palms reach the object, 1 and 2 the stepping phase's double and single supports, 3 the pushing
@@ -139,13 +137,6 @@ _STAGE_OF_KIND = {"stop": 0, "double": 1, "single": 2, "push": 3}
 """Code in :data:`PHASES` of a gait phase kind outside the pushing phase."""
 
 
-def _hand_pose(x: float, y: float, z: float, rotation: np.ndarray = PALM_FORWARD) -> np.ndarray:
-    pose = np.eye(4)
-    pose[:3, :3] = rotation
-    pose[:3, 3] = (x, y, z)
-    return pose
-
-
 class StartPose(NamedTuple):
     """The robot's posture when the run starts (from the whole body's model).
 
@@ -207,16 +198,7 @@ class PushingController(Controller):
         self.reference: PlanReference | None = None  # the last piece on the control grid
         self.cycles: list[PushingCycle] = []
         self.push_amounts: list[float] = []
-        # per hand: start position, lateral goal, and the slerp to PALM_FORWARD as its first
-        # rotation and rotation vector (what Slerp([0, 1], ...)(blend) composes, without its
-        # per-call overhead: the same scipy operations, the same bits)
-        self._hands: list[tuple[str, list[float], float, Rotation, np.ndarray]] = []
-        for f in humanoid.HAND_FRAMES:
-            start = pose.hands[f]
-            slerp = Slerp([0.0, 1.0], Rotation.from_matrix([start[:3, :3], PALM_FORWARD]))
-            y = setup.hand_y if f.startswith("left") else -setup.hand_y
-            self._hands.append((f, start[:3, 3].tolist(), y, slerp.rotations[0], slerp.rotvecs[0]))
-        self._palm_pose = _hand_pose(0.0, 0.0, 0.0)
+        self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
         self._pushing = False
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
@@ -255,14 +237,17 @@ class PushingController(Controller):
         self.push_amounts.append(amount)
         old = self.pieces[-1]
         solve = self._new_cycle(state_at(old, t), amount)
-        before, after = old.evaluate(t), self.pieces[-1].evaluate(t)
-        w = self.omega
-        event = Replan(t, solve, "push end",
-                       float(np.abs(before.com - after.com).max()),
-                       float(np.abs(before.com_vel - after.com_vel).max()),
-                       float(np.abs(before.zmp(w) - after.zmp(w)).max()), amount)
+        event = Replan.between(old, self.pieces[-1], t, solve, "push end", amount)
         self.replans.append(event)
         return event
+
+    def steps_taken(self, t_end: float) -> list[float]:
+        """The step lengths [m] of the cycles whose pushing phase began by ``t_end`` [s]."""
+        return [c.step_length for c in self.cycles[1:] if c.step_length != 0.0 and c.push_begin <= t_end]
+
+    def gait_summary(self, t_end: float) -> dict[str, object]:
+        """What a push summary adds for this gait: its name."""
+        return {"gait": "stop-and-push"}
 
     def planned_margin(self, t_end: float) -> float:
         """The smallest planned ZMP margin [m] of the connected plans up to ``t_end`` [s], each
@@ -289,7 +274,7 @@ class PushingController(Controller):
         com, com_vel, zmp = self.reference.sample(t)
         feet = self.feet_schedule(t)
         desired, contact = self._hand_step(t, force)
-        hands = self._hand_targets(t)
+        hands = self.hands(t, self.hand_x)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
         phase = self.feet_schedule.phase_at(t).kind
@@ -327,19 +312,3 @@ class PushingController(Controller):
                 contact = min_jerk((t - cycle.push_begin) / s.timing.transfer)
             self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
         return desired, contact
-
-    def _hand_targets(self, t: float) -> dict[str, np.ndarray | None]:
-        s = self.setup
-        targets: dict[str, np.ndarray | None] = {}
-        blend = min_jerk(t / s.approach) if t < s.approach else 1.0
-        for frame, start, y, rot0, rotvec in self._hands:
-            goal = (self.hand_x, y, s.hand_height)
-            x, y, z = (a + (b - a) * blend for a, b in zip(start, goal, strict=True))
-            if blend < 1.0:
-                pose = _hand_pose(x, y, z, (rot0 * Rotation.from_rotvec(rotvec * blend)).as_matrix())
-            else:
-                pose = self._palm_pose.copy()
-                pose[:3, 3] = (x, y, z)
-            targets[frame] = pose
-        return targets
-

@@ -17,6 +17,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from mpcpush.sim.measurement import Measurement
+from mpcpush.trajectory import Trajectory
 
 
 class FeetTarget(NamedTuple):
@@ -72,6 +73,17 @@ class Replan:
     jump_com_vel: float = 0.0
     jump_zmp: float = 0.0
     detail: float = float("nan")
+
+    @classmethod
+    def between(cls, old: Trajectory, new: Trajectory, t: float, solve_time: float, reason: str,
+                detail: float = float("nan")) -> Replan:
+        """The replan from plan ``old`` to plan ``new`` connected at ``t`` [s]: the jumps of
+        COG, COG velocity and ZMP (eq 6) between them there."""
+        before, after = old.evaluate(t), new.evaluate(t)
+        w = old.omega
+        return cls(t, solve_time, reason, float(np.abs(before.com - after.com).max()),
+                   float(np.abs(before.com_vel - after.com_vel).max()),
+                   float(np.abs(before.zmp(w) - after.zmp(w)).max()), detail)
 
 
 class Controller(ABC):

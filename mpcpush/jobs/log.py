@@ -49,6 +49,11 @@ CHANNELS = {
     "phase": "stage of the cycle, a code of ``mpcpush.control.pushing.PHASES``: 0 standing "
              "(the palms reach the object), 1 stepping phase in double support, 2 stepping "
              "phase in single support, 3 pushing phase [-]",
+    # the continuous pushing gait's controller (also the channels above)
+    "force_expected": "hand force the plan in force leans for (eq 1), section by section [N]",
+    "force_limit": "largest hand force the support of the phase holds for the planned ZMP and "
+                   "the expected force (the desired force's limit) [N]",
+    "dcm_error": "measured minus planned DCM (x, y) [m] (what the step adjustment reads)",
     # computed after the run
     "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
                   "[m], NaN without support",

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.control.pushing import PALM_REACH, PushingController, PushingSetup, StartPose
@@ -51,6 +52,9 @@ from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
 from mpcpush.sim.scene import Scene
 
 MODES = ("force", "position")
+GAITS = ("stop-and-push", "continuous")
+"""The paper's gait (push in double support, then step without pushing) and the continuous
+one (push while walking, :mod:`mpcpush.control.continuous`)."""
 TRANSFER = 0.4
 """Double support at the start of each pushing phase before the force ramps [s] (cycle.py's
 default is 0.2 s): the connection re-solves this first section, and a push-only cycle (no step)
@@ -119,6 +123,8 @@ class PushOptions:
         2.7 s, Ts = 0.8 s; ``TRANSFER`` and no step below ``MIN_STEP`` by default).
         position_step: fixed step of the position baseline [m].
         loop: closed-loop options (control period, stabilizer, feed-forward, fall limits).
+        gait: ``"stop-and-push"`` (the paper's) or ``"continuous"`` (push while walking).
+        continuous: the continuous gait's parameters (used with ``gait="continuous"``).
     """
 
     mass: float = 5.0
@@ -137,6 +143,8 @@ class PushOptions:
                                                                         min_step=MIN_STEP))
     position_step: float = 0.17
     loop: LoopOptions = field(default_factory=LoopOptions)
+    gait: str = "stop-and-push"
+    continuous: ContinuousGait = field(default_factory=ContinuousGait)
 
     def __post_init__(self) -> None:
         positive_fields(self, {"friction": "-", "duration": "s", "hand_height": "m",
@@ -150,6 +158,10 @@ class PushOptions:
                                 "(limits.sim_duration)")
         if self.mode not in MODES:
             raise ScenarioError("mode", self.mode, f"expected one of {list(MODES)}")
+        if self.gait not in GAITS:
+            raise ScenarioError("gait", self.gait, f"expected one of {list(GAITS)}")
+        if self.gait == "continuous" and self.mode != "force":
+            raise ScenarioError("mode", self.mode, "the continuous gait pushes by force (impedance)")
         for name, start in (("disturb", self.disturbance), ("hold", self.hold),
                             ("push_robot", self.push_robot)):
             t0 = None if start is None else getattr(start, "t0", getattr(start, "t", None))
@@ -262,10 +274,11 @@ class PushResult:
     video: Path | None = None
 
 
-def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.ndarray],
+def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingController,
+             arrays: dict[str, np.ndarray],
              log: RunLog) -> dict[str, Any]:
     sim_time = float(log.sim_time)
-    taken = [c.step_length for c in ctl.cycles[1:] if c.step_length != 0.0 and c.push_begin <= sim_time]
+    taken = ctl.steps_taken(sim_time)
     feet = 0.5 * (arrays["left_foot"][:, 0] + arrays["right_foot"][:, 0])
     margin = arrays["zmp_margin"]
     replans = ctl.replans
@@ -302,6 +315,7 @@ def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.
         "control_period": log.dt,
         "sim_time": sim_time, "wall_time": float(log.wall_time),
         "real_time_factor": float(log.real_time_factor),
+        **ctl.gait_summary(sim_time),
         "options": options.to_dict(),
         "versions": versions(),
     }
@@ -336,8 +350,9 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     pose = StartPose((float(left[0, 3]), float(left[1, 3])), (float(right[0, 3]), float(right[1, 3])),
                      robot.com_world()[:2].copy(),
                      {f: robot.get_T_world_frame(f).copy() for f in humanoid.HAND_FRAMES})
-    ctl = PushingController(get_planner(options.planner), setup, pose, loop.plant.dt_control,
-                            loop.body.omega)
+    planner, dt, w = get_planner(options.planner), loop.plant.dt_control, loop.body.omega
+    ctl = (ContinuousPushingController(planner, setup, options.continuous, pose, dt, w)
+           if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
     with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
         handle, sync = passive_viewer(scene) if viewer else (None, None)
         label = f"{options.mass:g} kg" if obj is not None else "no object"

@@ -1,0 +1,531 @@
+"""The continuous pushing gait: the hands push by impedance (eqs 3-4) while the robot walks.
+
+Beyond the paper, which stops to push and steps without pushing (:mod:`.pushing`). Here the
+arm impedance never stops: the hands follow eq (4) from the wrist force at every control step
+(desired force ramped in once after the approach), and the gait follows the object:
+
+- **Steps from the object's progress.** At every touchdown the next step's length is the hand
+  travel since the last step (the object's progress, as the paper's push amount) plus
+  ``step_gain`` times the hands' offset error (the hands' distance ahead of the planned COG
+  minus its value when the push began), within ``[0, max_step]`` (0.17 m, the paper's cap):
+  the body keeps pace with the hands. A step shorter than ``StepTiming.min_step`` closes the
+  feet and the robot stands, still pushing; while standing it starts again when the hands are
+  ``start_offset`` ahead of their place.
+- **The hand force in the analytic plan** (eq 1). Every plan carries the force expected in
+  each section, the mean force measured over the last step within what the support can hold
+  (:func:`~.balance.expected_force`): the pendulum follows the virtual ZMP, the real ZMP
+  reference plus its shift, so the COG is still the closed form of eqs 5-17 and the
+  connection joins it to the current plan with COG position and velocity and ZMP position
+  and velocity continuous (:meth:`~mpcpush.planner.PlanningProblem.virtual_zmp_reference`).
+- **Balance on one foot** (:mod:`.balance`): the impedance's desired force is limited at every
+  control step to the force whose shift the support of that phase (the stance sole in single
+  support) holds with ``force_margin``, for the planned ZMP and the expected force.
+- **Steps that adapt** (capture-point step adjustment). At every touchdown the measured DCM is
+  compared with the planned one; beyond ``capture_deadband`` the next landing moves by
+  ``capture_gain`` times the error (at most ``max_adjust``), and the step is made quicker
+  (down to ``StepTiming.min_single_support``) when more was wanted. During a swing an error
+  beyond ``adjust_threshold`` moves the swinging foot's landing at once (replanned, logged).
+  A planner that places footsteps itself (``herdt``, Herdt et al. 2010) replaces this rule:
+  the controller then lands where its plan puts the footholds.
+
+Every replan is connected from the current plan's state (Section V), so the COG, COG velocity
+and ZMP commands are continuous; the measured state enters through the force and the step
+adjustment, never as a jump of the reference.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar
+
+import numpy as np
+
+from mpcpush.control.balance import ForceBalance, expected_force
+from mpcpush.control.feet import SwitchedFeet, TimelineFeet, cubic_blend
+from mpcpush.control.hands import PALM_REACH, HandTargets
+from mpcpush.control.impedance import ArmImpedance
+from mpcpush.control.pushing import PushingSetup, StartPose
+from mpcpush.control.reference import PlanReference
+from mpcpush.control.references import Controller, References, Replan
+from mpcpush.control.steps import Point, Step, StepTiming, step_timeline
+from mpcpush.errors import ScenarioError
+from mpcpush.footholds import Footholds
+from mpcpush.gait import PhaseTimeline
+from mpcpush.lipm import LIPMState, dcm
+from mpcpush.models import humanoid
+from mpcpush.planner import HandForce, Planner, PlanningProblem
+from mpcpush.scenario import Side, positive_fields
+from mpcpush.sim.measurement import Measurement
+from mpcpush.spline import PiecewisePolynomial
+from mpcpush.trajectory import Trajectory, state_at
+
+STAGES = ("approach", "walking, double support", "walking, single support", "standing")
+"""The stages of the continuous gait by the code of the log channel ``phase``."""
+
+
+@dataclass(frozen=True)
+class ContinuousGait:
+    """Parameters of the continuous pushing gait (see the module docstring).
+
+    Attributes:
+        steps: step timing and the no-step threshold.
+        damping: the impedance's damping ``c`` in this gait [N s/m]: the hands' steady speed
+            behind a sliding object is ``(f_xd - mu m_o g) / c`` (eq 3) and the gait walks at it;
+            the paper's 500 N s/m gives the 5 kg object 0.11 m/s, 300 N s/m 0.18 m/s.
+        max_step: the longest step from the hand travel (the paper's 0.17 m push cap) [m].
+        max_reach: the longest distance between the soles in double support (the legs'
+            reach, also for adapted steps) [m].
+        step_gain: step length per metre of the hands' offset error [-].
+        max_step_increase: the most a step may be longer than the previous one (0 when
+            standing) [m]: the gait accelerates over a few steps.
+        start_offset: the hands' offset error at which a standing robot starts walking [m].
+        force_margin: distance the real ZMP keeps from the support's edges whatever the hand
+            force (:class:`~.balance.ForceBalance`) [m].
+        force_ramp: rise of the desired force when the push begins [s].
+        capture_gain: landing offset per metre of DCM error beyond the dead band [-].
+        capture_deadband: DCM error the stabilizer is left to correct [m].
+        max_adjust: largest landing offset of one step adjustment [m].
+        max_back: how far behind the stance foot an adjusted step may land [m].
+        adjust_threshold: DCM error that moves the swinging foot's landing mid-swing [m].
+        min_gap: the smallest lateral distance between the soles' centres [m].
+        hand_weight: IK weight of the hand position tasks in this gait [-] (the hands stay on
+            the object while the feet move: softer than the stop-and-push gait's 30, so that
+            the landing jolts the arms less).
+        dcm_zmp: how far the DCM stabilizer moves the real ZMP per metre of DCM error [-]
+            (about 1 + its gain): the desired force's limit is computed at the planned ZMP
+            moved so, since a robot behind its plan has its ZMP pulled back and less room left
+            for the hand force's shift.
+    """
+
+    steps: StepTiming = field(default_factory=StepTiming)
+    damping: float = 260.0
+    max_step: float = 0.17
+    max_reach: float = 0.28
+    step_gain: float = 0.5
+    max_step_increase: float = 0.05
+    start_offset: float = 0.02
+    force_margin: float = 0.03
+    force_ramp: float = 0.3
+    capture_gain: float = 2.0
+    capture_deadband: float = 0.02
+    max_adjust: float = 0.08
+    max_back: float = 0.08
+    adjust_threshold: float = 0.05
+    min_gap: float = 0.15
+    hand_weight: float = 30.0
+    dcm_zmp: float = 2.0
+
+    def __post_init__(self) -> None:
+        positive_fields(self, {"damping": "N s/m", "max_step": "m", "max_reach": "m",
+                               "start_offset": "m", "max_step_increase": "m", "force_ramp": "s",
+                               "max_adjust": "m", "adjust_threshold": "m", "min_gap": "m",
+                               "hand_weight": "-"}, "continuous.")
+        for name in ("step_gain", "force_margin", "capture_gain", "capture_deadband", "max_back",
+                     "dcm_zmp"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ScenarioError(f"continuous.{name}", v, "must be >= 0")
+        if self.max_step > self.max_reach:
+            raise ScenarioError("continuous.max_step", self.max_step,
+                                f"must be <= max_reach ({self.max_reach} m)")
+
+
+@dataclass(frozen=True)
+class Adaptation:
+    """One step adjustment: when, which step, where it would have landed and where it lands.
+
+    Attributes:
+        t: replan time [s]. reason: ``"touchdown"`` or ``"swing"``. swing: the moving foot.
+        nominal, landing: landing without and with the adjustment (x, y) [m].
+        dcm_error: measured minus planned DCM (x, y) [m]. single_support: of the step [s].
+    """
+
+    t: float
+    reason: str
+    swing: Side
+    nominal: Point
+    landing: Point
+    dcm_error: tuple[float, float]
+    single_support: float
+
+
+@dataclass
+class _Pending:
+    """The step in progress (or planned next): its foot, landing, touchdown time."""
+
+    step: Step
+    touchdown: float
+    closing: bool
+    adjusted: bool = False
+
+
+def _point(v: Any) -> Point:
+    return (float(v[0]), float(v[1]))
+
+
+def _other(side: Side) -> Side:
+    return "right" if side == "left" else "left"
+
+
+class ContinuousPushingController(Controller):
+    """COG, feet and hand references of the continuous pushing gait (module docstring)."""
+
+    channels: ClassVar[Mapping[str, tuple[int, ...]]] = {
+        "hand_force": (3,), "desired_force": (), "zmp_expected": (2,), "hand_target_x": (),
+        "pushing": (), "cycle": (), "phase": (), "force_expected": (), "force_limit": (),
+        "dcm_error": (2,)}
+
+    def __init__(self, planner: Planner, setup: PushingSetup, gait: ContinuousGait,
+                 pose: StartPose, dt: float, omega: float) -> None:
+        """Args:
+            planner: the COG planner of every replan.
+            setup: pushing parameters shared with the stop-and-push gait (object face,
+                impedance, hand placement and reach, approach, planner period).
+            gait: the continuous gait's own parameters.
+            pose: the robot's starting posture.
+            dt: control period [s] (the impedance's sampling period, eq 4).
+            omega: LIPM rate of the robot [1/s].
+        """
+        super().__init__()
+        self.planner, self.setup, self.gait, self.omega, self.dt = planner, setup, gait, omega, dt
+        self.timing = gait.steps
+        self.balance = ForceBalance(setup.hand_height, setup.robot_mass, gait.force_margin)
+        self.x_contact = setup.near_face - PALM_REACH - setup.approach_gap
+        self.impedance = ArmImpedance(replace(setup.impedance, damping=gait.damping), dt,
+                                      self.x_contact)
+        self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
+        self.hand_x = self.x_contact
+        com0 = np.asarray(pose.com, dtype=float)
+        self.offset0 = self.x_contact - float(com0[0])  # hands ahead of the COG at the start
+        self.feet: dict[Side, Point] = {"left": _point(pose.left_foot), "right": _point(pose.right_foot)}
+        self._lift_off_feet: dict[Side, Point] = dict(self.feet)  # feet when the swing began
+        self.nominal_y = {s: self.feet[s][1] for s in ("left", "right")}
+        self.pending: _Pending | None = None
+        self.swing: Side = "right"
+        self.next_check = setup.approach
+        self.pieces: list[Trajectory] = []
+        self.starts: list[float] = []
+        self.timelines: list[PhaseTimeline] = []
+        self.forces: list[PiecewisePolynomial] = []
+        self.problems: list[PlanningProblem] = []
+        self.push_amounts: list[float] = []
+        self.adaptations: list[Adaptation] = []
+        self.landed: list[tuple[float, Side, Point, float]] = []  # (t, foot, landing, step length)
+        self.reference: PlanReference | None = None
+        self.feet_schedule: SwitchedFeet | None = None
+        self._feet_timeline: TimelineFeet | None = None
+        self._since = (0.0, self.x_contact, 0.0, 0)  # last replan: t, hand x, force sum, samples
+        self._pushing = False
+        self._dcm_error = np.zeros(2)
+        state = LIPMState.make(0.0, com0, (0.0, 0.0), com0, (0.0, 0.0))
+        self._plan(0.0, 0.0, state, [], (float(com0[0]), float(com0[1])), 0.0, "start")
+
+    # --- planning -------------------------------------------------------------------------
+    @property
+    def walking(self) -> bool:
+        return self.pending is not None
+
+    def force_expected(self, t: float) -> float:
+        """The hand force [N] the plan in force at ``t`` leans for."""
+        f = self.forces[-1]
+        return float(f.at(min(max(t, f.t0), f.tf))[0])
+
+    def _plan(self, t: float, t_begin: float, state: LIPMState, steps: list[Step], zmp_begin: Point,
+              measured: float, reason: str, detail: float = math.nan, closing: bool = False) -> None:
+        """Plan ``steps`` from the feet at ``t_begin`` (the timeline's start, <= ``t``), connected
+        at ``t`` to ``state`` (Section V), with the force ``measured`` expected."""
+        s, tm = self.setup, self.timing
+        feet = self.feet
+        if self.pending is not None and t_begin < t:  # a swing in progress: its lift-off feet
+            feet = self._lift_off_feet
+        timeline = step_timeline(t_begin, feet["left"], feet["right"], zmp_begin, steps, tm,
+                                 humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
+        start = self.force_expected(t) if self.forces else 0.0
+        force = expected_force(timeline, measured, self.balance, start=start)
+        ref, supports = timeline.zmp_reference(), timeline.supports()
+        moves_feet = getattr(self.planner, "uses_footholds", False)
+        footholds = Footholds.of_timeline(timeline) if moves_feet else None
+        if t > t_begin + 1e-12:
+            ref, force = ref.restrict(t), force.restrict(t)
+            mids = 0.5 * (ref.knots[:-1] + ref.knots[1:])
+            idx = np.searchsorted(timeline.knots, mids, side="right") - 1
+            supports = tuple(supports[i] for i in idx)
+            footholds = None if footholds is None else footholds.restrict(t)
+        hf = HandForce(force, s.hand_height, s.robot_mass)
+        problem = PlanningProblem(state, ref, self.omega, s.plan_dt, supports, s.terminal,
+                                  hand_force=hf, footholds=footholds)
+        wall = time.perf_counter()
+        piece = self.planner.trajectory(problem)
+        solve = time.perf_counter() - wall
+        chosen = getattr(piece, "landings", None)
+        if chosen is not None and steps:  # the planner placed the footsteps: land there
+            steps = [replace(st, landing=_point(chosen[k])) if k < len(chosen) else st
+                     for k, st in enumerate(steps)]
+            timeline = step_timeline(t_begin, feet["left"], feet["right"], zmp_begin, steps, tm,
+                                     humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
+        old = self.pieces[-1] if self.pieces else None
+        self.pieces.append(piece)
+        self.starts.append(t)
+        self.timelines.append(timeline)
+        self.forces.append(force)
+        self.problems.append(problem)
+        self.reference = PlanReference(piece, self.dt)
+        new_feet = TimelineFeet(timeline, s.step_height)
+        if self._feet_timeline is None:
+            self.feet_schedule = SwitchedFeet([(t, new_feet)])
+        else:
+            self.feet_schedule = SwitchedFeet([(self.starts[-2], self._feet_timeline), (t, new_feet)])
+        self._feet_timeline = new_feet
+        if steps:
+            first = steps[0]
+            touchdown = timeline.phases[1 if first.double_support > 0.0 else 0].t_end
+            adjusted = self.pending.adjusted if (self.pending is not None and t_begin < t) else False
+            self.pending = _Pending(first, touchdown, closing, adjusted or reason == "swing")
+            if t_begin == t:
+                self._lift_off_feet = dict(feet)
+        else:
+            self.pending = None
+        if old is not None:
+            self.replans.append(Replan.between(old, piece, t, solve, reason, detail))
+        self._since = (t, self.hand_x, 0.0, 0)
+
+    def _measured_force(self) -> float:
+        _, _, total, n = self._since
+        return total / n if n else 0.0
+
+    def _offset_error(self, t: float) -> float:
+        """The hands' distance ahead of the planned COG minus its value at the start [m]."""
+        assert self.reference is not None
+        com, _ = self.reference(t)
+        return self.hand_x - float(com[0]) - self.offset0
+
+    def _progress_step(self, t: float) -> float:
+        """The step length from the object's progress: the hand travel since the last replan
+        per step duration, plus the offset correction, within [0, max_step] and at most
+        ``max_step_increase`` longer than the previous step [m]."""
+        t_last, x_last, _, _ = self._since
+        elapsed = max(t - t_last, self.dt)
+        travel = (self.hand_x - x_last) * self.timing.step / elapsed
+        step = travel + self.gait.step_gain * self._offset_error(t)
+        previous = self.push_amounts[-1] if self.walking and self.push_amounts else 0.0
+        return min(max(step, 0.0), self.gait.max_step, previous + self.gait.max_step_increase)
+
+    def _capture(self, error: np.ndarray) -> tuple[np.ndarray, float]:
+        """Landing offset (x, y) [m] for the DCM ``error`` and the ratio wanted / allowed."""
+        g = self.gait
+        excess = np.sign(error) * np.maximum(np.abs(error) - g.capture_deadband, 0.0)
+        wanted = g.capture_gain * excess
+        adjust = np.clip(wanted, -g.max_adjust, g.max_adjust)
+        ratio = float(np.abs(wanted).max() / g.max_adjust) if g.max_adjust > 0 else 0.0
+        return adjust, ratio
+
+    def _landing(self, swing: Side, stance: Point, length: float, adjust: np.ndarray) -> Point:
+        """Where ``swing`` lands: ``length`` ahead of ``stance`` on its own line, moved by
+        ``adjust``, within the legs' reach and clear of the stance sole."""
+        g = self.gait
+        x = stance[0] + min(max(length + float(adjust[0]), -g.max_back), g.max_reach)
+        y = self.nominal_y[swing] + float(adjust[1])
+        side = 1.0 if swing == "left" else -1.0
+        y = stance[1] + side * max(side * (y - stance[1]), g.min_gap)
+        return (float(x), float(y))
+
+    def _dcm_error_at(self, t: float, m: Measurement) -> np.ndarray:
+        assert self.reference is not None
+        com, vel = self.reference(t)
+        return np.asarray(dcm(m.com[:2], m.com_vel[:2], self.omega) - dcm(com, vel, self.omega))
+
+    def _touchdown(self, t: float, m: Measurement) -> None:
+        """The pending step has landed at ``t``: plan the next one (or stand)."""
+        assert self.pending is not None
+        p = self.pending
+        stance_side = p.step.swing
+        self.feet[stance_side] = p.step.landing
+        length = p.step.landing[0] - self.feet[_other(stance_side)][0]
+        self.landed.append((t, stance_side, p.step.landing, length))
+        old = self.pieces[-1]
+        state = state_at(old, t)
+        zmp = _point(self.timelines[-1].zmp_reference()(t))
+        measured = self._measured_force()
+        self.swing = _other(stance_side)
+        if p.closing:
+            self.pending = None
+            self.next_check = t + self.timing.stand
+            self._plan(t, t, state, [], zmp, measured, "touchdown", 0.0)
+            return
+        error = self._dcm_error_at(t, m)
+        nominal = self._progress_step(t)
+        adjust, ratio = self._capture(error)
+        tm = self.timing
+        stance = self.feet[stance_side]
+        if nominal < tm.min_step and np.abs(adjust).max() < tm.min_step:
+            closing = Step(self.swing, (stance[0], self.nominal_y[self.swing]), tm.double_support,
+                           tm.single_support)
+            self._plan(t, t, state, [closing], zmp, measured, "touchdown", 0.0, closing=True)
+            self.push_amounts.append(0.0)
+            return
+        single = tm.single_support
+        if ratio > 1.0:  # more adjustment wanted than one step gives: a quicker step
+            single = max(tm.min_single_support, tm.single_support / ratio)
+        first = Step(self.swing, self._landing(self.swing, stance, nominal, adjust),
+                     tm.double_support, single)
+        if np.any(adjust != 0.0):
+            self.adaptations.append(Adaptation(
+                t, "touchdown", self.swing, self._landing(self.swing, stance, nominal, np.zeros(2)),
+                first.landing, (float(error[0]), float(error[1])), single))
+        steps = [first, *self._following(first, stance_side, nominal)]
+        self.push_amounts.append(nominal)
+        self._lift_off_feet = dict(self.feet)
+        self._plan(t, t, state, steps, zmp, measured, "touchdown", nominal)
+
+    def _following(self, first: Step, stance_side: Side, length: float) -> list[Step]:
+        """The steps planned after ``first`` (same length, nominal lines) up to the horizon."""
+        tm = self.timing
+        feet = dict(self.feet)
+        feet[first.swing] = first.landing
+        out: list[Step] = []
+        swing = stance_side
+        for _ in range(tm.horizon - 1):
+            stance = feet[_other(swing)]
+            landing = (stance[0] + length, self.nominal_y[swing])
+            out.append(Step(swing, landing, tm.double_support, tm.single_support))
+            feet[swing] = landing
+            swing = _other(swing)
+        return out
+
+    def _stand_check(self, t: float, m: Measurement) -> None:
+        """Standing: start walking if the hands went ahead, else renew the standing plan."""
+        old = self.pieces[-1]
+        state = state_at(old, t)
+        zmp = _point(self.timelines[-1].zmp_reference()(min(t, self.timelines[-1].tf)))
+        measured = self._measured_force()
+        tm = self.timing
+        if self._pushing and self._offset_error(t) > self.gait.start_offset:
+            length = max(self._progress_step(t), tm.min_step)
+            stance_side = _other(self.swing)
+            first = Step(self.swing, self._landing(self.swing, self.feet[stance_side], length,
+                                                   np.zeros(2)), tm.start, tm.single_support)
+            steps = [first, *self._following(first, stance_side, length)]
+            self.push_amounts.append(length)
+            self._lift_off_feet = dict(self.feet)
+            self._plan(t, t, state, steps, zmp, measured, "start", length)
+            return
+        self.next_check = t + tm.stand
+        self._plan(t, t, state, [], zmp, measured, "stand", 0.0)
+
+    def _swing_adjust(self, t: float, m: Measurement) -> None:
+        """A DCM error beyond ``adjust_threshold`` during a swing: move its landing now."""
+        assert self.pending is not None and self.feet_schedule is not None
+        p = self.pending
+        phase = self.feet_schedule.phase_at(t)
+        error = self._dcm_error_at(t, m)
+        adjust, _ = self._capture(error)
+        stance_side = _other(p.step.swing)
+        stance = self.feet[stance_side]
+        nominal = p.step.landing
+        landing = self._landing(p.step.swing, stance, nominal[0] - stance[0],
+                                np.array([adjust[0], nominal[1] - self.nominal_y[p.step.swing] + adjust[1]]))
+        first = Step(p.step.swing, landing, 0.0, phase.duration)
+        length = self.push_amounts[-1] if self.push_amounts else 0.0
+        steps = [first] if p.closing else [first, *self._following(first, stance_side, length)]
+        self.adaptations.append(Adaptation(t, "swing", p.step.swing, nominal, landing,
+                                           (float(error[0]), float(error[1])), phase.duration))
+        state = state_at(self.pieces[-1], t)
+        zmp = (float(stance[0]), float(stance[1]))
+        self._plan(t, phase.t_begin, state, steps, zmp, self._measured_force(), "swing", 0.0,
+                   closing=p.closing)
+
+    # --- one control step -----------------------------------------------------------------
+    def start(self) -> References:
+        return self._references(0.0, None)
+
+    def step(self, m: Measurement) -> References:
+        """Replan at a touchdown, a standing check or a large DCM error, then the references."""
+        p = self.pending
+        if p is not None and m.t >= p.touchdown:
+            self._touchdown(p.touchdown, m)
+        elif p is None and m.t >= self.next_check:
+            self._stand_check(self.next_check, m)
+        else:
+            self._dcm_error = self._dcm_error_at(m.t, m)
+            if p is not None and not p.adjusted and self._swinging(m.t) \
+                    and np.abs(self._dcm_error).max() > self.gait.adjust_threshold:
+                self._swing_adjust(m.t, m)
+        return self._references(m.t, m)
+
+    def _swinging(self, t: float) -> bool:
+        """In a single support, with time left to move the landing (a quarter of it)."""
+        assert self.feet_schedule is not None
+        ph = self.feet_schedule.phase_at(t)
+        return ph.kind == "single" and t < ph.t_end - 0.25 * ph.duration
+
+    def _references(self, t: float, m: Measurement | None) -> References:
+        assert self.reference is not None and self.feet_schedule is not None
+        s, g = self.setup, self.gait
+        com, com_vel, zmp = self.reference.sample(t)
+        feet = self.feet_schedule(t)
+        phase = self.feet_schedule.phase_at(t)
+        expected = self.force_expected(t)
+        k = self.balance.shift_per_newton
+        real = np.array([float(zmp[0]) - k * expected, float(zmp[1])])
+        limit = self.balance.push_limit(phase.support, real + g.dcm_zmp * self._dcm_error, expected)
+        force = None if m is None else m.hand_force
+        pushing = force is not None and t >= s.approach
+        desired = 0.0
+        if pushing:
+            assert force is not None
+            if not self._pushing:
+                self.impedance.reset(self.hand_x)
+            ramp = cubic_blend((t - s.approach) / g.force_ramp)
+            desired = min(s.impedance.desired_force, limit) * ramp
+            lower, upper = s.hand_reach
+            self.impedance.limit(float(com[0]) + lower, float(com[0]) + upper)
+            self.hand_x = self.impedance.step(float(force[0]), desired)
+            t_last, x_last, total, n = self._since
+            self._since = (t_last, x_last, total + float(force[0]), n + 1)
+        self._pushing = pushing
+        hands = self.hands(t, self.hand_x)
+        if t < s.approach:
+            stage = 0
+        elif self.pending is None:
+            stage = 3
+        else:
+            stage = 2 if phase.kind == "single" else 1
+        self.row = (force if force is not None else np.zeros(3), desired, real, self.hand_x,
+                    float(pushing), float(len(self.pieces) - 1), float(stage), expected, limit,
+                    self._dcm_error)
+        return References(t, com, com_vel, zmp, feet, hands, phase.kind, g.hand_weight)
+
+    # --- after the run --------------------------------------------------------------------
+    def steps_taken(self, t_end: float) -> list[float]:
+        """The length [m] of every step landed by ``t_end`` [s] (ahead of the other foot)."""
+        return [length for t, _, _, length in self.landed if t <= t_end]
+
+    def planned_margin(self, t_end: float) -> float:
+        """The smallest margin [m] of the planned *real* ZMP (the plan's virtual ZMP minus eq
+        (1)'s shift for the expected force) to the support of each plan's phases, each plan
+        from its connection to the next, up to ``t_end`` [s]."""
+        ends = [*self.starts[1:], t_end]
+        out = math.inf
+        for piece, tl, f, a, b in zip(self.pieces, self.timelines, self.forces, self.starts, ends,
+                                      strict=True):
+            b = min(b, t_end, tl.tf)
+            if b <= a:
+                continue
+            t = np.append(np.arange(a, b, 0.002), b)
+            zmp = np.array(piece.evaluate(t).zmp(piece.omega), dtype=float)
+            zmp[:, 0] -= self.balance.shift_per_newton * f(np.clip(t, f.t0, f.tf))[:, 0]
+            out = min(out, float(tl.zmp_margin(t, zmp).min()))
+        return out if math.isfinite(out) else math.nan
+
+    def gait_summary(self, t_end: float) -> dict[str, Any]:
+        """What a push summary adds for this gait: its name and the adapted steps."""
+        return {"gait": "continuous",
+                "adapted_steps": [{"t": a.t, "reason": a.reason, "swing": a.swing,
+                                   "nominal": list(a.nominal), "landing": list(a.landing),
+                                   "dcm_error": list(a.dcm_error),
+                                   "single_support": a.single_support}
+                                  for a in self.adaptations if a.t <= t_end],
+                "landings": [[t, side, list(p)] for t, side, p, _ in self.landed if t <= t_end]}

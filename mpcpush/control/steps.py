@@ -1,0 +1,148 @@
+"""The steps of the continuous pushing gait as gait phases and a ZMP reference.
+
+Where the paper's cycle (:mod:`mpcpush.control.cycle`) stops to push and steps without
+pushing, the continuous gait walks while the hands push. Each plan, made at a touchdown (or
+while standing, or when a step is adjusted), is a list of :class:`Step`\\ s from the current
+feet followed by a closing double support to the middle of the feet and a final stop:
+
+    for each step: double support ``double_support`` (the ZMP moves to the stance foot, the
+    other foot's centre), then single support ``single_support`` (the ``swing`` foot moves to
+    ``landing``); then double support ``final_double`` to the middle of the feet and a stop
+    ``final_stop``.
+
+A step whose ``double_support`` is 0 is the single support in progress (a plan made during a
+swing, the timeline starting at its lift-off). Without steps the plan is standing: the ZMP
+moves to the middle of the feet and stays there. The ZMP reference is that of the real ZMP
+(the hand force's shift, eq 1, enters the plan through the force profile,
+:mod:`mpcpush.control.balance`); the support polygons are the real ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from mpcpush.errors import ScenarioError
+from mpcpush.gait import Phase, PhaseKind, PhaseTimeline
+from mpcpush.scenario import Side, positive_fields
+from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class StepTiming:
+    """Durations of the continuous gait [s] and its step limits [m].
+
+    Attributes:
+        double_support: double support of each step while walking (paper: Ts = 0.8 s per step,
+            the 0.2 s of the stop-and-push gait's second step) [s].
+        single_support: single support of each step [s].
+        start: first double support when walking starts from standing [s]: the COG must start
+            its sideways motion to the stance foot from rest (the stop-and-push gait's 0.4 s
+            release, for the same reason).
+        min_single_support: the shortest single support of an adapted step [s].
+        final_double: double support to the middle of the feet after the last planned step [s].
+        final_stop: the stop closing every plan (terminal condition) [s].
+        stand: how often the plan is renewed while standing [s].
+        horizon: steps planned ahead at every replan [-].
+        min_step: a step shorter than this is not taken: the gait closes its feet and stands [m].
+    """
+
+    double_support: float = 0.2
+    single_support: float = 0.6
+    start: float = 0.6
+    min_single_support: float = 0.45
+    final_double: float = 0.2
+    final_stop: float = 1.0
+    stand: float = 0.5
+    horizon: int = 3
+    min_step: float = 0.02
+
+    def __post_init__(self) -> None:
+        positive_fields(self, {"double_support": "s", "single_support": "s", "start": "s",
+                               "min_single_support": "s", "final_double": "s", "final_stop": "s",
+                               "stand": "s", "min_step": "m"}, "steps.")
+        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ScenarioError("steps.horizon", self.horizon, "expected an integer >= 1")
+        if self.min_single_support > self.single_support:
+            raise ScenarioError("steps.min_single_support", self.min_single_support,
+                                f"must be <= single_support ({self.single_support} s)")
+
+    @property
+    def step(self) -> float:
+        """One step while walking (Ts) [s]."""
+        return self.double_support + self.single_support
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step: ``swing`` lands on ``landing`` after ``double_support`` then ``single_support``.
+
+    Attributes:
+        swing: the moving foot.
+        landing: where it lands (x, y) [m].
+        double_support: before it lifts [s] (0: the timeline starts at its lift-off).
+        single_support: its swing [s].
+    """
+
+    swing: Side
+    landing: Point
+    double_support: float
+    single_support: float
+
+
+def step_timeline(t0: float, left: Point, right: Point, zmp_start: Point, steps: Sequence[Step],
+                  timing: StepTiming, foot_length: float, foot_width: float) -> PhaseTimeline:
+    """The phases of ``steps`` from ``t0`` with the feet at ``left``/``right`` and the ZMP at
+    ``zmp_start``, then the closing double support and the final stop (module docstring)."""
+    size = (foot_length, foot_width)
+    feet: dict[Side, Point] = {"left": left, "right": right}
+    phases: list[Phase] = []
+    t, zmp = t0, zmp_start
+
+    def add(kind: PhaseKind, duration: float, zmp_end: Point, support: SupportPolygon,
+            swing: Side | None = None, landing: Point | None = None) -> None:
+        nonlocal t, zmp
+        phases.append(Phase(kind, t, t + duration, feet["left"], feet["right"], zmp, zmp_end,
+                            support, swing=swing, landing=landing))
+        t += duration
+        zmp = zmp_end
+
+    for k, s in enumerate(steps):
+        stance: Side = "right" if s.swing == "left" else "left"
+        if s.double_support > 0.0:
+            add("double", s.double_support, feet[stance],
+                double_support_polygon(feet["left"], feet["right"], *size))
+        elif k > 0:
+            raise ScenarioError("steps", k, "only the first step may start at its lift-off")
+        add("single", s.single_support, feet[stance], foot_polygon(feet[stance], *size),
+            swing=s.swing, landing=s.landing)
+        feet[s.swing] = s.landing
+    middle = (0.5 * (feet["left"][0] + feet["right"][0]), 0.5 * (feet["left"][1] + feet["right"][1]))
+    both = double_support_polygon(feet["left"], feet["right"], *size)
+    add("double", timing.final_double if steps else timing.stand, middle, both)
+    add("stop", timing.final_stop, middle, both)
+    return PhaseTimeline(tuple(phases), foot_length, foot_width)
+
+
+def walking_steps(first_swing: Side, left: Point, right: Point, lengths: Sequence[float],
+                  timing: StepTiming, first_double: float, lateral: Sequence[float] | None = None,
+                  first_single: float | None = None) -> list[Step]:
+    """Steps of ``lengths`` [m] (each landing ahead of the stance foot), alternating from
+    ``first_swing``; ``lateral`` [m] moves each landing sideways from the swing foot's current
+    y; the first step's double and single supports are ``first_double`` and ``first_single``
+    (default ``timing.single_support``)."""
+    feet: dict[Side, Point] = {"left": left, "right": right}
+    out: list[Step] = []
+    swing = first_swing
+    for k, length in enumerate(lengths):
+        stance: Side = "right" if swing == "left" else "left"
+        dy = 0.0 if lateral is None else float(lateral[k])
+        landing = (feet[stance][0] + float(length), feet[swing][1] + dy)
+        ds = first_double if k == 0 else timing.double_support
+        ss = timing.single_support if (k > 0 or first_single is None) else first_single
+        out.append(Step(swing, landing, ds, ss))
+        feet[swing] = landing
+        swing = stance
+    return out
