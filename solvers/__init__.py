@@ -42,6 +42,9 @@ REGISTRY: dict[str, PlannerSpec] = {
                     "linear MPC with ZMP constraints, Wieber 2006 (qpsolvers/osqp)", ("qpsolvers",)),
         PlannerSpec("nmpc", "mpcpush.solvers.nmpc", "NonlinearMPCPlanner",
                     "casadi Opti MPC with the hand force of eq (1)", ("casadi",)),
+        PlannerSpec("herdt", "mpcpush.solvers.herdt", "FootstepMPCPlanner",
+                    "linear MPC placing the next footsteps, Herdt et al. 2010 (daqp)",
+                    ("qpsolvers",)),
     )
 }
 

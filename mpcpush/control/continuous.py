@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
@@ -81,6 +82,8 @@ class ContinuousGait:
         step_gain: step length per metre of the hands' offset error [-].
         max_step_increase: the most a step may be longer than the previous one (0 when
             standing) [m]: the gait accelerates over a few steps.
+        recent: the window of the hands' recent progress [s]: a step is no longer than that
+            progress allows (the object stuck or held since the last step).
         start_offset: the hands' offset error at which a standing robot starts walking [m].
         force_margin: distance the real ZMP keeps from the support's edges whatever the hand
             force (:class:`~.balance.ForceBalance`) [m].
@@ -106,6 +109,7 @@ class ContinuousGait:
     max_reach: float = 0.28
     step_gain: float = 0.5
     max_step_increase: float = 0.05
+    recent: float = 0.2
     start_offset: float = 0.02
     force_margin: float = 0.03
     force_ramp: float = 0.3
@@ -120,9 +124,9 @@ class ContinuousGait:
 
     def __post_init__(self) -> None:
         positive_fields(self, {"damping": "N s/m", "max_step": "m", "max_reach": "m",
-                               "start_offset": "m", "max_step_increase": "m", "force_ramp": "s",
-                               "max_adjust": "m", "adjust_threshold": "m", "min_gap": "m",
-                               "hand_weight": "-"}, "continuous.")
+                               "start_offset": "m", "max_step_increase": "m", "recent": "s",
+                               "force_ramp": "s", "max_adjust": "m", "adjust_threshold": "m",
+                               "min_gap": "m", "hand_weight": "-"}, "continuous.")
         for name in ("step_gain", "force_margin", "capture_gain", "capture_deadband", "max_back",
                      "dcm_zmp"):
             v = getattr(self, name)
@@ -220,6 +224,7 @@ class ContinuousPushingController(Controller):
         self._since = (0.0, self.x_contact, 0.0, 0)  # last replan: t, hand x, force sum, samples
         self._pushing = False
         self._dcm_error = np.zeros(2)
+        self._history: deque[tuple[float, float]] = deque([(0.0, self.hand_x)])
         state = LIPMState.make(0.0, com0, (0.0, 0.0), com0, (0.0, 0.0))
         self._plan(0.0, 0.0, state, [], (float(com0[0]), float(com0[1])), 0.0, "start")
 
@@ -304,11 +309,15 @@ class ContinuousPushingController(Controller):
 
     def _progress_step(self, t: float) -> float:
         """The step length from the object's progress: the hand travel since the last replan
-        per step duration, plus the offset correction, within [0, max_step] and at most
+        per step duration (or over the last ``recent`` seconds, if less: an object that has
+        just stuck), plus the offset correction, within [0, max_step] and at most
         ``max_step_increase`` longer than the previous step [m]."""
         t_last, x_last, _, _ = self._since
         elapsed = max(t - t_last, self.dt)
         travel = (self.hand_x - x_last) * self.timing.step / elapsed
+        t_old, x_old = self._history[0]
+        if t - t_old > 0.5 * self.gait.recent:
+            travel = min(travel, (self.hand_x - x_old) * self.timing.step / (t - t_old))
         step = travel + self.gait.step_gain * self._offset_error(t)
         previous = self.push_amounts[-1] if self.walking and self.push_amounts else 0.0
         return min(max(step, 0.0), self.gait.max_step, previous + self.gait.max_step_increase)
@@ -483,6 +492,9 @@ class ContinuousPushingController(Controller):
             lower, upper = s.hand_reach
             self.impedance.limit(float(com[0]) + lower, float(com[0]) + upper)
             self.hand_x = self.impedance.step(float(force[0]), desired)
+            self._history.append((t, self.hand_x))
+            while t - self._history[0][0] > g.recent:
+                self._history.popleft()
             t_last, x_last, total, n = self._since
             self._since = (t_last, x_last, total + float(force[0]), n + 1)
         self._pushing = pushing
