@@ -3,10 +3,12 @@ follows its COG plan exactly, the hands push a 1-D box with Coulomb friction."""
 
 from __future__ import annotations
 
+import itertools
+
+import ideal_push as ip
 import numpy as np
 import pytest
 
-import ideal_push as ip
 from mpcpush.control.balance import ForceBalance, ray_distance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.errors import ScenarioError
@@ -56,7 +58,7 @@ def test_steps_keep_pace_with_the_hands(five_kg) -> None:
     steps = [(tl, length) for tl, _, _, length in ctl.landed if tl >= 11.0]
     assert len(steps) >= 3
     step = ctl.timing.step
-    for (t0, _), (t1, length) in zip(steps, steps[1:], strict=False):
+    for (t0, _), (t1, length) in itertools.pairwise(steps):
         travel = np.interp(t0, t, hand) - np.interp(t0 - step, t, hand)
         assert abs(length - travel) < 5e-3, (t1, length, travel)
 
