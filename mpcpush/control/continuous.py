@@ -145,6 +145,7 @@ class Adaptation:
         t: replan time [s]. reason: ``"touchdown"`` or ``"swing"``. swing: the moving foot.
         nominal, landing: landing without and with the adjustment (x, y) [m].
         dcm_error: measured minus planned DCM (x, y) [m]. single_support: of the step [s].
+        touchdown: when the step lands [s].
     """
 
     t: float
@@ -154,6 +155,7 @@ class Adaptation:
     landing: Point
     dcm_error: tuple[float, float]
     single_support: float
+    touchdown: float
 
 
 @dataclass
@@ -383,7 +385,8 @@ class ContinuousPushingController(Controller):
         if np.any(adjust != 0.0):
             self.adaptations.append(Adaptation(
                 t, "touchdown", self.swing, self._landing(self.swing, stance, nominal, np.zeros(2)),
-                first.landing, (float(error[0]), float(error[1])), single))
+                first.landing, (float(error[0]), float(error[1])), single,
+                t + tm.double_support + single))
         steps = [first, *self._following(first, stance_side, nominal)]
         self.push_amounts.append(nominal)
         self._lift_off_feet = dict(self.feet)
@@ -440,7 +443,8 @@ class ContinuousPushingController(Controller):
         length = self.push_amounts[-1] if self.push_amounts else 0.0
         steps = [first] if p.closing else [first, *self._following(first, stance_side, length)]
         self.adaptations.append(Adaptation(t, "swing", p.step.swing, nominal, landing,
-                                           (float(error[0]), float(error[1])), phase.duration))
+                                           (float(error[0]), float(error[1])), phase.duration,
+                                           phase.t_end))
         state = state_at(self.pieces[-1], t)
         zmp = (float(stance[0]), float(stance[1]))
         self._plan(t, phase.t_begin, state, steps, zmp, self._measured_force(), "swing", 0.0,
@@ -538,6 +542,6 @@ class ContinuousPushingController(Controller):
                 "adapted_steps": [{"t": a.t, "reason": a.reason, "swing": a.swing,
                                    "nominal": list(a.nominal), "landing": list(a.landing),
                                    "dcm_error": list(a.dcm_error),
-                                   "single_support": a.single_support}
+                                   "single_support": a.single_support, "touchdown": a.touchdown}
                                   for a in self.adaptations if a.t <= t_end],
                 "landings": [[t, side, list(p)] for t, side, p, _ in self.landed if t <= t_end]}
