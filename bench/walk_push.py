@@ -193,37 +193,53 @@ def speed_figure(rows: list[dict[str, Any]], path: Path) -> None:
 
 
 def hold_figure(result: PushResult, path: Path) -> None:
-    """x against time: object, hands, COG, the landings (adapted ones marked with their
-    nominal place), the hold window; below, the hand force and the force the plan leans for."""
+    """The hold/release run of the continuous gait: x of the object, the palms, the COG and the
+    landings against time; each step's length (adapted ones with the length they had before
+    the adjustment) and the DCM error the adjustment reads; the hand force (50 ms mean), the
+    force the plan leans for and the limited desired force. The hold is shaded."""
     plt = pyplot()
     a, s = result.arrays, result.summary
     t = a["t"]
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(6.0, 4.4), sharex=True,
-                                 gridspec_kw={"height_ratios": [2, 1]})
+    fig, (ax, sx, fx) = plt.subplots(3, 1, figsize=(6.0, 5.6), sharex=True,
+                                     gridspec_kw={"height_ratios": [2.0, 1.3, 1.2]})
     hold = s["options"]["hold"]
-    for axis in (ax, bx):
+    for axis in (ax, sx, fx):
         axis.axvspan(hold["t0"], hold["t1"], color="C3", alpha=0.12, lw=0)
+        axis.grid(alpha=0.3)
     face = a["object_pos"][:, 0] - a["object_pos"][0, 0] + PushOptions.from_dict(s["options"]).near_face
     ax.plot(t, face, color="0.3", lw=1.0, label="object's near face")
     ax.plot(t, a["hand_target_x"] + PALM_REACH, color="C4", lw=1.0, label="palms (eq 4 target)")
     ax.plot(t, a["com"][:, 0], color="C0", lw=1.0, label="COG measured")
     land = np.array([[x[0], x[2][0]] for x in s["landings"]])
     ax.plot(land[:, 0], land[:, 1], "k^", ms=4, label="landings")
-    for ad in s["adapted_steps"]:
-        ax.plot([ad["touchdown"]] * 2, [ad["nominal"][0], ad["landing"][0]], color="C3", lw=1.5)
-        ax.plot(ad["touchdown"], ad["nominal"][0], "o", mfc="none", mec="C3", ms=5)
-    ax.plot([], [], "o-", color="C3", mfc="none", ms=5, label="adapted step: nominal → landing")
     ax.set_ylabel("x [m]")
     ax.legend(loc="upper left", fontsize=7, frameon=False)
-    ax.grid(alpha=0.3)
-    bx.plot(t, a["hand_force"][:, 0], color="C0", lw=0.4, alpha=0.6, label="hand force f_x")
-    bx.plot(t, a["force_expected"], color="k", lw=1.0, label="force the plan leans for")
-    bx.plot(t, a["desired_force"], color="C1", lw=0.8, ls="--", label="desired force (limited)")
-    bx.set_ylim(-10, 130)
-    bx.set_xlabel("t [s]")
-    bx.set_ylabel("[N]")
-    bx.legend(loc="upper left", fontsize=7, frameon=False, ncol=3)
-    bx.grid(alpha=0.3)
+    ax.set_title(f"hold {hold['t0']:g}-{hold['t1']:g} s (up to {hold['max_force']:g} N), "
+                 f"{s['object_mass']:g} kg, continuous gait", fontsize=9)
+    lengths = np.array(s["step_lengths"])
+    sx.plot(land[:, 0], lengths, "k^-", ms=4, lw=0.8, label="step length landed")
+    feet = {x[0]: x[2][0] - lengths[i] for i, x in enumerate(s["landings"])}  # the other foot's x
+    for ad in s["adapted_steps"]:
+        other = feet.get(ad["touchdown"], None)
+        if other is None:
+            continue
+        sx.plot([ad["touchdown"]] * 2, [ad["nominal"][0] - other, ad["landing"][0] - other],
+                color="C3", lw=1.5)
+        sx.plot(ad["touchdown"], ad["nominal"][0] - other, "o", mfc="none", mec="C3", ms=5)
+    sx.plot([], [], "o-", color="C3", mfc="none", ms=5, label="adapted: before → after")
+    sx.set_ylabel("step [m]")
+    dx = sx.twinx()
+    dx.plot(t, 1e3 * a["dcm_error"][:, 0], color="C2", lw=0.7, alpha=0.8)
+    dx.set_ylabel("DCM error x [mm]", color="C2", fontsize=8)
+    sx.legend(loc="lower left", fontsize=7, frameon=False)
+    n = max(1, round(0.05 / (t[1] - t[0])))
+    mean = np.convolve(a["hand_force"][:, 0], np.ones(n) / n, mode="same")
+    fx.plot(t, mean, color="C0", lw=0.6, label="hand force f_x (50 ms mean)")
+    fx.plot(t, a["force_expected"], color="k", lw=1.0, label="force the plan leans for")
+    fx.plot(t, a["desired_force"], color="C1", lw=0.8, ls="--", label="desired force (limited)")
+    fx.set_xlabel("t [s]")
+    fx.set_ylabel("[N]")
+    fx.legend(loc="upper left", fontsize=7, frameon=False, ncol=3)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -116,17 +116,22 @@ def test_a_held_box_stops_the_gait() -> None:
 
 
 def test_step_adjusts_to_the_measured_dcm() -> None:
-    """The robot measured 0.1 m/s faster than planned from 6 s: the next touchdown moves the
-    landing ahead by capture_gain x (DCM error - dead band), at most max_adjust (1e-9 m)."""
+    """The robot measured 0.1 m/s faster than planned from 6 s: at the next lift-off the landing
+    moves ahead by capture_gain x (DCM error - dead band), at most max_adjust (1e-9 m), once;
+    the foot lands where the last adjustment of its swing put it."""
     ctl = controller()
     ip.run(ctl, 9.0, 5.0, dcm_kick=(6.0, 0.1))
     g = ctl.gait
-    touch = [a for a in ctl.adaptations if a.reason == "touchdown"]
-    assert touch
-    a = touch[0]
+    lifted = [a for a in ctl.adaptations if a.reason == "lift-off"]
+    assert lifted
+    a = lifted[0]
     want = g.capture_gain * (a.dcm_error[0] - g.capture_deadband)
     assert a.landing[0] - a.nominal[0] == pytest.approx(min(want, g.max_adjust), abs=1e-9)
     assert a.landing[0] > a.nominal[0]
+    assert sum(b.touchdown == a.touchdown and b.reason == "lift-off" for b in ctl.adaptations) == 1
+    last = [b for b in ctl.adaptations if b.touchdown == a.touchdown][-1]
+    landed = [p for t, _, p, _ in ctl.landed if abs(t - a.touchdown) < 1e-9]
+    assert landed and np.abs(np.asarray(landed[0]) - last.landing).max() < 1e-12
 
 
 def test_herdt_lands_where_it_places_the_footholds() -> None:

@@ -20,13 +20,15 @@ arm impedance never stops: the hands follow eq (4) from the wrist force at every
 - **Balance on one foot** (:mod:`.balance`): the impedance's desired force is limited at every
   control step to the force whose shift the support of that phase (the stance sole in single
   support) holds with ``force_margin``, for the planned ZMP and the expected force.
-- **Steps that adapt** (capture-point step adjustment). At every touchdown the measured DCM is
-  compared with the planned one; beyond ``capture_deadband`` the next landing moves by
-  ``capture_gain`` times the error (at most ``max_adjust``), and the step is made quicker
-  (down to ``StepTiming.min_single_support``) when more was wanted. During a swing an error
-  beyond ``adjust_threshold`` moves the swinging foot's landing at once (replanned, logged).
-  A planner that places footsteps itself (``herdt``, Herdt et al. 2010) replaces this rule:
-  the controller then lands where its plan puts the footholds.
+- **Steps that adapt** (capture-point step adjustment). When a foot lifts, the measured DCM
+  is compared with the planned one; beyond ``capture_deadband`` the landing moves by
+  ``capture_gain`` times the error beyond it (at most ``max_adjust``), and the swing is made
+  quicker (down to ``StepTiming.min_single_support``) when more was wanted. Later in the swing
+  an error beyond ``adjust_threshold`` (a push) moves the landing again. Both are replans from
+  the swing's start, logged (:attr:`adaptations`). The lift-off, not the touchdown, is where
+  the error is read: the object's sticking or release shows in the DCM during the double
+  support after a touchdown. A planner that places footsteps itself (``herdt``, Herdt et al.
+  2010) replaces this rule: the controller lands where its plan puts the footholds.
 
 Every replan is connected from the current plan's state (Section V), so the COG, COG velocity
 and ZMP commands are continuous; the measured state enters through the force and the step
@@ -63,6 +65,8 @@ from mpcpush.sim.measurement import Measurement
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.trajectory import Trajectory, state_at
 
+PLACED = 0.005
+"""A footstep the planner placed this far [m] from the nominal one is logged as adapted."""
 STAGES = ("approach", "walking, double support", "walking, single support", "standing")
 """The stages of the continuous gait by the code of the log channel ``phase``."""
 
@@ -89,7 +93,8 @@ class ContinuousGait:
             force (:class:`~.balance.ForceBalance`) [m].
         force_ramp: rise of the desired force when the push begins [s].
         capture_gain: landing offset per metre of DCM error beyond the dead band [-].
-        capture_deadband: DCM error the stabilizer is left to correct [m].
+        capture_deadband: DCM error at lift-off the stabilizer is left to correct [m] (walking
+            at 0.17 m/s leaves up to 2 cm, mostly in single support).
         max_adjust: largest landing offset of one step adjustment [m].
         max_back: how far behind the stance foot an adjusted step may land [m].
         adjust_threshold: DCM error that moves the swinging foot's landing mid-swing [m].
@@ -142,7 +147,8 @@ class Adaptation:
     """One step adjustment: when, which step, where it would have landed and where it lands.
 
     Attributes:
-        t: replan time [s]. reason: ``"touchdown"`` or ``"swing"``. swing: the moving foot.
+        t: replan time [s]. reason: ``"lift-off"``, ``"swing"`` (a large error mid-swing) or
+            ``"placed"`` (by a footstep-placing planner). swing: the moving foot.
         nominal, landing: landing without and with the adjustment (x, y) [m].
         dcm_error: measured minus planned DCM (x, y) [m]. single_support: of the step [s].
         touchdown: when the step lands [s].
@@ -166,6 +172,7 @@ class _Pending:
     touchdown: float
     closing: bool
     adjusted: bool = False
+    lifted: bool = False
 
 
 def _point(v: Any) -> Point:
@@ -269,6 +276,12 @@ class ContinuousPushingController(Controller):
         solve = time.perf_counter() - wall
         chosen = getattr(piece, "landings", None)
         if chosen is not None and steps:  # the planner placed the footsteps: land there
+            first = steps[0]
+            if np.abs(np.asarray(chosen[0]) - first.landing).max() > PLACED:
+                ph = timeline.phases[1 if first.double_support > 0.0 else 0]
+                self.adaptations.append(Adaptation(
+                    t, "placed", first.swing, first.landing, _point(chosen[0]),
+                    (float(self._dcm_error[0]), float(self._dcm_error[1])), ph.duration, ph.t_end))
             steps = [replace(st, landing=_point(chosen[k])) if k < len(chosen) else st
                      for k, st in enumerate(steps)]
             timeline = step_timeline(t_begin, feet["left"], feet["right"], zmp_begin, steps, tm,
@@ -289,8 +302,7 @@ class ContinuousPushingController(Controller):
         if steps:
             first = steps[0]
             touchdown = timeline.phases[1 if first.double_support > 0.0 else 0].t_end
-            adjusted = self.pending.adjusted if (self.pending is not None and t_begin < t) else False
-            self.pending = _Pending(first, touchdown, closing, adjusted or reason == "swing")
+            self.pending = _Pending(first, touchdown, closing)
             if t_begin == t:
                 self._lift_off_feet = dict(feet)
         else:
@@ -366,27 +378,17 @@ class ContinuousPushingController(Controller):
             self.next_check = t + self.timing.stand
             self._plan(t, t, state, [], zmp, measured, "touchdown", 0.0)
             return
-        error = self._dcm_error_at(t, m)
         nominal = self._progress_step(t)
-        adjust, ratio = self._capture(error)
         tm = self.timing
         stance = self.feet[stance_side]
-        if nominal < tm.min_step and np.abs(adjust).max() < tm.min_step:
+        if nominal < tm.min_step:
             closing = Step(self.swing, (stance[0], self.nominal_y[self.swing]), tm.double_support,
                            tm.single_support)
             self._plan(t, t, state, [closing], zmp, measured, "touchdown", 0.0, closing=True)
             self.push_amounts.append(0.0)
             return
-        single = tm.single_support
-        if ratio > 1.0:  # more adjustment wanted than one step gives: a quicker step
-            single = max(tm.min_single_support, tm.single_support / ratio)
-        first = Step(self.swing, self._landing(self.swing, stance, nominal, adjust),
-                     tm.double_support, single)
-        if np.any(adjust != 0.0):
-            self.adaptations.append(Adaptation(
-                t, "touchdown", self.swing, self._landing(self.swing, stance, nominal, np.zeros(2)),
-                first.landing, (float(error[0]), float(error[1])), single,
-                t + tm.double_support + single))
+        first = Step(self.swing, self._landing(self.swing, stance, nominal, np.zeros(2)),
+                     tm.double_support, tm.single_support)
         steps = [first, *self._following(first, stance_side, nominal)]
         self.push_amounts.append(nominal)
         self._lift_off_feet = dict(self.feet)
@@ -427,28 +429,36 @@ class ContinuousPushingController(Controller):
         self.next_check = t + tm.stand
         self._plan(t, t, state, [], zmp, measured, "stand", 0.0)
 
-    def _swing_adjust(self, t: float, m: Measurement) -> None:
-        """A DCM error beyond ``adjust_threshold`` during a swing: move its landing now."""
+    def _swing_adjust(self, t: float, error: np.ndarray, reason: str) -> None:
+        """Capture-point step adjustment of the swing in progress from the DCM ``error``
+        (measured minus planned): its landing moves by :meth:`_capture`; at the lift-off
+        (``reason == "lift-off"``) the swing is also made quicker when more was wanted than
+        ``max_adjust``. Replanned at ``t`` from the swing's start (logged)."""
         assert self.pending is not None and self.feet_schedule is not None
-        p = self.pending
+        p, tm = self.pending, self.timing
         phase = self.feet_schedule.phase_at(t)
-        error = self._dcm_error_at(t, m)
-        adjust, _ = self._capture(error)
+        adjust, ratio = self._capture(error)
+        single = phase.duration
+        if reason == "lift-off" and ratio > 1.0:
+            single = max(tm.min_single_support, single / ratio, t - phase.t_begin + 2 * self.dt)
         stance_side = _other(p.step.swing)
         stance = self.feet[stance_side]
         nominal = p.step.landing
         landing = self._landing(p.step.swing, stance, nominal[0] - stance[0],
                                 np.array([adjust[0], nominal[1] - self.nominal_y[p.step.swing] + adjust[1]]))
-        first = Step(p.step.swing, landing, 0.0, phase.duration)
+        first = Step(p.step.swing, landing, 0.0, single)
         length = self.push_amounts[-1] if self.push_amounts else 0.0
         steps = [first] if p.closing else [first, *self._following(first, stance_side, length)]
-        self.adaptations.append(Adaptation(t, "swing", p.step.swing, nominal, landing,
-                                           (float(error[0]), float(error[1])), phase.duration,
-                                           phase.t_end))
+        self.adaptations.append(Adaptation(t, reason, p.step.swing, nominal, landing,
+                                           (float(error[0]), float(error[1])), single,
+                                           phase.t_begin + single))
         state = state_at(self.pieces[-1], t)
         zmp = (float(stance[0]), float(stance[1]))
-        self._plan(t, phase.t_begin, state, steps, zmp, self._measured_force(), "swing", 0.0,
+        self._plan(t, phase.t_begin, state, steps, zmp, self._measured_force(), reason, 0.0,
                    closing=p.closing)
+        assert self.pending is not None
+        self.pending.lifted = True
+        self.pending.adjusted = p.adjusted or reason == "swing"
 
     # --- one control step -----------------------------------------------------------------
     def start(self) -> References:
@@ -462,10 +472,14 @@ class ContinuousPushingController(Controller):
         elif p is None and m.t >= self.next_check:
             self._stand_check(self.next_check, m)
         else:
-            self._dcm_error = self._dcm_error_at(m.t, m)
-            if p is not None and not p.adjusted and self._swinging(m.t) \
-                    and np.abs(self._dcm_error).max() > self.gait.adjust_threshold:
-                self._swing_adjust(m.t, m)
+            self._dcm_error = error = self._dcm_error_at(m.t, m)
+            if p is not None and not p.adjusted and self._swinging(m.t):
+                if not p.lifted:  # the foot lifts: its landing adapts to the DCM error
+                    p.lifted = True
+                    if np.abs(error).max() > self.gait.capture_deadband:
+                        self._swing_adjust(m.t, error, "lift-off")
+                elif np.abs(error).max() > self.gait.adjust_threshold:  # a push mid-swing
+                    self._swing_adjust(m.t, error, "swing")
         return self._references(m.t, m)
 
     def _swinging(self, t: float) -> bool:
