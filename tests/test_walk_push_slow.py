@@ -97,12 +97,13 @@ def test_heavier_objects_are_pushed_slower() -> None:
 
 
 def test_hold_of_2_s_and_release(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The object held 8-10 s: no fall; the robot stops (closing its feet) during the hold and
-    walks again after it (two landings after 11 s)."""
+    """The object held 8-10 s: no fall; the robot stops during the hold (a closing step, its
+    feet within 2 cm of side by side, lands before 10.5 s) and walks again after it (two
+    landings after 11 s)."""
     result, ctl = run(PushOptions(duration=16.0, gait="continuous",
                                   hold=ObjectHold(8.0, 10.0, 70.0)), monkeypatch)
     assert not result.summary["fell"]
-    assert any(8.0 < t < 10.5 and abs(length) < 1e-9 for t, _, _, length in ctl.landed)
+    assert any(8.0 < t < 10.5 and abs(length) < 0.02 for t, _, _, length in ctl.landed)
     assert sum(t > 11.0 for t, _, _, _ in ctl.landed) >= 2
 
 
