@@ -41,26 +41,28 @@ import math
 import time
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
 
 from mpcpush.control.balance import ForceBalance, expected_force
+from mpcpush.control.capture import Adaptation, capture_offset, place_landing
 from mpcpush.control.feet import SwitchedFeet, TimelineFeet, cubic_blend
 from mpcpush.control.hands import PALM_REACH, HandTargets
 from mpcpush.control.impedance import ArmImpedance
 from mpcpush.control.pushing import PushingSetup, StartPose
 from mpcpush.control.reference import PlanReference
 from mpcpush.control.references import Controller, References, Replan
-from mpcpush.control.steps import Point, Step, StepTiming, step_timeline
-from mpcpush.errors import ScenarioError
+from mpcpush.control.steps import ContinuousGait, Point, Step, step_timeline
+
+__all__ = ["STAGES", "Adaptation", "ContinuousGait", "ContinuousPushingController"]
 from mpcpush.footholds import Footholds
 from mpcpush.gait import PhaseTimeline
 from mpcpush.lipm import LIPMState, dcm
 from mpcpush.models import humanoid
 from mpcpush.planner import HandForce, Planner, PlanningProblem
-from mpcpush.scenario import Side, positive_fields
+from mpcpush.scenario import Side
 from mpcpush.sim.measurement import Measurement
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.trajectory import Trajectory, state_at
@@ -69,99 +71,6 @@ PLACED = 0.005
 """A footstep the planner placed this far [m] from the nominal one is logged as adapted."""
 STAGES = ("approach", "walking, double support", "walking, single support", "standing")
 """The stages of the continuous gait by the code of the log channel ``phase``."""
-
-
-@dataclass(frozen=True)
-class ContinuousGait:
-    """Parameters of the continuous pushing gait (see the module docstring).
-
-    Attributes:
-        steps: step timing and the no-step threshold.
-        damping: the impedance's damping ``c`` in this gait [N s/m]: the hands' steady speed
-            behind a sliding object is ``(f_xd - mu m_o g) / c`` (eq 3) and the gait walks at it;
-            the paper's 500 N s/m gives the 5 kg object 0.11 m/s, 300 N s/m 0.18 m/s.
-        max_step: the longest step from the hand travel (the paper's 0.17 m push cap) [m].
-        max_reach: the longest distance between the soles in double support (the legs'
-            reach, also for adapted steps) [m].
-        step_gain: step length per metre of the hands' offset error [-].
-        max_step_increase: the most a step may be longer than the previous one (0 when
-            standing) [m]: the gait accelerates over a few steps.
-        recent: the window of the hands' recent progress [s]: a step is no longer than that
-            progress allows (the object stuck or held since the last step).
-        start_offset: the hands' offset error at which a standing robot starts walking [m].
-        force_margin: distance the real ZMP keeps from the support's edges whatever the hand
-            force (:class:`~.balance.ForceBalance`) [m].
-        force_ramp: rise of the desired force when the push begins [s].
-        capture_gain: landing offset per metre of DCM error beyond the dead band [-].
-        capture_deadband: DCM error at lift-off the stabilizer is left to correct [m] (walking
-            at 0.17 m/s leaves up to 2 cm, mostly in single support).
-        max_adjust: largest landing offset of one step adjustment [m].
-        max_back: how far behind the stance foot an adjusted step may land [m].
-        adjust_threshold: DCM error that moves the swinging foot's landing mid-swing [m].
-        min_gap: the smallest lateral distance between the soles' centres [m].
-        hand_weight: IK weight of the hand position tasks in this gait [-] (the hands stay on
-            the object while the feet move: softer than the stop-and-push gait's 30, so that
-            the landing jolts the arms less).
-        dcm_zmp: how far the DCM stabilizer moves the real ZMP per metre of DCM error [-]
-            (about 1 + its gain): the desired force's limit is computed at the planned ZMP
-            moved so, since a robot behind its plan has its ZMP pulled back and less room left
-            for the hand force's shift.
-    """
-
-    steps: StepTiming = field(default_factory=StepTiming)
-    damping: float = 260.0
-    max_step: float = 0.17
-    max_reach: float = 0.28
-    step_gain: float = 0.5
-    max_step_increase: float = 0.05
-    recent: float = 0.2
-    start_offset: float = 0.02
-    force_margin: float = 0.03
-    force_ramp: float = 0.3
-    capture_gain: float = 2.0
-    capture_deadband: float = 0.02
-    max_adjust: float = 0.08
-    max_back: float = 0.08
-    adjust_threshold: float = 0.05
-    min_gap: float = 0.15
-    hand_weight: float = 30.0
-    dcm_zmp: float = 2.0
-
-    def __post_init__(self) -> None:
-        positive_fields(self, {"damping": "N s/m", "max_step": "m", "max_reach": "m",
-                               "start_offset": "m", "max_step_increase": "m", "recent": "s",
-                               "force_ramp": "s", "max_adjust": "m", "adjust_threshold": "m",
-                               "min_gap": "m", "hand_weight": "-"}, "continuous.")
-        for name in ("step_gain", "force_margin", "capture_gain", "capture_deadband", "max_back",
-                     "dcm_zmp"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ScenarioError(f"continuous.{name}", v, "must be >= 0")
-        if self.max_step > self.max_reach:
-            raise ScenarioError("continuous.max_step", self.max_step,
-                                f"must be <= max_reach ({self.max_reach} m)")
-
-
-@dataclass(frozen=True)
-class Adaptation:
-    """One step adjustment: when, which step, where it would have landed and where it lands.
-
-    Attributes:
-        t: replan time [s]. reason: ``"lift-off"``, ``"swing"`` (a large error mid-swing) or
-            ``"placed"`` (by a footstep-placing planner). swing: the moving foot.
-        nominal, landing: landing without and with the adjustment (x, y) [m].
-        dcm_error: measured minus planned DCM (x, y) [m]. single_support: of the step [s].
-        touchdown: when the step lands [s].
-    """
-
-    t: float
-    reason: str
-    swing: Side
-    nominal: Point
-    landing: Point
-    dcm_error: tuple[float, float]
-    single_support: float
-    touchdown: float
 
 
 @dataclass
@@ -339,21 +248,13 @@ class ContinuousPushingController(Controller):
     def _capture(self, error: np.ndarray) -> tuple[np.ndarray, float]:
         """Landing offset (x, y) [m] for the DCM ``error`` and the ratio wanted / allowed."""
         g = self.gait
-        excess = np.sign(error) * np.maximum(np.abs(error) - g.capture_deadband, 0.0)
-        wanted = g.capture_gain * excess
-        adjust = np.clip(wanted, -g.max_adjust, g.max_adjust)
-        ratio = float(np.abs(wanted).max() / g.max_adjust) if g.max_adjust > 0 else 0.0
-        return adjust, ratio
+        return capture_offset(error, g.capture_gain, g.capture_deadband, g.max_adjust)
 
     def _landing(self, swing: Side, stance: Point, length: float, adjust: np.ndarray) -> Point:
-        """Where ``swing`` lands: ``length`` ahead of ``stance`` on its own line, moved by
-        ``adjust``, within the legs' reach and clear of the stance sole."""
+        """Where ``swing`` lands: ``length`` ahead of ``stance`` moved by ``adjust``."""
         g = self.gait
-        x = stance[0] + min(max(length + float(adjust[0]), -g.max_back), g.max_reach)
-        y = self.nominal_y[swing] + float(adjust[1])
-        side = 1.0 if swing == "left" else -1.0
-        y = stance[1] + side * max(side * (y - stance[1]), g.min_gap)
-        return (float(x), float(y))
+        return place_landing(swing, stance, length, self.nominal_y[swing], adjust, g.max_back,
+                             g.max_reach, g.min_gap)
 
     def _dcm_error_at(self, t: float, m: Measurement) -> np.ndarray:
         assert self.reference is not None

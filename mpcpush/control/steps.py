@@ -1,4 +1,5 @@
-"""The steps of the continuous pushing gait as gait phases and a ZMP reference.
+"""The continuous pushing gait's parameters (:class:`ContinuousGait`, :class:`StepTiming`) and
+its steps as gait phases and a ZMP reference.
 
 Where the paper's cycle (:mod:`mpcpush.control.cycle`) stops to push and steps without
 pushing, the continuous gait walks while the hands push. Each plan, made at a touchdown (or
@@ -19,8 +20,9 @@ moves to the middle of the feet and stays there. The ZMP reference is that of th
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from mpcpush.errors import ScenarioError
 from mpcpush.gait import Phase, PhaseKind, PhaseTimeline
@@ -146,3 +148,74 @@ def walking_steps(first_swing: Side, left: Point, right: Point, lengths: Sequenc
         feet[swing] = landing
         swing = stance
     return out
+
+
+@dataclass(frozen=True)
+class ContinuousGait:
+    """Parameters of the continuous pushing gait (:mod:`mpcpush.control.continuous`).
+
+    Attributes:
+        steps: step timing and the no-step threshold.
+        damping: the impedance's damping ``c`` in this gait [N s/m]: the hands' steady speed
+            behind a sliding object is ``(f_xd - mu m_o g) / c`` (eq 3) and the gait walks at it;
+            the paper's 500 N s/m gives the 5 kg object 0.11 m/s, 300 N s/m 0.18 m/s.
+        max_step: the longest step from the hand travel (the paper's 0.17 m push cap) [m].
+        max_reach: the longest distance between the soles in double support (the legs'
+            reach, also for adapted steps) [m].
+        step_gain: step length per metre of the hands' offset error [-].
+        max_step_increase: the most a step may be longer than the previous one (0 when
+            standing) [m]: the gait accelerates over a few steps.
+        recent: the window of the hands' recent progress [s]: a step is no longer than that
+            progress allows (the object stuck or held since the last step).
+        start_offset: the hands' offset error at which a standing robot starts walking [m].
+        force_margin: distance the real ZMP keeps from the support's edges whatever the hand
+            force (:class:`~mpcpush.control.balance.ForceBalance`) [m].
+        force_ramp: rise of the desired force when the push begins [s].
+        capture_gain: landing offset per metre of DCM error beyond the dead band [-].
+        capture_deadband: DCM error at lift-off the stabilizer is left to correct [m] (walking
+            at 0.17 m/s leaves up to 2 cm, mostly in single support).
+        max_adjust: largest landing offset of one step adjustment [m].
+        max_back: how far behind the stance foot an adjusted step may land [m].
+        adjust_threshold: DCM error that moves the swinging foot's landing mid-swing [m].
+        min_gap: the smallest lateral distance between the soles' centres [m].
+        hand_weight: IK weight of the hand position tasks in this gait [-] (the hands stay on
+            the object while the feet move: softer than the stop-and-push gait's 30, so that
+            the landing jolts the arms less).
+        dcm_zmp: how far the DCM stabilizer moves the real ZMP per metre of DCM error [-]
+            (about 1 + its gain): the desired force's limit is computed at the planned ZMP
+            moved so, since a robot behind its plan has its ZMP pulled back and less room left
+            for the hand force's shift.
+    """
+
+    steps: StepTiming = field(default_factory=StepTiming)
+    damping: float = 260.0
+    max_step: float = 0.17
+    max_reach: float = 0.28
+    step_gain: float = 0.5
+    max_step_increase: float = 0.05
+    recent: float = 0.2
+    start_offset: float = 0.02
+    force_margin: float = 0.03
+    force_ramp: float = 0.3
+    capture_gain: float = 2.0
+    capture_deadband: float = 0.02
+    max_adjust: float = 0.08
+    max_back: float = 0.08
+    adjust_threshold: float = 0.05
+    min_gap: float = 0.15
+    hand_weight: float = 30.0
+    dcm_zmp: float = 2.0
+
+    def __post_init__(self) -> None:
+        positive_fields(self, {"damping": "N s/m", "max_step": "m", "max_reach": "m",
+                               "start_offset": "m", "max_step_increase": "m", "recent": "s",
+                               "force_ramp": "s", "max_adjust": "m", "adjust_threshold": "m",
+                               "min_gap": "m", "hand_weight": "-"}, "continuous.")
+        for name in ("step_gain", "force_margin", "capture_gain", "capture_deadband", "max_back",
+                     "dcm_zmp"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ScenarioError(f"continuous.{name}", v, "must be >= 0")
+        if self.max_step > self.max_reach:
+            raise ScenarioError("continuous.max_step", self.max_step,
+                                f"must be <= max_reach ({self.max_reach} m)")
