@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.control.pushing import PushingController, PushingSetup, StartPose
@@ -53,6 +54,9 @@ from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
 from mpcpush.sim.scene import Scene
 
 MODES = ("force", "position")
+GAITS = ("stop-and-push", "continuous")
+"""The paper's gait (push in double support, then step without pushing) and the continuous
+one (push while walking, :mod:`mpcpush.control.continuous`)."""
 TRANSFER = 0.4
 """Double support at the start of each pushing phase before the force ramps [s] (cycle.py's
 default is 0.2 s): the connection re-solves this first section, and a push-only cycle (no step)
@@ -131,6 +135,10 @@ class PushOptions:
         robot's fall limits and moment scale where ``None``).
         robot: ``builtin``, ``g1``, ``talos`` or the path of a ``.toml`` robot profile
         (``mpcpush robots``).
+        gait: ``"stop-and-push"`` (the paper's) or ``"continuous"`` (push while walking).
+        continuous: the continuous gait's parameters (used with ``gait="continuous"``; by
+            default, with that gait, scaled to the robot by :meth:`ContinuousGait.for_robot`:
+            its push cap, leg reach, sole width and step timing); a given one is used as it is.
     """
 
     mass: float | None = None
@@ -149,6 +157,8 @@ class PushOptions:
     position_step: float | None = None
     loop: LoopOptions = field(default_factory=LoopOptions)
     robot: str = "builtin"
+    gait: str = "stop-and-push"
+    continuous: ContinuousGait | None = None
 
     def __post_init__(self) -> None:
         given = ("friction", "duration", "hand_height", "position_step", "distance")
@@ -165,6 +175,10 @@ class PushOptions:
                                 "(limits.sim_duration)")
         if self.mode not in MODES:
             raise ScenarioError("mode", self.mode, f"expected one of {list(MODES)}")
+        if self.gait not in GAITS:
+            raise ScenarioError("gait", self.gait, f"expected one of {list(GAITS)}")
+        if self.gait == "continuous" and self.mode != "force":
+            raise ScenarioError("mode", self.mode, "the continuous gait pushes by force (impedance)")
         for name, start in (("disturb", self.disturbance), ("hold", self.hold),
                             ("push_robot", self.push_robot)):
             t0 = None if start is None else getattr(start, "t0", getattr(start, "t", None))
@@ -200,13 +214,18 @@ class PushOptions:
         timing = self.timing if self.timing is not None else \
             PushingTiming(step=p.step_time, step_double_support=p.step_double_support,
                           transfer=TRANSFER, min_step=MIN_STEP)
+        continuous = self.continuous
+        if continuous is None and self.gait == "continuous":
+            continuous = ContinuousGait.for_robot(
+                impedance.max_push, body.legs.max_step_length(body.com_height), body.sole[1],
+                p.step_time, p.step_double_support)
         values: dict[str, Any] = {
             "mass": p.object_mass if self.mass is None else self.mass,
             "distance": p.distance if self.distance is None else self.distance,
             "hand_height": p.hand_height if self.hand_height is None else self.hand_height,
             "impedance": impedance, "timing": timing,
             "position_step": impedance.max_push if self.position_step is None else self.position_step,
-            "loop": body.loop(self.loop)}
+            "loop": body.loop(self.loop), "continuous": continuous}
         out = self
         if any(getattr(self, k) is not v for k, v in values.items()):
             out = replace(self, **values)
@@ -331,10 +350,11 @@ class PushResult:
     video: Path | None = None
 
 
-def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.ndarray],
+def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingController,
+             arrays: dict[str, np.ndarray],
              log: RunLog) -> dict[str, Any]:
     sim_time = float(log.sim_time)
-    taken = [c.step_length for c in ctl.cycles[1:] if c.step_length != 0.0 and c.push_begin <= sim_time]
+    taken = ctl.steps_taken(sim_time)
     feet = 0.5 * (arrays["left_foot"][:, 0] + arrays["right_foot"][:, 0])
     margin = arrays["zmp_margin"]
     replans = ctl.replans
@@ -371,6 +391,7 @@ def _summary(options: PushOptions, ctl: PushingController, arrays: dict[str, np.
         "control_period": log.dt,
         "sim_time": sim_time, "wall_time": float(log.wall_time),
         "real_time_factor": float(log.real_time_factor),
+        **ctl.gait_summary(sim_time),
         "options": options.to_dict(),
         "robot": options.body.describe(),
         "versions": versions(),
@@ -411,8 +432,10 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     pose = StartPose((float(left[0, 3]), float(left[1, 3])), (float(right[0, 3]), float(right[1, 3])),
                      robot.com_world()[:2].copy(),
                      {f: robot.get_T_world_frame(f).copy() for f in HAND_FRAMES})
-    ctl = PushingController(get_planner(options.planner), setup, pose, loop.plant.dt_control,
-                            loop.body.omega)
+    planner, dt, w = get_planner(options.planner), loop.plant.dt_control, loop.body.omega
+    gait = typing.cast(ContinuousGait, options.continuous)
+    ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
+           if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
     with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
         handle, sync = passive_viewer(scene) if viewer else (None, None)
         label = f"{options.object_mass:g} kg" if obj is not None else "no object"

@@ -14,7 +14,8 @@ closed-loop speed work (after 51e4ff0), which made the measured ZMP the centre o
 the floor plane read from MuJoCo's contact sensors and added those sensors to the scene: only
 ``scene_sha256``, ``zmp``, ``zmp_margin`` (and the summary's ``min_zmp_margin``, by 45 µm in the
 push, 22 µm in the walk) differed from e899dd4's; every state, command and force array kept
-its bits.
+its bits. The push summary gained ``"gait": "stop-and-push"`` with the continuous gait (the
+log's arrays unchanged).
 """
 
 from __future__ import annotations
