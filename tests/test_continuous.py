@@ -151,10 +151,38 @@ def test_herdt_lands_where_it_places_the_footholds() -> None:
 
 
 def test_bad_gait_parameters_are_refused() -> None:
-    """A non-positive damping or a cap beyond the legs' reach is a ScenarioError naming it."""
+    """A non-positive damping, a cap beyond the legs' reach or an unknown connection state is
+    a ScenarioError naming it."""
     with pytest.raises(ScenarioError) as info:
         ContinuousGait(damping=0.0)
     assert info.value.field == "continuous.damping"
     with pytest.raises(ScenarioError) as info:
         ContinuousGait(max_step=0.3, max_reach=0.28)
     assert info.value.field == "continuous.max_step"
+    with pytest.raises(ScenarioError) as info:
+        ContinuousGait(connect="wish")
+    assert info.value.field == "continuous.connect"
+
+
+def test_measured_connection_starts_from_the_measured_cog() -> None:
+    """connect="measured", the robot measured 0.05 m/s faster than planned from 3 s: every
+    touchdown's new plan starts at the measured COG position and velocity and at the old
+    plan's ZMP and ZMP velocity (1e-9, from the trajectories); the COG is off the old plan."""
+    seen: list[tuple[float, np.ndarray, np.ndarray]] = []
+
+    class Recording(ContinuousPushingController):
+        def _connection_state(self, t, m):
+            seen.append((t, np.array(m.com[:2]), np.array(m.com_vel[:2])))
+            return super()._connection_state(t, m)
+
+    ctl = Recording(get_planner("analytic"), ip.setup(), ContinuousGait(connect="measured"),
+                    ip.start_pose(), ip.DT, W)
+    ip.run(ctl, 8.0, 5.0, dcm_kick=(3.0, 0.05))
+    after = [(t, com, vel) for t, com, vel in seen if t > 3.0]
+    assert len(after) >= 3
+    for t, com, vel in after:
+        k = ctl.starts.index(t)
+        old, new = state_at(ctl.pieces[k - 1], t), state_at(ctl.pieces[k], t)
+        assert np.abs(new.com - com).max() < 1e-9 and np.abs(new.com_vel - vel).max() < 1e-9
+        assert np.abs(new.zmp - old.zmp).max() < 1e-9 and np.abs(new.zmp_vel - old.zmp_vel).max() < 1e-9
+        assert np.abs(new.com_vel - old.com_vel).max() > 0.01

@@ -260,6 +260,17 @@ class ContinuousPushingController(Controller):
         com, vel = self.reference(t)
         return np.asarray(dcm(m.com[:2], m.com_vel[:2], self.omega) - dcm(com, vel, self.omega))
 
+    def _connection_state(self, t: float, m: Measurement) -> LIPMState:
+        """The state a touchdown's or a standing check's replan connects from at ``t``
+        (``ContinuousGait.connect``): the current plan's, or the measured COG position and
+        velocity with the plan's ZMP and ZMP velocity (the measured ZMP is a contact
+        estimate, too noisy to differentiate)."""
+        planned = state_at(self.pieces[-1], t)
+        if self.gait.connect == "plan":
+            return planned
+        return LIPMState(t, np.array(m.com[:2], dtype=float), np.array(m.com_vel[:2], dtype=float),
+                         planned.zmp, planned.zmp_vel)
+
     def _touchdown(self, t: float, m: Measurement) -> None:
         """The pending step has landed at ``t``: plan the next one (or stand)."""
         assert self.pending is not None
@@ -268,8 +279,7 @@ class ContinuousPushingController(Controller):
         self.feet[stance_side] = p.step.landing
         length = p.step.landing[0] - self.feet[_other(stance_side)][0]
         self.landed.append((t, stance_side, p.step.landing, length))
-        old = self.pieces[-1]
-        state = state_at(old, t)
+        state = self._connection_state(t, m)
         zmp = _point(self.timelines[-1].zmp_reference()(t))
         measured = self._measured_force()
         self.swing = _other(stance_side)
@@ -311,8 +321,7 @@ class ContinuousPushingController(Controller):
 
     def _stand_check(self, t: float, m: Measurement) -> None:
         """Standing: start walking if the hands went ahead, else renew the standing plan."""
-        old = self.pieces[-1]
-        state = state_at(old, t)
+        state = self._connection_state(t, m)
         zmp = _point(self.timelines[-1].zmp_reference()(min(t, self.timelines[-1].tf)))
         measured = self._measured_force()
         tm = self.timing

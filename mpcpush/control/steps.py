@@ -151,6 +151,8 @@ def walking_steps(first_swing: Side, left: Point, right: Point, lengths: Sequenc
     return out
 
 
+CONNECTIONS = ("plan", "measured")
+"""The states a continuous gait's replan may connect from (``ContinuousGait.connect``)."""
 SOLE_GAP = 0.03
 """The least clearance [m] between the soles' inner edges (the continuous gait's ``min_gap``
 is the sole width plus this: 0.15 m on the built-in humanoid)."""
@@ -187,6 +189,11 @@ class ContinuousGait:
         hand_weight: IK weight of the hand position tasks in this gait [-] (the hands stay on
             the object while the feet move: softer than the stop-and-push gait's 30, so that
             the landing jolts the arms less).
+        connect: the state a touchdown's (or a standing check's) replan connects from:
+            ``"plan"``, the current plan's (the COG, COG velocity, ZMP and ZMP velocity
+            commands continuous; the measured state enters through the force and the step
+            adjustment), or ``"measured"``, the measured COG position and velocity with the
+            plan's ZMP (the commands jump by the tracking error at each touchdown).
         dcm_zmp: how far the DCM stabilizer moves the real ZMP per metre of DCM error [-]
             (about 1 + its gain): the desired force's limit is computed at the planned ZMP
             moved so, since a robot behind its plan has its ZMP pulled back and less room left
@@ -211,6 +218,7 @@ class ContinuousGait:
     min_gap: float = 0.15
     hand_weight: float = 30.0
     dcm_zmp: float = 2.0
+    connect: str = "plan"
 
     @classmethod
     def for_robot(cls, max_step: float, max_reach: float, sole_width: float, step_time: float,
@@ -237,6 +245,8 @@ class ContinuousGait:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ScenarioError(f"continuous.{name}", v, "must be >= 0")
+        if self.connect not in CONNECTIONS:
+            raise ScenarioError("continuous.connect", self.connect, f"expected one of {list(CONNECTIONS)}")
         if self.max_step > self.max_reach:
             raise ScenarioError("continuous.max_step", self.max_step,
                                 f"must be <= max_reach ({self.max_reach} m)")
