@@ -322,6 +322,21 @@ def add_robot_flag(sp: argparse.ArgumentParser) -> None:
                     "its profile sets the defaults of the robot-dependent options")
 
 
+def add_run_flags(sp: argparse.ArgumentParser) -> None:
+    """The flags of a simulated run (``walk`` and ``push``): the pelvis push, the control rate,
+    the viewer, the progress line, the output directory and the video."""
+    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
+                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
+                    "from T for DURATION [s]")
+    sp.add_argument("--control-rate", type=float, metavar="HZ",
+                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
+                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
+    sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
+    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    sp.add_argument("--out", type=Path, required=True, help="output directory")
+    add_video_flags(sp)
+
+
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
     sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
                     help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
@@ -391,16 +406,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--step-length", type=float, help="step length of the generated walk [m] "
                     "(default: the robot's, builtin 0.17; at most the legs' reach, builtin about 0.28)")
     sp.add_argument("--dt", type=float, help="planner period [s] (default: the scenario's)")
-    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
-                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
-                    "from T for DURATION [s]")
-    sp.add_argument("--control-rate", type=float, metavar="HZ",
-                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
-                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
-    sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
-    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    sp.add_argument("--out", type=Path, required=True, help="output directory")
-    add_video_flags(sp)
+    add_run_flags(sp)
     sp = add("push", cmd_push)
     add_robot_flag(sp)
     sp.add_argument("--mass", type=float,
@@ -426,16 +432,7 @@ def parser() -> argparse.ArgumentParser:
                     help="a person holds the object between T0 and T1 [s]: it resists motion with "
                     "up to FMAX [N] (default: the desired pushing force, which stops the push) and "
                     "never pushes it toward the robot")
-    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
-                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
-                    "from T for DURATION [s]")
-    sp.add_argument("--control-rate", type=float, metavar="HZ",
-                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
-                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
-    sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
-    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    sp.add_argument("--out", type=Path, required=True, help="output directory")
-    add_video_flags(sp)
+    add_run_flags(sp)
     sp = add("render", cmd_render)
     sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
                     help="output directory of mpcpush push or walk (summary.json, log.npz)")

@@ -53,3 +53,15 @@ def heavy():
     from mpcpush.jobs.push import PushOptions, run_push
 
     return run_push(PushOptions(mass=30.0, duration=5.5))
+
+
+@pytest.fixture(scope="module")
+def gl() -> str:
+    """The offscreen OpenGL backend's name; skips the test where none renders."""
+    from mpcpush.errors import ScenarioError
+    from mpcpush.sim.render import check_rendering
+
+    try:
+        return check_rendering()
+    except ScenarioError as exc:
+        pytest.skip(f"no offscreen rendering here: {exc}")

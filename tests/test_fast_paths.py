@@ -12,6 +12,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from test_loop_reference import ref_feedforward
 
 import mpcpush
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk, sole_pose
@@ -106,14 +107,7 @@ def test_feedforward_is_the_weighted_minimum_norm_solve() -> None:
         robot.state.q = q
         robot.update_kinematics()
         share = float(RNG.uniform())
-        g = robot.generalized_gravity()
-        jac = [robot.frame_jacobian(f, "local_world_aligned") for f in ff.feet]
-        a = np.hstack([j[:, :6].T for j in jac])
-        aw = a * np.concatenate([s * ff._metric for s in (share, 1.0 - share)])
-        wrench = aw.T @ np.linalg.solve(aw @ a.T, g[:6])
-        tau = g - jac[0].T @ wrench[:6] - jac[1].T @ wrench[6:]
-        tau[:6] = 0.0
-        np.testing.assert_array_equal(ff.solve(share).tau, tau)
+        np.testing.assert_array_equal(ff.solve(share).tau, ref_feedforward(ff, robot, share))
 
 
 def test_floor_contact_sensor_matches_the_numpy_sums() -> None:

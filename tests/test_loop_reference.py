@@ -16,6 +16,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+import placo
 import pytest
 
 import mpcpush.jobs.harness as harness
@@ -33,6 +34,7 @@ from mpcpush.sim.plant import Plant
 from mpcpush.sim.sensors import FloorContactSensor, measured_com
 from mpcpush.wholebody.anchors import ON_FLOOR, FootAnchors
 from mpcpush.wholebody.controller import Command, WholeBody
+from mpcpush.wholebody.feedforward import GravityFeedForward
 
 ZMP_TOL = 1e-12
 """[m] the two floor sensors' centres of pressure (tests/test_floor_sensors.py)."""
@@ -87,8 +89,9 @@ def ref_advance(self: Plant) -> None:
 
 
 # --- the whole body -------------------------------------------------------------------------
-def ref_feedforward(body: WholeBody, share: float) -> np.ndarray:
-    ff, robot = body.feedforward, body.robot
+def ref_feedforward(ff: GravityFeedForward, robot: placo.HumanoidRobot, share: float) -> np.ndarray:
+    """The feed-forward torques as the weighted minimum-norm solve, written with np.hstack and
+    np.linalg.solve (the formula the preallocated one replaced)."""
     g = robot.generalized_gravity()
     jac = [robot.frame_jacobian(f, "local_world_aligned") for f in ff.feet]
     a = np.hstack([j[:, :6].T for j in jac])
@@ -118,7 +121,7 @@ def ref_command(self: WholeBody, refs: Any, m: Measurement) -> Command:
     ik.solver.solve(True)
     ik.robot.update_kinematics()
     share = min(max(float(refs.feet.left_share), 0.0), 1.0)
-    tau = ref_feedforward(self, share) if self.options.feedforward else None
+    tau = ref_feedforward(self.feedforward, self.robot, share) if self.options.feedforward else None
     return Command(JointCommand(ik.q, tau), com_cmd, drift)
 
 

@@ -13,19 +13,11 @@ import pytest
 
 from mpcpush.errors import ScenarioError
 from mpcpush.sim.objects import OBJECT_GEOM, PushedObject
-from mpcpush.sim.render import FrameRenderer, RenderSettings, check_rendering
+from mpcpush.sim.render import FrameRenderer, RenderSettings
 from mpcpush.sim.scene import Scene
 from mpcpush.video import default_follow
 
 SMALL = (320, 240)
-
-
-@pytest.fixture(scope="module")
-def gl() -> str:
-    try:
-        return check_rendering()
-    except ScenarioError as exc:
-        pytest.skip(f"no offscreen rendering here: {exc}")
 
 
 @pytest.fixture(scope="module")

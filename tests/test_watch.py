@@ -16,11 +16,10 @@ import pytest
 from video_checks import contrast, decode
 
 from mpcpush.cli import main
-from mpcpush.errors import ScenarioError
 from mpcpush.jobs.push import PushOptions, push_scene
 from mpcpush.jobs.video import Video, render_directory
 from mpcpush.jobs.walk import WalkOptions, walk
-from mpcpush.sim.render import FrameRenderer, check_rendering
+from mpcpush.sim.render import FrameRenderer
 from mpcpush.video import VIDEO_FPS, default_follow
 
 iio = pytest.importorskip("imageio.v3", reason='the video extra: pip install ".[video]"')
@@ -30,14 +29,6 @@ SIZE = (320, 240)
 HEADLESS = {k: v for k, v in os.environ.items()
             if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")}
 """This process's environment without a display and without a chosen OpenGL backend."""
-
-
-@pytest.fixture(scope="module")
-def gl() -> str:
-    try:
-        return check_rendering()
-    except ScenarioError as exc:
-        pytest.skip(f"no offscreen rendering here: {exc}")
 
 
 def cli(*args: str, cwd: Path, env: dict[str, str] = HEADLESS) -> subprocess.CompletedProcess:
