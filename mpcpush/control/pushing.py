@@ -92,7 +92,7 @@ class PushingSetup:
         palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
 
     The robot's numbers default to the built-in robot's; the pushing job passes its robot
-    profile's (:meth:`~mpcpush.jobs.push.PushOptions.setup`).
+    profile's (:meth:`~mpcpush.jobs.push_options.PushOptions.setup`).
     """
 
     near_face: float
