@@ -179,7 +179,8 @@ def test_a_person_holding_the_object_stops_the_push_then_lets_go():
     amounts = np.array(s["push_amounts"])
     inside = (ends - 2.7 >= 12.0) & (ends <= 20.0)
     assert inside.any() and np.abs(amounts[inside]).max() < 0.02
-    assert amounts[ends > 22.7].min() > 0.1
+    after = ends > 22.0  # a pushing phase (2.7 s) with at least 2 s of it after the release
+    assert after.any() and amounts[after].min() > 0.1
 
 
 @pytest.mark.slow
