@@ -131,8 +131,10 @@ def planner_list(arg: str) -> list[str]:
     return check_planner_names(names, "--planners")
 
 
-QP_PLANNERS = ("lmpc", "preview-qp")
-"""The planners that take ``--solver`` (a qpsolvers name)."""
+def takes_solver(name: str) -> bool:
+    """Whether planner ``name`` takes a QP solver (a qpsolvers name, ``--solver``)."""
+    spec = solvers.REGISTRY.get(name)
+    return spec is not None and spec.qp
 
 
 @command("compare")
@@ -140,17 +142,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Run several planners on one scenario, print their differences to the analytic plan and the
     cross-validation checks (exit 1 if one fails)."""
     from .jobs.compare import checks, compare, format_checks, format_table, plot_overlay
-    from .planning import planner_for
     from .scenario import load_scenario
 
     names = planner_list(args.planners)
-    if args.solver is not None and not set(QP_PLANNERS) & set(names):
-        raise ScenarioError("--solver", args.solver, f"only {' and '.join(QP_PLANNERS)} take a QP "
-                            "solver; neither is in --planners")
-    options: dict[str, dict[str, Any]] = {name: {"solver": args.solver} for name in names
-                                          if args.solver is not None and name in QP_PLANNERS}
-    for name in names:
-        planner_for(name, options.get(name, {}))  # bad options fail before any planning
+    qp = [name for name in names if takes_solver(name)]
+    if args.solver is not None and not qp:
+        takers = [name for name in solvers.planner_names() if takes_solver(name)]
+        raise ScenarioError("--solver", args.solver, f"only {', '.join(takers)} take a QP solver; "
+                            "none is in --planners")
+    options: dict[str, dict[str, Any]] = {} if args.solver is None else \
+        {name: {"solver": args.solver} for name in qp}
     png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
     sc = load_scenario(scenario_source(args.scenario))
 
@@ -172,7 +173,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def video_of(args: argparse.Namespace) -> Video | None:
     """The ``--video``/``--video-size`` of a command, the OpenGL backend chosen first."""
-    from .errors import ScenarioError
     from .video import VIDEO_SIZE, parse_size, select_gl_backend
 
     if args.video is None:
@@ -207,7 +207,6 @@ def cmd_walk(args: argparse.Namespace) -> int:
     walk.png, and with --video an MP4 (exit 1 if it falls, 3 if it does not track its plan, 4 if
     the simulation diverges)."""
     video = video_of(args)
-    from .errors import ScenarioError
     from .jobs.outcome import describe, exit_code
     from .jobs.push import parse_pelvis_push
     from .jobs.walk import WalkOptions, walk
@@ -218,7 +217,6 @@ def cmd_walk(args: argparse.Namespace) -> int:
     if args.scenario is not None and ({"steps", "step_length"} & set(given)):
         raise ScenarioError("--steps/--step-length", args.scenario,
                             "generate a walk only without a SCENARIO")
-    solvers.planner_class(args.planner)  # an unknown planner fails before anything runs
     push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
     options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
                           push_robot=push, robot=robot, loop=loop_options(args), **given)
@@ -393,7 +391,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--planners", default=",".join(solvers.available_planners()),
                     help="comma-separated registry names (default: every available planner, "
                     "%(default)s)")
-    sp.add_argument("--solver", help="QP solver of lmpc and preview-qp (a qpsolvers name; "
+    sp.add_argument("--solver", help="QP solver of lmpc, preview-qp and herdt (a qpsolvers name; "
                     "default: the fastest installed)")
     sp.add_argument("--plot", type=Path, help="overlay COG and ZMP of every planner in this .png")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

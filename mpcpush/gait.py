@@ -106,6 +106,17 @@ class PhaseTimeline:
     def supports(self) -> tuple[SupportPolygon, ...]:
         return tuple(p.support for p in self.phases)
 
+    def from_time(self, t: float) -> tuple[PiecewisePolynomial, tuple[SupportPolygon, ...]]:
+        """The ZMP reference from ``t`` [s] on (its first section cut at ``t``) and the support
+        polygon of each of its sections: what a replan at ``t`` plans over."""
+        ref, supports = self.zmp_reference(), self.supports()
+        if t <= ref.t0 + 1e-12:
+            return ref, supports
+        ref = ref.restrict(t)
+        mids = 0.5 * (ref.knots[:-1] + ref.knots[1:])
+        idx = np.searchsorted(self.knots, mids, side="right") - 1
+        return ref, tuple(supports[i] for i in idx)
+
     def zmp_margin(self, t: np.ndarray, zmp: np.ndarray) -> FloatArray:
         """Signed distance of ``zmp`` (N, 2) at times ``t`` to the support polygon [m]."""
         idx = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.phases) - 1)

@@ -37,13 +37,7 @@ from .validation import check_option_types, check_planner
 
 def problem_at(sc: Scenario, timeline: FootstepTimeline, state: LIPMState) -> PlanningProblem:
     """The planning problem from ``state`` (at ``state.t``) to the end of ``timeline``."""
-    ref = timeline.zmp_reference()
-    supports = timeline.supports()
-    if state.t > ref.t0:
-        ref = ref.restrict(state.t)
-        mids = 0.5 * (ref.knots[:-1] + ref.knots[1:])
-        idx = np.searchsorted(timeline.knots, mids, side="right") - 1
-        supports = tuple(supports[i] for i in idx)
+    ref, supports = timeline.from_time(state.t)
     return PlanningProblem(
         initial=state,
         zmp_reference=ref,

@@ -19,21 +19,13 @@ from .limits import LIMITS, Limits
 from .lipm import GRAVITY, omega
 from .models.humanoid import SOLE_LENGTH, SOLE_WIDTH
 from .scenario_checks import SIDES, TERMINALS, PlanSize, check_scenario, plan_size
-from .validation import Checker, finite, json_depth_exceeds, positive, positive_fields, read_json
+from .validation import Checker, json_depth_exceeds, positive_fields, read_json
 
 __all__ = ["SIDES", "TERMINALS", "Disturbance", "Footstep", "Replan", "Scenario", "Timing",
-           "finite", "load_scenario", "positive", "positive_fields", "vec2"]
+           "load_scenario", "positive_fields"]
 
 Side = Literal["left", "right"]
 Terminal = Literal["position", "dcm", "rest"]
-
-
-def vec2(name: str, value: Any) -> tuple[float, float]:
-    """``value`` as a pair of finite floats, or a ScenarioError naming ``name``."""
-    c = Checker()
-    v = c.vec2(name, value)
-    c.done()
-    return v  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -43,14 +35,6 @@ class Footstep:
     side: Side
     x: float
     y: float
-
-    @classmethod
-    def parse(cls, name: str, raw: Any) -> Footstep:
-        """One footstep from its JSON object (a ScenarioError naming every bad field)."""
-        c = Checker()
-        step = _footstep(c, name, raw)
-        c.done()
-        return step  # type: ignore[return-value]
 
 
 def _footstep(c: Checker, name: str, raw: Any) -> Footstep | None:
@@ -73,14 +57,6 @@ def _footsteps(c: Checker, name: str, raw: Any, limits: Limits) -> tuple[Footste
         return None
     steps = [_footstep(c, f"{name}[{k}]", s) for k, s in enumerate(items)]
     return None if any(s is None for s in steps) else tuple(steps)  # type: ignore[arg-type]
-
-
-def parse_footsteps(name: str, raw: Any) -> tuple[Footstep, ...]:
-    """A non-empty list of footsteps (a ScenarioError naming every bad one)."""
-    c = Checker()
-    steps = _footsteps(c, name, raw, LIMITS)
-    c.done()
-    return steps  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -224,21 +200,21 @@ class Scenario:
         c = Checker()
         c.required("", raw, ("com_height", "initial", "feet", "footsteps", "timing"))
         v = _Values()
-        v.com_height = _get(c, raw, "com_height", c.number)
+        v.com_height = _get(raw, "com_height", c.number)
         v.gravity = c.number("gravity", raw.get("gravity", GRAVITY))
         v.dt = c.number("dt", raw.get("dt", 0.005))
-        ini = _get(c, raw, "initial", c.mapping) or {}
+        ini = _get(raw, "initial", c.mapping) or {}
         if "initial" in raw and isinstance(raw["initial"], Mapping):
             c.required("initial", ini, ("com", "com_vel", "zmp"))
-        v.initial_com = _get(c, ini, "com", c.vec2, "initial.")
-        v.initial_com_vel = _get(c, ini, "com_vel", c.vec2, "initial.")
-        v.initial_zmp = _get(c, ini, "zmp", c.vec2, "initial.")
+        v.initial_com = _get(ini, "com", c.vec2, "initial.")
+        v.initial_com_vel = _get(ini, "com_vel", c.vec2, "initial.")
+        v.initial_zmp = _get(ini, "zmp", c.vec2, "initial.")
         v.initial_zmp_vel = c.vec2("initial.zmp_vel", ini.get("zmp_vel", [0.0, 0.0]))
-        feet = _get(c, raw, "feet", c.mapping) or {}
+        feet = _get(raw, "feet", c.mapping) or {}
         if "feet" in raw and isinstance(raw["feet"], Mapping):
             c.required("feet", feet, ("left", "right"))
-        v.left_foot = _get(c, feet, "left", c.vec2, "feet.")
-        v.right_foot = _get(c, feet, "right", c.vec2, "feet.")
+        v.left_foot = _get(feet, "left", c.vec2, "feet.")
+        v.right_foot = _get(feet, "right", c.vec2, "feet.")
         foot = c.mapping("foot", raw.get("foot", {}), "an object {length, width} (or no key)") or {}
         v.foot_length = c.number("foot.length", foot.get("length", SOLE_LENGTH))
         v.foot_width = c.number("foot.width", foot.get("width", SOLE_WIDTH))
@@ -253,11 +229,12 @@ class Scenario:
         v.disturbances = _events(c, raw, "disturbances", limits.max_disturbances, Disturbance,
                                  lambda p, e: (_num(c, p, e, "t"),
                                                c.vec2(f"{p}.com_vel_delta", e["com_vel_delta"])))
-        check_scenario(c, v, limits)
-        c.done()
+        if not c.ok:  # the checks of the fields that did parse, reported with the parse errors
+            check_scenario(c, v, limits)
+            c.done()
         known = {"com_height", "gravity", "dt", "initial", "feet", "footsteps", "timing", "foot",
                  "zmp_velocity_conditions", "terminal", "replans", "disturbances"}
-        return cls(
+        return cls(  # __post_init__ checks the scenario (check_scenario)
             com_height=v.com_height, gravity=v.gravity, dt=v.dt, initial_com=v.initial_com,
             initial_com_vel=v.initial_com_vel, initial_zmp=v.initial_zmp,
             initial_zmp_vel=v.initial_zmp_vel, left_foot=v.left_foot, right_foot=v.right_foot,
@@ -309,11 +286,11 @@ class _Values:
     def __getattr__(self, name: str) -> Any:  # a field never set reads as None
         return None
 
-    def __setattr__(self, name: str, value: Any) -> None:
+    def __setattr__(self, name: str, value: Any) -> None:  # declared for mypy: any field is set
         super().__setattr__(name, value)
 
 
-def _get(c: Checker, obj: Mapping[str, Any], key: str, read: Any, prefix: str = "") -> Any:
+def _get(obj: Mapping[str, Any], key: str, read: Any, prefix: str = "") -> Any:
     """``read(prefix + key, obj[key])`` if the key is there (its absence is reported apart)."""
     return read(prefix + key, obj[key]) if key in obj else None
 

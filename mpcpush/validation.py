@@ -169,22 +169,6 @@ def _is_list(value: Any) -> bool:
 # --- the functions the parameter dataclasses use (one error each, or all of one object) ------
 
 
-def finite(name: str, value: Any) -> float:
-    """``value`` as a finite float, or a ScenarioError naming ``name``."""
-    c = Checker()
-    v = c.number(name, value)
-    c.done()
-    return v  # type: ignore[return-value]
-
-
-def positive(name: str, value: Any, unit: str = "") -> float:
-    """``value`` as a finite float > 0 (``unit`` in the message; ``"-"``: dimensionless)."""
-    c = Checker()
-    v = c.positive(name, value, unit)
-    c.done()
-    return v  # type: ignore[return-value]
-
-
 def positive_fields(obj: Any, units: Mapping[str, str], prefix: str = "") -> None:
     """Check that every attribute of ``obj`` named in ``units`` (name -> unit) is a finite
     number > 0; one ScenarioError names every bad ``prefix + name``. For parameter dataclasses."""

@@ -17,13 +17,15 @@ from mpcpush.errors import PlannerNotFound, ScenarioError
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """A registry entry: ``name`` -> ``module:cls``, needing the import names ``requires``."""
+    """A registry entry: ``name`` -> ``module:cls``, needing the import names ``requires``;
+    ``qp`` when its constructor's ``solver`` is a qpsolvers name (``mpcpush compare --solver``)."""
 
     name: str
     module: str
     cls: str
     summary: str
     requires: tuple[str, ...] = ()
+    qp: bool = False
 
     def missing(self) -> list[str]:
         return [r for r in self.requires if importlib.util.find_spec(r) is None]
@@ -37,14 +39,15 @@ REGISTRY: dict[str, PlannerSpec] = {
         PlannerSpec("preview", "mpcpush.solvers.preview", "PreviewPlanner",
                     "ZMP preview control, Kajita et al. 2003 (DARE gains)", ("scipy",)),
         PlannerSpec("preview-qp", "mpcpush.solvers.preview_qp", "PreviewQPPlanner",
-                    "preview cost as a receding-horizon QP (qpsolvers)", ("qpsolvers",)),
+                    "preview cost as a receding-horizon QP (qpsolvers)", ("qpsolvers",), qp=True),
         PlannerSpec("lmpc", "mpcpush.solvers.lmpc", "LinearMPCPlanner",
-                    "linear MPC with ZMP constraints, Wieber 2006 (qpsolvers/osqp)", ("qpsolvers",)),
+                    "linear MPC with ZMP constraints, Wieber 2006 (qpsolvers/osqp)", ("qpsolvers",),
+                    qp=True),
         PlannerSpec("nmpc", "mpcpush.solvers.nmpc", "NonlinearMPCPlanner",
                     "casadi Opti MPC with the hand force of eq (1)", ("casadi",)),
         PlannerSpec("herdt", "mpcpush.solvers.herdt", "FootstepMPCPlanner",
                     "linear MPC placing the next footsteps, Herdt et al. 2010 (daqp)",
-                    ("qpsolvers",)),
+                    ("qpsolvers",), qp=True),
     )
 }
 

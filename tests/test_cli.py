@@ -117,10 +117,18 @@ def test_compare_planner_lists_refused(capsys: pytest.CaptureFixture, planners: 
 
 
 def test_compare_solver_needs_a_qp_planner(capsys: pytest.CaptureFixture) -> None:
-    """`--solver` without lmpc or preview-qp in --planners would be ignored: refused."""
+    """`--solver` without a planner taking a QP solver (lmpc, preview-qp, herdt) in --planners
+    would be ignored: refused."""
     assert main(["compare", "three_steps", "--planners", "analytic,preview", "--solver", "osqp"]) == 2
-    assert "--solver='osqp': only lmpc and preview-qp take a QP solver" in one_error_line(
+    assert "--solver='osqp': only preview-qp, lmpc, herdt take a QP solver" in one_error_line(
         capsys.readouterr().err)
+
+
+def test_compare_solver_reaches_every_qp_planner(capsys: pytest.CaptureFixture) -> None:
+    """`--solver osqp` with herdt (a QP planner like lmpc) is taken, not refused."""
+    assert main(["compare", "three_steps", "--planners", "analytic,herdt", "--solver", "osqp",
+                 "--quiet"]) in (0, 1)
+    assert "--solver" not in capsys.readouterr().err
 
 
 def test_internal_error_is_one_line_exit_70(monkeypatch: pytest.MonkeyPatch,

@@ -23,10 +23,11 @@ from mpcpush.gait import FootstepTimeline
 from mpcpush.jobs.harness import ClosedLoop
 from mpcpush.jobs.log import Channels, RunLog
 from mpcpush.lipm import dcm
+from mpcpush.models.profile import HAND_FRAMES
 from mpcpush.scenario import load_scenario
 from mpcpush.sim.plant import foot_bodies
 from mpcpush.sim.scene import Scene
-from mpcpush.sim.sensors import HAND_SITES, FloorContactSensor, HandForceSensor
+from mpcpush.sim.sensors import FloorContactSensor, HandForceSensor
 from mpcpush.spline import PiecewisePolynomial
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.ik import WholeBodyIK
@@ -152,7 +153,7 @@ def test_hand_forces_stacked_are_each_hands_formula() -> None:
         mujoco.mj_kinematics(model, data)
         data.sensordata[:] = RNG.normal(scale=40.0, size=model.nsensordata)
         expected = []
-        for site in HAND_SITES:
+        for site in HAND_FRAMES:
             sid = scene.site_id(site)
             adr = model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{site}_force")]
             weight = model.body_subtreemass[model.site_bodyid[sid]] * model.opt.gravity

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -71,7 +72,7 @@ class ForceBalance:
         if not (math.isfinite(self.margin) and self.margin >= 0.0):
             raise ScenarioError("balance.margin", self.margin, "must be >= 0 m")
 
-    @property
+    @cached_property
     def shift_per_newton(self) -> float:
         """``k``: the backward ZMP shift of one newton of pushing force, eq (1) [m/N]."""
         return float(-hand_force_zmp_shift(1.0, self.hand_height, self.mass, self.gravity))

@@ -114,7 +114,7 @@ class ContinuousPushingController(Controller):
         self.planner, self.setup, self.gait, self.omega, self.dt = planner, setup, gait, omega, dt
         self.timing = gait.steps
         self.balance = ForceBalance(setup.hand_height, setup.robot_mass, gait.force_margin)
-        self.x_contact = setup.near_face - setup.palm_reach - setup.approach_gap
+        self.x_contact = setup.contact_x
         self.impedance = ArmImpedance(replace(setup.impedance, damping=gait.damping), dt,
                                       self.x_contact)
         self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
@@ -122,7 +122,6 @@ class ContinuousPushingController(Controller):
         com0 = np.asarray(pose.com, dtype=float)
         self.offset0 = self.x_contact - float(com0[0])  # hands ahead of the COG at the start
         self.feet: dict[Side, Point] = {"left": _point(pose.left_foot), "right": _point(pose.right_foot)}
-        self._lift_off_feet: dict[Side, Point] = dict(self.feet)  # feet when the swing began
         self.nominal_y = {s: self.feet[s][1] for s in ("left", "right")}
         self.pending: _Pending | None = None
         self.swing: Side = "right"
@@ -131,13 +130,11 @@ class ContinuousPushingController(Controller):
         self.starts: list[float] = []
         self.timelines: list[PhaseTimeline] = []
         self.forces: list[PiecewisePolynomial] = []
-        self.problems: list[PlanningProblem] = []
         self.push_amounts: list[float] = []
         self.adaptations: list[Adaptation] = []
         self.landed: list[tuple[float, Side, Point, float]] = []  # (t, foot, landing, step length)
         self.reference: PlanReference | None = None
         self.feet_schedule: SwitchedFeet | None = None
-        self._feet_timeline: TimelineFeet | None = None
         self._since = (0.0, self.x_contact, 0.0, 0)  # last replan: t, hand x, force sum, samples
         self._pushing = False
         self._dcm_error = np.zeros(2)
@@ -160,21 +157,16 @@ class ContinuousPushingController(Controller):
         """Plan ``steps`` from the feet at ``t_begin`` (the timeline's start, <= ``t``), connected
         at ``t`` to ``state`` (Section V), with the force ``measured`` expected."""
         s, tm = self.setup, self.timing
-        feet = self.feet
-        if self.pending is not None and t_begin < t:  # a swing in progress: its lift-off feet
-            feet = self._lift_off_feet
+        feet = self.feet  # they change at touchdowns only: a swing's feet at its lift-off
         timeline = step_timeline(t_begin, feet["left"], feet["right"], zmp_begin, steps, tm,
                                  *s.sole)
         start = self.force_expected(t) if self.forces else 0.0
         force = expected_force(timeline, measured, self.balance, start=start)
-        ref, supports = timeline.zmp_reference(), timeline.supports()
+        ref, supports = timeline.from_time(t)
         moves_feet = getattr(self.planner, "uses_footholds", False)
         footholds = Footholds.of_timeline(timeline) if moves_feet else None
         if t > t_begin + 1e-12:
-            ref, force = ref.restrict(t), force.restrict(t)
-            mids = 0.5 * (ref.knots[:-1] + ref.knots[1:])
-            idx = np.searchsorted(timeline.knots, mids, side="right") - 1
-            supports = tuple(supports[i] for i in idx)
+            force = force.restrict(t)
             footholds = None if footholds is None else footholds.restrict(t)
         hf = HandForce(force, s.hand_height, s.robot_mass)
         problem = PlanningProblem(state, ref, self.omega, s.plan_dt, supports, s.terminal,
@@ -199,20 +191,15 @@ class ContinuousPushingController(Controller):
         self.starts.append(t)
         self.timelines.append(timeline)
         self.forces.append(force)
-        self.problems.append(problem)
         self.reference = PlanReference(piece, self.dt)
         new_feet = TimelineFeet(timeline, s.step_height)
-        if self._feet_timeline is None:
-            self.feet_schedule = SwitchedFeet([(t, new_feet)])
-        else:
-            self.feet_schedule = SwitchedFeet([(self.starts[-2], self._feet_timeline), (t, new_feet)])
-        self._feet_timeline = new_feet
+        schedules = [] if self.feet_schedule is None else \
+            [(self.starts[-2], self.feet_schedule.schedules[-1])]
+        self.feet_schedule = SwitchedFeet([*schedules, (t, new_feet)])
         if steps:
             first = steps[0]
             touchdown = timeline.phases[1 if first.double_support > 0.0 else 0].t_end
             self.pending = _Pending(first, touchdown, closing)
-            if t_begin == t:
-                self._lift_off_feet = dict(feet)
         else:
             self.pending = None
         if old is not None:
@@ -297,12 +284,18 @@ class ContinuousPushingController(Controller):
             self._plan(t, t, state, [closing], zmp, measured, "touchdown", 0.0, closing=True)
             self.push_amounts.append(0.0)
             return
-        first = Step(self.swing, self._landing(self.swing, stance, nominal, np.zeros(2)),
-                     tm.double_support, tm.single_support)
-        steps = [first, *self._following(first, stance_side, nominal)]
-        self.push_amounts.append(nominal)
-        self._lift_off_feet = dict(self.feet)
-        self._plan(t, t, state, steps, zmp, measured, "touchdown", nominal)
+        self._walk(t, state, zmp, measured, nominal, tm.double_support, "touchdown")
+
+    def _walk(self, t: float, state: LIPMState, zmp: Point, measured: float, length: float,
+              first_double: float, reason: str) -> None:
+        """Plan steps of ``length`` [m] from the feet now, the first (of :attr:`swing`) after
+        ``first_double`` [s] of double support, the others up to the horizon."""
+        stance_side = _other(self.swing)
+        first = Step(self.swing, self._landing(self.swing, self.feet[stance_side], length,
+                                               np.zeros(2)), first_double, self.timing.single_support)
+        steps = [first, *self._following(first, stance_side, length)]
+        self.push_amounts.append(length)
+        self._plan(t, t, state, steps, zmp, measured, reason, length)
 
     def _following(self, first: Step, stance_side: Side, length: float) -> list[Step]:
         """The steps planned after ``first`` (same length, nominal lines) up to the horizon."""
@@ -326,14 +319,8 @@ class ContinuousPushingController(Controller):
         measured = self._measured_force()
         tm = self.timing
         if self._pushing and self._offset_error(t) > self.gait.start_offset:
-            length = max(self._progress_step(t), tm.min_step)
-            stance_side = _other(self.swing)
-            first = Step(self.swing, self._landing(self.swing, self.feet[stance_side], length,
-                                                   np.zeros(2)), tm.start, tm.single_support)
-            steps = [first, *self._following(first, stance_side, length)]
-            self.push_amounts.append(length)
-            self._lift_off_feet = dict(self.feet)
-            self._plan(t, t, state, steps, zmp, measured, "start", length)
+            self._walk(t, state, zmp, measured, max(self._progress_step(t), tm.min_step), tm.start,
+                       "start")
             return
         self.next_check = t + tm.stand
         self._plan(t, t, state, [], zmp, measured, "stand", 0.0)

@@ -204,10 +204,12 @@ def plan_timeline(cycle: PushingCycle, state: LIPMState) -> PhaseTimeline:
 
 
 def cycle_problem(cycle: PushingCycle, state: LIPMState, omega: float, dt: float,
-                  terminal: str = "dcm") -> PlanningProblem:
+                  terminal: str = "dcm", timeline: PhaseTimeline | None = None) -> PlanningProblem:
     """The planning problem that connects ``cycle`` to ``state`` (Section V), normally at the
-    cycle's start (the end of the previous pushing phase); see :func:`plan_timeline`."""
-    timeline = plan_timeline(cycle, state)
+    cycle's start (the end of the previous pushing phase), over ``timeline``
+    (:func:`plan_timeline` of both, made here if not given)."""
+    if timeline is None:
+        timeline = plan_timeline(cycle, state)
     return PlanningProblem(initial=state, zmp_reference=timeline.zmp_reference(), omega=omega,
                            dt=dt, supports=timeline.supports(), terminal=terminal)
 

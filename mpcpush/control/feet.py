@@ -54,12 +54,6 @@ def _same(a: float, b: float) -> bool:
     return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
 
 
-def zmp_share(zmp: np.ndarray, left: np.ndarray, right: np.ndarray) -> float:
-    """Left support share of a ZMP between two soles: its projection on right → left, in [0, 1]."""
-    axis = np.asarray(left, dtype=float) - np.asarray(right, dtype=float)
-    return _projection(np.asarray(zmp, dtype=float) - right, axis, float(axis @ axis))
-
-
 def _projection(offset: np.ndarray, axis: np.ndarray, norm2: float) -> float:
     """``offset @ axis / norm2`` clipped to [0, 1]; 0.5 for coincident soles (``norm2`` ~ 0)."""
     if norm2 < 1e-12:

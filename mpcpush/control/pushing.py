@@ -133,6 +133,11 @@ class PushingSetup:
             raise ScenarioError("setup.hand_reach", self.hand_reach, "needs lower < upper [m]")
 
     @property
+    def contact_x(self) -> float:
+        """x of the hand frames with the palms on the object's near face [m]."""
+        return self.near_face - self.palm_reach - self.approach_gap
+
+    @property
     def lean(self) -> float:
         """Forward COG shift while pushing [m]: eq (1)'s offset for ``f_xd``, at most
         ``lean_margin`` inside the toes, so that the ZMP stays in the feet for any hand force
@@ -199,7 +204,7 @@ class PushingController(Controller):
         self.lean = setup.lean
         self.feet_xy = (pose.left_foot, pose.right_foot)
         self.com0 = np.asarray(pose.com, dtype=float)
-        self.x_contact = setup.near_face - setup.palm_reach - setup.approach_gap
+        self.x_contact = setup.contact_x
         self.impedance = ArmImpedance(setup.impedance, dt, self.x_contact)
         self.hand_x = self.x_contact
         self.contact = self.x_contact  # hand target x at the last push end (touching the object)
@@ -223,7 +228,8 @@ class PushingController(Controller):
         t0 = state.t + s.approach if first else state.t
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, self.lean,
                               s.impedance.desired_force, s.timing, *s.sole)
-        problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal)
+        timeline = plan_timeline(cycle, state)
+        problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal, timeline)
         wall = time.perf_counter()
         piece = self.planner.trajectory(problem)
         solve = time.perf_counter() - wall
@@ -231,7 +237,7 @@ class PushingController(Controller):
         self.starts.append(state.t)
         self.reference = PlanReference(piece, self.dt)
         self.cycles.append(cycle)
-        self.feet_schedule = TimelineFeet(plan_timeline(cycle, state), s.step_height)
+        self.feet_schedule = TimelineFeet(timeline, s.step_height)
         return solve
 
     def replan(self, t: float) -> Replan:

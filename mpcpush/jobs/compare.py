@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from mpcpush.gait import FootstepTimeline
 from mpcpush.planner import Plan
-from mpcpush.planning import plan
+from mpcpush.planning import event_timelines, plan, planner_for
 from mpcpush.scenario import Scenario, load_scenario
 from mpcpush.validation import check_planner_names
 
@@ -85,9 +85,10 @@ def compare(scenario: str | Path | Mapping[str, Any] | Scenario,
     sc = load_scenario(scenario)
     planners = check_planner_names(planners)
     options = options or {}
-    final = FootstepTimeline.from_scenario(sc).final_zmp
-    for r in sc.replans:
-        final = FootstepTimeline.from_scenario(sc).replan(r.t, r.footsteps).final_zmp
+    for name in planners:
+        planner_for(name, options.get(name, {}))  # bad options fail before any planning
+    replanned = [tl for _, kind, _, tl in event_timelines(sc) if kind == "replan"]
+    final = (replanned[-1] if replanned else FootstepTimeline.from_scenario(sc)).final_zmp
     def timed(name: str) -> tuple[Plan, float]:
         if progress is not None:
             progress(name, None)

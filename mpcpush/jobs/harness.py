@@ -74,7 +74,7 @@ class LoopOptions:
             half the robot's sole length (0.11 m for the built-in robot).
         init_iterations: IK iterations that bring the robot onto the references at t = 0.
         feet_relative: the stabilizer compares the COM with the measured soles (see
-            :meth:`~mpcpush.wholebody.controller.WholeBody.drift`).
+            :meth:`~mpcpush.wholebody.controller.WholeBody._drift`).
         anchor_feet: planted feet are held where they landed
             (:class:`~mpcpush.wholebody.anchors.FootAnchors`).
     """
@@ -94,7 +94,7 @@ class LoopOptions:
         if self.moment_scale is not None and not self.moment_scale > 0.0:
             raise ScenarioError("loop.moment_scale", self.moment_scale, "must be > 0 m")
         lo, hi = LIMITS.control_dt
-        period = self.control_every * SceneOptions().timestep
+        period = self.control_period
         if not lo <= period <= hi:
             raise ScenarioError("loop.control_every", self.control_every,
                                 f"a control period of {1e3 * period:g} ms; must be in "
@@ -129,9 +129,14 @@ class LoopOptions:
         return cls(control_every=every, **options)
 
     @property
+    def control_period(self) -> float:
+        """Period of the control steps [s]."""
+        return self.control_every * SceneOptions().timestep
+
+    @property
     def control_rate(self) -> float:
         """Rate of the control steps [Hz]."""
-        return 1.0 / (self.control_every * SceneOptions().timestep)
+        return 1.0 / self.control_period
 
     def plant(self) -> PlantOptions:
         """The plant's part (the built-in robot's fall thresholds where :attr:`fall` is
@@ -143,8 +148,10 @@ class LoopOptions:
         built-in robot's moment scale where :attr:`moment_scale` is ``None``: resolve it
         first with :meth:`for_robot`)."""
         scale = WholeBodyOptions.moment_scale if self.moment_scale is None else self.moment_scale
-        return WholeBodyOptions(com_height, self.stabilizer, self.feedforward, scale,
-                                self.init_iterations, self.feet_relative, self.anchor_feet)
+        return WholeBodyOptions(com_height=com_height, stabilizer=self.stabilizer,
+                                feedforward=self.feedforward, moment_scale=scale,
+                                init_iterations=self.init_iterations,
+                                feet_relative=self.feet_relative, anchor_feet=self.anchor_feet)
 
 
 def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: float,

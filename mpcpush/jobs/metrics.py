@@ -105,7 +105,7 @@ def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.nd
     """The :class:`WalkSummary` of a run, its loaded-sole ZMP ``margins``, its plan and the COG
     tracking bound [m] of a success."""
     error = log.com_error()
-    final = float(np.linalg.norm(log["com"][-1, :2] - log["com_ref"][-1]))
+    final = final_com_error(log)
     com = log["com"][:, :2]
     finite = margins[np.isfinite(margins)]
     return WalkSummary(
@@ -179,7 +179,7 @@ def stepping_object_motion(arrays: Mapping[str, np.ndarray]) -> float:
                default=0.0)
 
 
-def final_com_error(arrays: Mapping[str, np.ndarray]) -> float:
+def final_com_error(arrays: RunLog | Mapping[str, np.ndarray]) -> float:
     """Horizontal distance of the measured COG from the planned one at the end of the run [m]."""
     return float(np.linalg.norm(arrays["com"][-1, :2] - arrays["com_ref"][-1]))
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
-from mpcpush.jobs.harness import ClosedLoop, Hook, ProgressLine
+from mpcpush.jobs.harness import ClosedLoop, Hook
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import (
     final_com_error,
@@ -43,7 +43,7 @@ from mpcpush.jobs.push_options import (
     parse_hold,
     parse_pelvis_push,
 )
-from mpcpush.jobs.video import Recording, Video
+from mpcpush.jobs.video import Video, run_recorded
 from mpcpush.models.profile import HAND_FRAMES
 from mpcpush.outputs import OutputDir
 from mpcpush.sim.scene import Scene
@@ -81,7 +81,7 @@ def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingCon
     feet = 0.5 * (arrays["left_foot"][:, 0] + arrays["right_foot"][:, 0])
     margin = arrays["zmp_margin"]
     replans = ctl.replans
-    error = np.linalg.norm(arrays["com"][:, :2] - arrays["com_ref"], axis=1)
+    error = log.com_error()
     final = final_com_error(arrays)
     has_object = "object_pos" in arrays
     obj = arrays["object_pos"] if has_object else None
@@ -130,7 +130,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     simulated time and the MuJoCo data after every control step; ``video`` records the run's MP4
     (checked before simulating). The qpos at the video rate are recorded in any case.
     """
-    from mpcpush.sim.viewer import check_display, passive_viewer
+    from mpcpush.sim.viewer import check_display
     from mpcpush.solvers import get_planner
     from mpcpush.wholebody.ik import IKWeights
 
@@ -159,18 +159,9 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     gait = typing.cast(ContinuousGait, options.continuous)
     ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
            if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
-    with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
-        handle, sync = passive_viewer(scene) if viewer else (None, None)
-        label = f"{options.object_mass:g} kg" if obj is not None else "no object"
-        line = ProgressLine(f"push [{options.mode}, {label}]", options.duration) if progress else None
-        try:
-            log = loop.run(ctl, options.duration,
-                           [h for h in (line, sync, *hooks, *recording.hooks) if h is not None])
-        finally:
-            if line is not None:
-                line.close()
-            if handle is not None:
-                handle.close()
+    label = f"{options.object_mass:g} kg" if obj is not None else "no object"
+    log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
+                                  video, viewer, progress, hooks)
     arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, *body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -22,7 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from mpcpush.control.references import Controller
 from mpcpush.errors import ScenarioError
+from mpcpush.jobs.harness import ClosedLoop, ProgressLine
+from mpcpush.jobs.log import RunLog
 from mpcpush.sim.scene import Scene
 from mpcpush.video import (
     VIDEO_FPS,
@@ -118,6 +121,30 @@ class Recording:
             self.path = self.video.close()
         else:
             self.video.abort()
+
+
+def run_recorded(loop: ClosedLoop, controller: Controller, duration: float, label: str,
+                 video: Video | None = None, viewer: bool = False, progress: bool = False,
+                 hooks: Sequence[TickHook] = ()) -> tuple[RunLog, Recording]:
+    """A job's run: ``controller`` in ``loop`` for ``duration`` [s] with its :class:`Recording`
+    (the MP4 of ``video``, closed and named when the run ends, a fall included), the progress
+    line ``label`` on stderr (``progress``), MuJoCo's passive viewer (``viewer``, checked for a
+    display beforehand) and ``hooks``."""
+    from mpcpush.sim.viewer import passive_viewer
+
+    scene = loop.plant.scene
+    with Recording(scene, video) as recording:
+        handle, sync = passive_viewer(scene) if viewer else (None, None)
+        line = ProgressLine(label, duration) if progress else None
+        try:
+            log = loop.run(controller, duration,
+                           [h for h in (line, sync, *hooks, *recording.hooks) if h is not None])
+        finally:
+            if line is not None:
+                line.close()
+            if handle is not None:
+                handle.close()
+    return log, recording
 
 
 def run_scene(summary: Mapping[str, Any]) -> Scene:

@@ -30,14 +30,14 @@ from mpcpush.control.reference import PlanReference
 from mpcpush.control.walking import WalkingController
 from mpcpush.errors import ScenarioError
 from mpcpush.gait import FootstepTimeline
-from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions, ProgressLine
+from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import generated_walk, place_on_robot, robot_scenario
 from mpcpush.jobs.robot import JobRobot, job_robot
-from mpcpush.jobs.video import Recording, Video
+from mpcpush.jobs.video import Video, run_recorded
 from mpcpush.limits import LIMITS
 from mpcpush.outputs import OutputDir
 from mpcpush.planner import Plan
@@ -46,7 +46,7 @@ from mpcpush.planning import plan as plan_scenario
 from mpcpush.scenario import Scenario, positive_fields
 from mpcpush.sim.perturbations import PelvisPush, Perturbation, VelocityKick
 from mpcpush.sim.scene import Scene
-from mpcpush.sim.viewer import check_display, passive_viewer
+from mpcpush.sim.viewer import check_display
 
 
 @dataclass(frozen=True)
@@ -102,6 +102,9 @@ class WalkOptions:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0.0):
                 raise ScenarioError(name, v, "must be >= 0")
+        from mpcpush.solvers import planner_class
+
+        planner_class(self.planner)  # PlannerNotFound for unknown or unavailable names
         if not isinstance(self.robot, str) or not self.robot:
             raise ScenarioError("robot", self.robot, "expected a robot name or a .toml profile path")
         job_robot(self.robot)  # RobotNotFound / ProfileError for a bad robot
@@ -243,17 +246,8 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     feet = SwitchedFeet([(t, TimelineFeet(tl, height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
-    with Recording(scene, video) as recording:  # the MP4 is named when the run ends, a fall included
-        viewer, sync = passive_viewer(scene) if options.viewer else (None, None)
-        progress = ProgressLine(f"walk [{plan.planner}]", duration) if options.progress else None
-        try:
-            log = loop.run(controller, duration,
-                           [h for h in (progress, sync, *hooks, *recording.hooks) if h is not None])
-        finally:
-            if progress is not None:
-                progress.close()
-            if viewer is not None:
-                viewer.close()
+    log, recording = run_recorded(loop, controller, duration, f"walk [{plan.planner}]", video,
+                                  options.viewer, options.progress, hooks)
     margins = loaded_support_margin(log, *body.sole)
     planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
     summary = summarize(plan.planner, log, margins, plan.com, planned_margin,

@@ -13,7 +13,7 @@ from typing import Any
 
 _EXPORTS = {
     "FallDetector": "fall", "FallThresholds": "fall",
-    "FloorContactSensor": "sensors", "HandForceSensor": "sensors", "measured_com": "sensors",
+    "FloorContactSensor": "sensors", "HandForceSensor": "sensors",
     "FloorReaction": "measurement", "JointCommand": "measurement", "Measurement": "measurement",
     "JointMap": "joint_map", "JointMapError": "joint_map",
     "ObjectForce": "perturbations", "ObjectHold": "perturbations", "PelvisPush": "perturbations",

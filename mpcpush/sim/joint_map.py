@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from mpcpush.errors import ModelError
+from mpcpush.models.mjcf import ROOT_JOINT
 
 
 class JointMapError(ModelError):
@@ -40,7 +41,7 @@ class JointMap:
     """
 
     def __init__(self, pin_model: pin.Model, mj_model: mujoco.MjModel,
-                 free_joint: str = "root") -> None:
+                 free_joint: str = ROOT_JOINT) -> None:
         """Build the maps; raise :class:`JointMapError` naming the joints that differ."""
         pin_names = [pin_model.names[i] for i in range(1, pin_model.njoints)
                      if pin_model.joints[i].nq == 1]

@@ -84,7 +84,6 @@ class VelocityKick(Perturbation):
     def __init__(self, kicks: list[tuple[float, tuple[float, float]]]) -> None:
         self.pending = sorted(((float(t), np.asarray(dv, dtype=float)) for t, dv in kicks),
                               key=lambda k: k[0])
-        self.applied: list[float] = []
         self._dof = -1
 
     def bind(self, scene: Scene) -> None:
@@ -92,9 +91,8 @@ class VelocityKick(Perturbation):
 
     def impulse(self, data: mujoco.MjData, t: float) -> None:
         while self.pending and t >= self.pending[0][0] - 1e-9:
-            when, delta = self.pending.pop(0)
+            _, delta = self.pending.pop(0)
             data.qvel[self._dof:self._dof + 2] += delta
-            self.applied.append(when)
 
 
 @dataclass(frozen=True)
@@ -158,11 +156,6 @@ class PelvisPush(Perturbation):
             raise ScenarioError("push_robot", values, "values must be finite")
         if self.t < 0.0 or self.duration <= 0.0:
             raise ScenarioError("push_robot", values, "needs T >= 0 and DURATION > 0 [s]")
-
-    @property
-    def impulse_ns(self) -> float:
-        """The impulse of the push [N s]."""
-        return math.hypot(self.fx, self.fy) * self.duration
 
     def bind(self, scene: Scene) -> None:
         object.__setattr__(self, "_body", int(scene.model.jnt_bodyid[root_joint(scene.model)]))

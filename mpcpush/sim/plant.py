@@ -23,14 +23,14 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ModelError
-from mpcpush.models.profile import FOOT_FRAMES
+from mpcpush.models.profile import FOOT_FRAMES, HAND_FRAMES
 from mpcpush.sim.fall import FallDetector, FallThresholds, tilt_angle
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.measurement import FloorReaction, JointCommand, Measurement
 from mpcpush.sim.objects import OBJECT_BODY
 from mpcpush.sim.perturbations import Perturbation
 from mpcpush.sim.scene import Scene
-from mpcpush.sim.sensors import HAND_SITES, HandForceSensor, floor_sensor
+from mpcpush.sim.sensors import HandForceSensor, floor_sensor
 
 MAX_SPEED = 1e3
 """[m/s, rad/s]: a generalised velocity beyond this (or not finite) is a diverged simulation:
@@ -87,7 +87,7 @@ class Plant:
         self.fall = FallDetector(jmap.root_body, self.options.fall)
         self.sole_sites = [scene.site_id(f) for f in FOOT_FRAMES]
         self.hand_sensor = HandForceSensor(model) if HandForceSensor.present(model) else None
-        self._hands = [scene.site_id(h) for h in HAND_SITES] if self.hand_sensor else []
+        self._hands = [scene.site_id(h) for h in HAND_FRAMES] if self.hand_sensor else []
         self.object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
         for p in perturbations:
             p.bind(scene)

@@ -31,13 +31,11 @@ from numpy.lib.stride_tricks import as_strided
 
 from mpcpush.errors import ModelError
 from mpcpush.models.mjcf import FLOOR_CONTACT, FOOT_CONTACT
-from mpcpush.models.profile import FOOT_FRAMES
+from mpcpush.models.profile import FOOT_FRAMES, HAND_FRAMES
 from mpcpush.sim.measurement import FloorReaction
 
 PALM_GEOMS = ("left_palm", "right_palm")
 """Palm contact geoms of the hands."""
-HAND_SITES = ("left_hand", "right_hand")
-"""Palm frames (sites) of the hands, each with a ``<force>`` sensor named ``{site}_force``."""
 
 
 def measured_com(model: mujoco.MjModel, data: mujoco.MjData,
@@ -227,7 +225,7 @@ class HandForceSensor:
     values are those of the last ``mj_step2``, so they can be read after ``mj_step1``.
     """
 
-    def __init__(self, model: mujoco.MjModel, hands: Sequence[str] = HAND_SITES) -> None:
+    def __init__(self, model: mujoco.MjModel, hands: Sequence[str] = HAND_FRAMES) -> None:
         sensors: list[int] = []
         sites: list[int] = []
         weights: list[np.ndarray] = []
@@ -247,7 +245,7 @@ class HandForceSensor:
         self._strided: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @staticmethod
-    def present(model: mujoco.MjModel, hands: Sequence[str] = HAND_SITES) -> bool:
+    def present(model: mujoco.MjModel, hands: Sequence[str] = HAND_FRAMES) -> bool:
         """Whether ``model`` has every hand site and its force sensor."""
         return all(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"{h}_force") >= 0
                    and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, h) >= 0 for h in hands)

@@ -60,6 +60,7 @@ class FootAnchors:
         """
         self.options = AnchorOptions() if options is None else options
         self.dt = dt
+        self._step = dt / self.options.fade  # blend per control step
         self.planted = [True, True]
         self.weight = [0.0, 0.0]
         self.offset = [np.zeros(2), np.zeros(2)]
@@ -72,7 +73,7 @@ class FootAnchors:
         An anchored pose is read-only, and the previous call's array when it is made of the
         same read-only planned pose, blend and offset (a planted foot).
         """
-        step = self.dt / self.options.fade
+        step = self._step
         forces = (m.floor.left_force_z, m.floor.right_force_z)
         soles = (m.left_sole, m.right_sole)
         poses = []

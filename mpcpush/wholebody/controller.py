@@ -18,7 +18,6 @@ import placo
 
 from mpcpush.control.references import FeetTarget, References
 from mpcpush.errors import ControlError
-from mpcpush.lipm import omega
 from mpcpush.sim.measurement import JointCommand, Measurement
 from mpcpush.wholebody.anchors import FootAnchors
 from mpcpush.wholebody.feedforward import GravityFeedForward
@@ -98,8 +97,8 @@ class WholeBody:
 
     @property
     def omega(self) -> float:
-        """LIPM rate of the COG height ``sqrt(g / z_c)`` [1/s]."""
-        return omega(self.com_height)
+        """LIPM rate of the COG height ``sqrt(g / z_c)`` [1/s] (the stabilizer's)."""
+        return self.stabilizer.omega
 
     def _targets(self, com_xy: Sequence[float], refs: References, feet: FeetTarget) -> None:
         ik = self.ik
@@ -125,17 +124,13 @@ class WholeBody:
         return self._joints(refs.feet.left_share)
 
     @staticmethod
-    def drift(target: FeetTarget, m: Measurement) -> np.ndarray:
+    def _drift(target: FeetTarget, m: Measurement) -> list[float]:
         """Measured minus planned support point (share-weighted soles), xy [m].
 
         With ``WholeBodyOptions.feet_relative`` the stabilizer subtracts it from the measured
         COM, so it compares the COM with the feet where they really are, not where they were
         planned.
         """
-        return np.array(WholeBody._drift(target, m))
-
-    @staticmethod
-    def _drift(target: FeetTarget, m: Measurement) -> list[float]:
         s = target.left_share
         ml, mr = m.left_sole.tolist(), m.right_sole.tolist()
         pl, pr = target.left[:2, 3].tolist(), target.right[:2, 3].tolist()
@@ -144,7 +139,7 @@ class WholeBody:
     def command(self, refs: References, m: Measurement) -> Command:
         """One control step: stabilizer, one IK step, feed-forward.
 
-        In floats per axis (the operations of :meth:`drift` and
+        In floats per axis (the operations of
         :meth:`~mpcpush.wholebody.stabilizer.DCMStabilizer.command` on arrays, the same bits).
         """
         drift = self._drift(refs.feet, m)

@@ -22,6 +22,7 @@ import numpy as np
 import placo
 
 from mpcpush.errors import ControlError
+from mpcpush.models.profile import FOOT_FRAMES
 
 try:  # numpy's LAPACK gufunc behind np.linalg.solve, without its per-call checks (same bits)
     from numpy.linalg import _umath_linalg
@@ -54,7 +55,7 @@ class GravityFeedForward:
     """Gravity compensation torques of a placo robot in double or single support."""
 
     def __init__(self, robot: placo.HumanoidRobot, moment_scale: float = 0.11,
-                 feet: tuple[str, str] = ("left_foot", "right_foot")) -> None:
+                 feet: tuple[str, str] = FOOT_FRAMES) -> None:
         """Args:
             robot: placo robot; its current state (``update_kinematics`` done) is used.
             moment_scale: length ``l`` weighting foot moments against forces [m].

@@ -123,15 +123,8 @@ class WholeBodyIK:
             self.right_foot.T_world_frame = right
         self._feet = (left, right)
 
-    def set_com(self, com: np.ndarray) -> None:
-        """Target of the whole-body COM in the world [m] (3 coordinates)."""
-        com = np.asarray(com, dtype=float)
-        if com.shape != (3,):
-            raise ControlError(f"WholeBodyIK.set_com: com={com!r} must have 3 coordinates [m]")
-        self.com.target_world = com
-
     def set_com_xyz(self, x: float, y: float, z: float) -> None:
-        """:meth:`set_com` from three floats [m] (the control loop's call)."""
+        """Target of the whole-body COM in the world [m]."""
         self.com.target_world = np.array((x, y, z))
 
     def set_hand(self, frame: str, pose: np.ndarray | None) -> None:
