@@ -54,9 +54,9 @@ from mpcpush.control.feet import TimelineFeet
 from mpcpush.control.pushing import PushingController
 from mpcpush.control.scripted import ScriptedController
 from mpcpush.control.walking import WalkingController
-from mpcpush.gait import FootstepTimeline
-from mpcpush.jobs.harness import ClosedLoop, LoopOptions
-from mpcpush.scenario import load_scenario
+from mpcpush.loop.closed_loop import ClosedLoop, LoopOptions
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import load_scenario
 from mpcpush.sim.fall import FallDetector
 from mpcpush.sim.sensors import FloorContactSensor, FloorWrenchSensor, HandForceSensor
 from mpcpush.wholebody.feedforward import GravityFeedForward
@@ -317,10 +317,10 @@ t_cli, c_cli = time.perf_counter(), time.process_time()
 __import__(f"mpcpush.jobs.{kind}")
 t_imp, c_imp = time.perf_counter(), time.process_time()
 import importlib
-figures = importlib.import_module(f"mpcpush.figures.{kind}")  # matplotlib: imported by the job's outputs
+figures = importlib.import_module(f"mpcpush.output.figures.{kind}")  # matplotlib: the outputs import it
 t_fig, c_fig = time.perf_counter(), time.process_time()
-import mpcpush.jobs.harness as harness
-from mpcpush.outputs import OutputDir
+import mpcpush.loop.closed_loop as harness
+from mpcpush.files import OutputDir
 from mpcpush.wholebody.controller import WholeBody
 spent = {"npz": [0.0, 0.0], "figures": [0.0, 0.0], "summary_json": [0.0, 0.0], "build": [0.0, 0.0]}
 def timed(cls, name, key):

@@ -32,12 +32,12 @@ from common import Column, header, parser, pyplot, save_figure, table, time_inte
 from common import machine as machine_report
 from common import write_json as write_results
 
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planner import PlanningProblem
-from mpcpush.planning import initial_state, problem_at
-from mpcpush.scenario import Scenario, load_scenario
+from mpcpush.lipm.trajectory import state_at
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import Scenario, load_scenario
 from mpcpush.solvers.analytic import AnalyticPlanner, connect, connect_banded
-from mpcpush.trajectory import state_at
 from mpcpush.wholebody.robot import load_robot
 
 NAME = "peer_placo"

@@ -53,10 +53,11 @@ from common import machine as machine_report
 from common import write_json as write_results
 
 import mpcpush
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planner import Planner, PlanningProblem
-from mpcpush.planning import initial_state, problem_at
-from mpcpush.scenario import Scenario, load_scenario
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.planner import Planner
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import Scenario, load_scenario
 from mpcpush.solvers import get_planner
 from mpcpush.solvers.lmpc import shifted
 from mpcpush.solvers.qp import INFINITY, SETTINGS, FixedQP, available_qp_solvers

@@ -53,10 +53,12 @@ from common import machine as machine_report
 from common import write_json as write_results
 from scipy.linalg import lapack
 
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planner import PlanningProblem
-from mpcpush.planning import initial_state, problem_at
-from mpcpush.scenario import load_scenario
+from mpcpush.lipm.spline import FloatArray, PiecewisePolynomial
+from mpcpush.lipm.trajectory import state_at
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import load_scenario
 from mpcpush.solvers.analytic import (
     MAP_SECTIONS,
     AnalyticPlanner,
@@ -72,8 +74,6 @@ from mpcpush.solvers.connection import (
     solution_map,
     solve_banded,
 )
-from mpcpush.spline import FloatArray, PiecewisePolynomial
-from mpcpush.trajectory import state_at
 
 NAME = "replan"
 HORIZONS = (1, 3, 10, 30, 100, 300)

@@ -25,9 +25,9 @@ from typing import Any
 
 from common import Column, header, machine, parser, report, table, write_json
 
-from mpcpush.jobs.sweep import comparable, run_sweep
-from mpcpush.jobs.sweep_engines import make_engine
-from mpcpush.jobs.sweep_spec import load_sweep
+from mpcpush.sweeps.engines import make_engine
+from mpcpush.sweeps.run import comparable, run_sweep
+from mpcpush.sweeps.spec import load_sweep
 
 NAME = "sweep"
 ENGINES = {"local1": ("local", 1), "local2": ("local", 2), "ray": ("ray", 2)}

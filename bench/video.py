@@ -4,7 +4,7 @@
    the push scene: humanoid and a 5 kg box) at 640x480 and 320x240, with the cheap default
    settings (no shadows, reflections, skybox, haze) and with every effect on; the four
    candidates timed interleaved over poses of a pushed box, medians.
-2. Writing one frame to the H.264 MP4 (:class:`~mpcpush.video.VideoWriter`, frames streamed
+2. Writing one frame to the H.264 MP4 (:class:`~mpcpush.output.video.VideoWriter`, frames streamed
    to imageio-ffmpeg's ffmpeg, which encodes in its own process): the time ``append`` takes in
    this process, and the CPU time the ffmpeg process spent per frame (``RUSAGE_CHILDREN``),
    which the same two cores pay too.
@@ -13,7 +13,7 @@
    a live video (``video=Video(path)``: 640x480, cheap settings), in turn over three rounds
    (one with ``--quick``), medians: wall time, frames, the time each frame added, and the
    estimate ``frames x (render + write + encode)``; then ``mpcpush render`` of the run without
-   video (:func:`~mpcpush.jobs.video.render_directory`), whose MP4 must be the live one, byte
+   video (:func:`~mpcpush.jobs.render.render_directory`), whose MP4 must be the live one, byte
    for byte.
 
 Run ``python bench/video.py [--quick] [--out DIR]`` (needs the ``video`` extra and offscreen
@@ -29,7 +29,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from mpcpush.video import select_gl_backend
+from mpcpush.output.video import select_gl_backend
 
 select_gl_backend()  # before anything imports mujoco
 
@@ -38,11 +38,12 @@ import numpy as np  # noqa: E402
 from common import Column, header, machine, parser, report, table, time_interleaved, write_json  # noqa: E402
 
 from mpcpush.jobs.push import PushOptions, run_push, write_outputs  # noqa: E402
-from mpcpush.jobs.video import Video, render_directory  # noqa: E402
+from mpcpush.jobs.render import render_directory  # noqa: E402
+from mpcpush.output.recording import Video  # noqa: E402
+from mpcpush.output.video import VIDEO_FPS, QposRecorder, VideoWriter, default_follow  # noqa: E402
 from mpcpush.sim.objects import OBJECT_BODY, PushedObject  # noqa: E402
 from mpcpush.sim.render import FrameRenderer, RenderSettings, check_rendering  # noqa: E402
 from mpcpush.sim.scene import Scene  # noqa: E402
-from mpcpush.video import VIDEO_FPS, QposRecorder, VideoWriter, default_follow  # noqa: E402
 
 NAME = "video"
 SIZES = ((640, 480), (320, 240))

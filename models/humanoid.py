@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mpcpush.scenario.types import BUILTIN_SOLE
+
 from .description import (
     Frame,
     Geom,
@@ -46,9 +48,9 @@ from .mjcf import SceneOptions, to_mjcf
 from .profile import FOOT_FRAMES, HAND_FRAMES, TRUNK_FRAME, LinkFrame, ModelSource, RobotProfile, ServoGains
 from .urdf import to_urdf
 
-SOLE_LENGTH = 0.22
+SOLE_LENGTH = BUILTIN_SOLE.length
 """Foot sole length along x [m]."""
-SOLE_WIDTH = 0.12
+SOLE_WIDTH = BUILTIN_SOLE.width
 """Foot sole width along y [m]."""
 SOLE_THICKNESS = 0.025
 """Foot sole box height [m]."""

@@ -20,7 +20,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from mpcpush.lipm import GRAVITY
+from mpcpush.lipm.model import GRAVITY
 
 from .description import AXES, Geom, Link, ModelError, RobotDescription, fmt
 from .profile import FOOT_FRAMES

@@ -32,7 +32,7 @@ import numpy as np
 from .humanoid import humanoid_mjcf
 from .mjcf import ROOT_JOINT, TRACK_CAMERA, SceneOptions, scene_mjcf, track_camera
 from .profile import FOOT_FRAMES, HAND_FRAMES, LinkFrame, ProfileError, RobotProfile
-from .source import resolve, urdf_text
+from .source import resolve, urdf_info, urdf_text
 
 SOLE_GEOMS = ("left_sole", "right_sole")
 PALM_GEOMS = ("left_palm", "right_palm")
@@ -44,7 +44,8 @@ _COMPILER = ('<mujoco><compiler strippath="false" fusestatic="false" discardvisu
 class SceneObject(Protocol):
     """An object placed in the scene: ``mjcf()`` returns its ``<body>`` element."""
 
-    def mjcf(self) -> str: ...
+    def mjcf(self) -> str:
+        """The object's ``<body>`` element (MJCF text)."""
 
 
 def rpy_quat(rpy: Sequence[float]) -> np.ndarray:
@@ -140,8 +141,6 @@ def _servos(spec: mujoco.MjSpec, profile: RobotProfile) -> None:
         spec.delete(actuator)
     efforts = {}
     if not profile.model.mjcf:
-        from .source import urdf_info
-
         efforts = {n: j.effort for n, j in urdf_info(urdf_text(profile)).joints.items()}
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:

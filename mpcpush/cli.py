@@ -7,7 +7,7 @@ mpcpush, reported as one line with exit status 70, never a traceback.
 
 MuJoCo reads ``MUJOCO_GL`` once, when it is first imported: the commands that render
 (``push``/``walk`` with ``--video``, ``render``) choose it first
-(:func:`mpcpush.video.select_gl_backend`), before they import the jobs, which import mujoco.
+(:func:`mpcpush.output.video.select_gl_backend`), before they import the jobs, which import mujoco.
 """
 
 from __future__ import annotations
@@ -21,16 +21,24 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
+import qpsolvers
+
+from mpcpush.files import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
+from mpcpush.jobs.outcome import describe, exit_code
+from mpcpush.models.robots import known_robots, robot_profile
+from mpcpush.output.video import VIDEO_SIZE, parse_size, select_gl_backend
+from mpcpush.planning.options import check_planner_names
+from mpcpush.planning.scenario_plan import plan
+from mpcpush.scenario.model import load_scenario
 
 from . import solvers
 from .errors import MpcpushError, ScenarioError
-from .examples import EXAMPLES, example_path, scenario_source
-from .outputs import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
+from .examples import EXAMPLES, description, example_path, names, scenario_source
 
 __all__ = ["COMMANDS", "EXAMPLES", "example_path", "main", "parser", "scenario_source"]
 
 if TYPE_CHECKING:
-    from .jobs.video import Video
+    from mpcpush.output.recording import Video
 
 Command = Callable[[argparse.Namespace], int]
 COMMANDS: dict[str, Command] = {}
@@ -39,6 +47,7 @@ EX_SOFTWARE = 70
 
 
 def command(name: str) -> Callable[[Command], Command]:
+    """Register the decorated function as the command ``name`` of :data:`COMMANDS`."""
     def register(fn: Command) -> Command:
         COMMANDS[name] = fn
         return fn
@@ -49,11 +58,9 @@ def command(name: str) -> Callable[[Command], Command]:
 @command("examples")
 def cmd_examples(args: argparse.Namespace) -> int:
     """List the bundled example scenarios (usable by name in place of a file)."""
-    from .examples import description, names
-
     for name in names():
         print(f"{name:18s} {description(name)}")
-    from .jobs.sweep_spec import bundled_sweeps
+    from mpcpush.sweeps.spec import bundled_sweeps  # imports the jobs (mujoco, placo: ~1 s)
 
     for name, text in bundled_sweeps().items():
         print(f"{name:18s} (sweep: mpcpush sweep {name}) {text}")
@@ -63,8 +70,6 @@ def cmd_examples(args: argparse.Namespace) -> int:
 @command("planners")
 def cmd_planners(args: argparse.Namespace) -> int:
     """List the registered planners and the QP solvers available on this machine."""
-    import qpsolvers
-
     for name, spec in solvers.REGISTRY.items():
         missing = spec.missing()
         state = "available" if not missing else f"missing {', '.join(missing)}"
@@ -77,8 +82,6 @@ def cmd_planners(args: argparse.Namespace) -> int:
 def cmd_robots(args: argparse.Namespace) -> int:
     """List the robots known by name (--robot NAME), whether their model files are installed here
     (and how to install them if not); any other robot is a .toml profile (--robot PATH.toml)."""
-    from .models.robots import known_robots
-
     for robot in known_robots():
         hint = "" if robot.available else f"; install: {robot.hint}"
         print(f"{robot.name:10s} {'available' if robot.available else 'missing':10s} {robot.summary}{hint}")
@@ -89,9 +92,6 @@ def cmd_robots(args: argparse.Namespace) -> int:
 @command("plan")
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a scenario, print a summary, optionally write the arrays and a plot."""
-    from .planning import plan
-    from .scenario import load_scenario
-
     out = None if args.out is None else check_file_target(args.out, ".npz", "--out")
     png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
     if out is not None and png is not None and out.resolve() == png.resolve():
@@ -111,8 +111,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if out is not None:
         print(f"wrote {result.save(out)}")
     if png is not None:
-        from .figures import save_figure
-        from .figures.plan import plan_figure
+        from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up: only for a plot
+        from mpcpush.output.figures.plan import plan_figure
 
         figure = plan_figure(result)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
@@ -121,8 +121,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def planner_list(arg: str) -> list[str]:
     """The names of ``--planners``: comma-separated, each registered and available, none twice."""
-    from .validation import check_planner_names
-
     names = [n.strip() for n in arg.split(",")]
     if not any(names):
         raise ScenarioError("--planners", arg, "no planner named (e.g. --planners analytic,lmpc)")
@@ -141,8 +139,13 @@ def takes_solver(name: str) -> bool:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Run several planners on one scenario, print their differences to the analytic plan and the
     cross-validation checks (exit 1 if one fails)."""
-    from .jobs.compare import checks, compare, format_checks, format_table, plot_overlay
-    from .scenario import load_scenario
+    from .jobs.compare import (  # matplotlib, ~1 s of start-up: only for this command
+        checks,
+        compare,
+        format_checks,
+        format_table,
+        plot_overlay,
+    )
 
     names = planner_list(args.planners)
     qp = [name for name in names if takes_solver(name)]
@@ -164,7 +167,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     results = checks(rows, closed_loop=bool(sc.disturbances))
     print(format_checks(results))
     if png is not None:
-        from .figures import save_figure
+        from mpcpush.output.figures import save_figure  # matplotlib: only for a plot
 
         figure = plot_overlay(rows)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
@@ -173,14 +176,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def video_of(args: argparse.Namespace) -> Video | None:
     """The ``--video``/``--video-size`` of a command, the OpenGL backend chosen first."""
-    from .video import VIDEO_SIZE, parse_size, select_gl_backend
-
     if args.video is None:
         if args.video_size is not None:
             raise ScenarioError("video_size", args.video_size, "given without --video FILE.mp4")
         return None
     select_gl_backend()  # before mujoco is imported (by the jobs)
-    from .jobs.video import Video
+    from mpcpush.output.recording import Video  # mujoco: after the backend is chosen
 
     return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
 
@@ -188,15 +189,13 @@ def video_of(args: argparse.Namespace) -> Video | None:
 def robot_arg(arg: str) -> str:
     """The ``--robot`` of a command: a known name or a ``.toml`` profile path, checked (and the
     profile read) before any work."""
-    from .models.robots import robot_profile
-
     robot_profile(arg)  # RobotNotFound / ProfileError: one line, exit 2
     return arg
 
 
 def loop_options(args: argparse.Namespace) -> Any:
     """The closed-loop options of ``--control-rate`` (the defaults without it)."""
-    from .jobs.harness import LoopOptions
+    from mpcpush.loop.closed_loop import LoopOptions  # mujoco: after video_of chose MUJOCO_GL
 
     return LoopOptions() if args.control_rate is None else LoopOptions.at_rate(args.control_rate)
 
@@ -207,7 +206,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     walk.png, and with --video an MP4 (exit 1 if it falls, 3 if it does not track its plan, 4 if
     the simulation diverges)."""
     video = video_of(args)
-    from .jobs.outcome import describe, exit_code
+    # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
     from .jobs.push import parse_pelvis_push
     from .jobs.walk import WalkOptions, walk
 
@@ -241,7 +240,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     summary.json, log.npz and plots of Figs 7-10, and with --video an MP4 (exit 1 if the robot
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
-    from .jobs.outcome import describe, exit_code
+    # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
     from .jobs.push import (
         PushOptions,
         parse_disturbance,
@@ -250,7 +249,6 @@ def cmd_push(args: argparse.Namespace) -> int:
         run_push,
         write_outputs,
     )
-    from .models.robots import robot_profile
 
     robot = robot_arg(args.robot)
     hold = None if args.hold is None else parse_hold(args.hold, robot_profile(robot).push.desired_force)
@@ -261,7 +259,7 @@ def cmd_push(args: argparse.Namespace) -> int:
                           push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot),
                           robot=robot, loop=loop_options(args))
     if args.viewer:
-        from .sim.viewer import check_display
+        from .sim.viewer import check_display  # mujoco: after video_of chose MUJOCO_GL
 
         check_display()  # before the output directory is made
     if video is not None:
@@ -290,7 +288,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     (the frames of --video)."""
     video = video_of(args)
     assert video is not None  # --video is required
-    from .jobs.video import render_directory
+    from mpcpush.jobs.render import render_directory  # mujoco: after video_of chose MUJOCO_GL
 
     print(f"wrote {render_directory(args.run_dir, video)}")
     return 0
@@ -300,6 +298,7 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse whose errors are one line ``mpcpush: error: ...`` and exit 2 (no usage block)."""
 
     def error(self, message: str) -> NoReturn:
+        """Exit 2 with one line naming the error (argparse calls it for a bad command line)."""
         msg = " ".join(message.split())
         self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
 
@@ -315,6 +314,7 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def add_robot_flag(sp: argparse.ArgumentParser) -> None:
+    """The ``--robot`` flag of a command that simulates or models a robot."""
     sp.add_argument("--robot", default="builtin", metavar="NAME|PATH.toml",
                     help="the robot: builtin, g1, talos (`mpcpush robots`) or a robot profile file; "
                     "its profile sets the defaults of the robot-dependent options")
@@ -336,6 +336,7 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
 
 
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
+    """The ``--video`` and ``--video-size`` flags (``required``: ``render`` needs ``--video``)."""
     sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
                     help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
                     'pip install "mpcpush[video]")')
@@ -347,9 +348,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a job over a grid or random samples of its options (SPEC: a TOML file or a bundled
     sweep name) on local processes or Ray; one directory per run, results.csv, figures; a
     sweep started again skips its finished runs (exit 1 if a run failed or timed out)."""
-    from .jobs.sweep import SweepInterrupted, run_sweep
-    from .jobs.sweep_engines import make_engine
-    from .jobs.sweep_spec import load_sweep
+    # the sweeps import the jobs, hence mujoco and placo (~1 s): only for this command
+    from mpcpush.sweeps.engines import make_engine
+    from mpcpush.sweeps.run import SweepInterrupted, run_sweep
+    from mpcpush.sweeps.spec import load_sweep
 
     engine = make_engine(args.engine, args.workers, args.address, args.run_timeout)
     spec = load_sweep(args.spec)
@@ -369,6 +371,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The command line: one sub-command per entry of :data:`COMMANDS`, with its flags."""
     p = ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0],
                        formatter_class=HelpFormatter)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")

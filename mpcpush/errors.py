@@ -107,7 +107,7 @@ class ControlError(MpcpushError, ValueError):
 
 
 class ChannelError(MpcpushError, KeyError):
-    """A log channel that is not logged, or not described in ``mpcpush.jobs.log.CHANNELS``."""
+    """A log channel that is not logged, or not described in ``mpcpush.loop.log.CHANNELS``."""
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0])

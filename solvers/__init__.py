@@ -1,6 +1,6 @@
 """Planner backends, one module each, behind one registry.
 
-Each entry names the module and class of a :class:`~mpcpush.planner.Planner` and the Python
+Each entry names the module and class of a :class:`~mpcpush.planning.planner.Planner` and the Python
 packages it needs; a backend whose package is missing is listed as unavailable with the
 install hint instead of breaking the import of mpcpush.
 """
@@ -28,6 +28,7 @@ class PlannerSpec:
     qp: bool = False
 
     def missing(self) -> list[str]:
+        """The packages the planner needs that are not installed."""
         return [r for r in self.requires if importlib.util.find_spec(r) is None]
 
 

@@ -2,11 +2,11 @@
 
 Harada et al. 2004, eqs 5-17. A replan (Section V) solves eq (17) for the new reference and
 state (:mod:`.connection`: Z assembled and factored once per timing) and returns the
-closed-form COG of every section (:class:`~mpcpush.trajectory.ClosedFormCOG`). A hand force
+closed-form COG of every section (:class:`~mpcpush.lipm.trajectory.ClosedFormCOG`). A hand force
 (eq 1, constant or a profile per section) enters the ZMP spline itself: the pendulum follows the
 virtual ZMP, the reference minus the force's shift, so the COG stays in closed form and the
 connection conditions (eqs 10-17) hold for the pendulum's ZMP
-(:meth:`~mpcpush.planner.PlanningProblem.virtual_zmp_reference`).
+(:meth:`~mpcpush.planning.interface.PlanningProblem.virtual_zmp_reference`).
 
 For a fixed timing the whole connection is linear in the state and the reference
 coefficients. The first connection of a timing is banded (:func:`connect_banded`: O(m), a
@@ -24,9 +24,10 @@ from math import isfinite
 import numpy as np
 
 from mpcpush.errors import ScenarioError, SolverError
-from mpcpush.planner import Planner, PlanningProblem, durations_key
-from mpcpush.spline import FloatArray, PiecewisePolynomial, taylor_shift
-from mpcpush.trajectory import ClosedFormCOG
+from mpcpush.lipm.spline import FloatArray, PiecewisePolynomial, taylor_shift
+from mpcpush.lipm.trajectory import ClosedFormCOG
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.planner import Planner, durations_key
 
 from .connection import (
     ConnectionSystem,
@@ -108,14 +109,17 @@ class AnalyticPlanner(Planner):
         return self._prepared(problem)[0]
 
     def build_key(self, problem: PlanningProblem) -> tuple:
+        """The section durations and the options the connection matrix depends on."""
         return self._prepared(problem)[1]
 
     def build(self, problem: PlanningProblem) -> ConnectionSystem:
+        """The connection matrix of eq (17) for the reference's sections, factored."""
         ref = self.reference(problem)
         return build_connection(ref.durations, problem.omega, problem.zmp_velocity_conditions,
                                 problem.terminal, ref.degree)
 
     def solve(self, problem: PlanningProblem, built: ConnectionSystem) -> ClosedFormCOG:
+        """The closed-form COG of every section from the problem's state and reference (eq 17)."""
         s = problem.initial
         return connect(built, self.reference(problem), (s.com, s.com_vel, s.zmp, s.zmp_vel),
                        self.map_sections)

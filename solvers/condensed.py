@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpcpush.planner import PlanningProblem
-from mpcpush.spline import FloatArray
-from mpcpush.trajectory import JerkTrajectory
+from mpcpush.lipm.spline import FloatArray
+from mpcpush.lipm.trajectory import JerkTrajectory
+from mpcpush.planning.interface import PlanningProblem
 
 
 def cart_table(s: float) -> tuple[FloatArray, FloatArray]:

@@ -24,7 +24,7 @@ unknowns and the rows of eq (17), in the order used here::
          comes to rest, not at its start.
 
 The homogeneous part uses ``P e^{omega(tau - T)} + Q e^{-omega tau}`` instead of
-``V cosh + W sinh`` (same space, see :class:`~mpcpush.trajectory.ClosedFormCOG`), so every
+``V cosh + W sinh`` (same space, see :class:`~mpcpush.lipm.trajectory.ClosedFormCOG`), so every
 matrix entry is bounded by 1 and omega. Z depends only on the section durations, omega and the
 variant: it is LU-factored once in LAPACK band storage (``dgbtrf``) and every right-hand side
 is one banded back-substitution (``dgbtrs``) for both axes at once: O(m).
@@ -41,8 +41,8 @@ import numpy as np
 from scipy.linalg import lapack
 
 from mpcpush.errors import SolverError
-from mpcpush.lipm import particular_to_zmp, zmp_to_particular
-from mpcpush.spline import FloatArray
+from mpcpush.lipm.model import particular_to_zmp, zmp_to_particular
+from mpcpush.lipm.spline import FloatArray
 
 dgbtrs = lapack.dgbtrs
 RCOND_MIN = 1e-14  # below this reciprocal condition number the connection is refused
@@ -101,10 +101,12 @@ class ConnectionSystem:
 
     @property
     def size(self) -> int:
+        """Number of unknowns."""
         return self.lu.shape[1]
 
     @property
     def sections(self) -> int:
+        """Number of sections."""
         return len(self.durations)
 
     @property

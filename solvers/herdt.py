@@ -4,7 +4,7 @@ Herdt, Diedam, Wieber, Dimitrov, Mombaur and Diehl, "Online walking motion gener
 automatic footstep placement" (Advanced Robotics 24, 2010): the positions of the next footsteps
 are decision variables of the linear MPC of :mod:`.lmpc`, next to the jerks, limited by the
 legs' kinematics. Here they enter through the footholds of the problem
-(:class:`~mpcpush.footholds.Footholds`): the ZMP reference is affine in them,
+(:class:`~mpcpush.scenario.footholds.Footholds`): the ZMP reference is affine in them,
 ``zref(t) = offset(t) + weights(t) @ F``, so for every MPC step, per axis, with
 ``v = [U; F_free]``::
 
@@ -35,10 +35,10 @@ from typing import Any
 import numpy as np
 
 from mpcpush.errors import ScenarioError
-from mpcpush.footholds import Footholds
-from mpcpush.planner import PlanningProblem
-from mpcpush.spline import FloatArray
-from mpcpush.trajectory import JerkTrajectory
+from mpcpush.lipm.spline import FloatArray
+from mpcpush.lipm.trajectory import JerkTrajectory
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.scenario.footholds import Footholds
 
 from .lmpc import LinearMPCPlanner, MPCMatrices, MPCOptions, StepVectors, receding_horizon
 from .qp import FixedQP
@@ -99,6 +99,7 @@ class FootstepMPCPlanner(LinearMPCPlanner):
         self.limits = FootstepLimits(footstep_weight, forward, back, min_width, max_width)
 
     def solve(self, problem: PlanningProblem, built: tuple[MPCMatrices, FixedQP]) -> JerkTrajectory:
+        """The COG jerk and the free footholds of the receding-horizon QP."""
         fh = problem.footholds
         if fh is None or not fh.free(problem.t0).size:
             return super().solve(problem, built)

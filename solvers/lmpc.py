@@ -32,9 +32,10 @@ from typing import Any
 import numpy as np
 
 from mpcpush.errors import ScenarioError
-from mpcpush.planner import Planner, PlanningProblem
-from mpcpush.spline import FloatArray, Side
-from mpcpush.trajectory import JerkTrajectory
+from mpcpush.lipm.spline import FloatArray, Side
+from mpcpush.lipm.trajectory import JerkTrajectory
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.planner import Planner
 
 from .condensed import (
     Prediction,
@@ -84,6 +85,7 @@ class MPCOptions:
 
     @property
     def periods(self) -> int:
+        """Periods in the horizon."""
         return max(1, round(self.horizon / self.period))
 
     def substeps(self, dt: float) -> int:
@@ -250,13 +252,16 @@ class LinearMPCPlanner(Planner):
         self.solver = check_solver("solver", solver)
 
     def build_key(self, problem: PlanningProblem) -> tuple:
+        """The timing and options the MPC matrices depend on."""
         return (problem.omega, problem.dt)
 
     def build(self, problem: PlanningProblem) -> tuple[MPCMatrices, FixedQP]:
+        """The MPC matrices and the QP of the problem's timing."""
         m = mpc_matrices(mpc_layout(problem.omega, problem.dt, self.options), self.options)
         return m, FixedQP(m.H, m.G, self.solver)
 
     def solve(self, problem: PlanningProblem, built: tuple[MPCMatrices, FixedQP]) -> JerkTrajectory:
+        """The COG jerk of the receding-horizon QP, period after period."""
         m, qp = built
         if qp.solver != "osqp":
             return receding_horizon(problem, m, lambda k, vec, x: qp.solve(*vec.at(k, x)))

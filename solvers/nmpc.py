@@ -25,9 +25,10 @@ import casadi as ca
 import numpy as np
 
 from mpcpush.errors import ScenarioError, SolverError
-from mpcpush.planner import Planner, PlanningProblem
-from mpcpush.spline import FloatArray
-from mpcpush.trajectory import JerkTrajectory
+from mpcpush.lipm.spline import FloatArray
+from mpcpush.lipm.trajectory import JerkTrajectory
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.planner import Planner
 
 from .condensed import cart_table, zmp_row
 from .lmpc import MPCLayout, MPCOptions, StepVectors, mpc_layout, mpc_matrices, receding_horizon
@@ -112,13 +113,16 @@ class NonlinearMPCPlanner(Planner):
         self.solver = solver
 
     def build_key(self, problem: PlanningProblem) -> tuple:
+        """The timing and options the NLP depends on."""
         return (problem.omega, problem.dt)
 
     def build(self, problem: PlanningProblem) -> tuple[Any, OptiProgram]:
+        """The CasADi NLP of the problem's timing."""
         lay = mpc_layout(problem.omega, problem.dt, self.options)
         return mpc_matrices(lay, self.options), build_program(lay, self.options, self.solver)
 
     def solve(self, problem: PlanningProblem, built: tuple[Any, OptiProgram]) -> JerkTrajectory:
+        """The COG jerk of the receding-horizon NLP, period after period."""
         m, prog = built
         opti = prog.opti
 

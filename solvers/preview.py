@@ -32,9 +32,10 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy.linalg import solve_discrete_are
 
 from mpcpush.errors import ScenarioError, SolverError
-from mpcpush.planner import Planner, PlanningProblem
-from mpcpush.spline import FloatArray
-from mpcpush.trajectory import JerkTrajectory
+from mpcpush.lipm.spline import FloatArray
+from mpcpush.lipm.trajectory import JerkTrajectory
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.planner import Planner
 
 from .condensed import (
     cart_table,
@@ -136,6 +137,7 @@ class PreviewGains:
 
     @property
     def horizon_periods(self) -> int:
+        """Periods of preview."""
         return len(self.Gd)
 
 
@@ -202,12 +204,15 @@ class PreviewPlanner(Planner):
         self.options = PreviewOptions(**options)
 
     def build_key(self, problem: PlanningProblem) -> tuple:
+        """The period and options the preview gains depend on."""
         return (problem.omega, problem.dt, self.options.periods(problem.dt))
 
     def build(self, problem: PlanningProblem) -> PreviewGains:
+        """The preview gains (DARE) of the problem's period."""
         return preview_gains(problem.omega, problem.dt, self.options)
 
     def solve(self, problem: PlanningProblem, built: PreviewGains) -> JerkTrajectory:
+        """The COG jerk of preview control along the reference."""
         K, Gd = built.system.K, built.Gd
         return run_incremental(problem, built.system, built.horizon_periods,
                                lambda k, X, window: -K @ X - Gd @ window)

@@ -21,9 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpcpush.errors import ScenarioError
-from mpcpush.planner import Planner, PlanningProblem
-from mpcpush.spline import FloatArray
-from mpcpush.trajectory import JerkTrajectory
+from mpcpush.lipm.spline import FloatArray
+from mpcpush.lipm.trajectory import JerkTrajectory
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.planner import Planner
 
 from .condensed import lift
 from .preview import AugmentedSystem, PreviewOptions, augmented_system, run_incremental
@@ -80,12 +81,15 @@ class PreviewQPPlanner(Planner):
                                 "(lmpc takes every QP solver)")
 
     def build_key(self, problem: PlanningProblem) -> tuple:
+        """The timing and options the preview QP depends on."""
         return (problem.omega, problem.dt, self.options.periods(problem.dt))
 
     def build(self, problem: PlanningProblem) -> PreviewQP:
+        """The preview QP of the problem's timing."""
         return build_preview_qp(problem.omega, problem.dt, self.options, self.solver)
 
     def solve(self, problem: PlanningProblem, built: PreviewQP) -> JerkTrajectory:
+        """The COG jerk of the receding-horizon preview QP."""
         def law(k: int, X: FloatArray, window: FloatArray) -> FloatArray:
             q = built.Fx @ X + built.Fr @ window  # (N_L, 2): one gradient per axis
             return np.array([built.qp.solve(q[:, 0])[0], built.qp.solve(q[:, 1])[0]])

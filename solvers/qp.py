@@ -24,12 +24,14 @@ from ctypes import c_int
 from math import isfinite
 from typing import Any
 
+import daqp
 import numpy as np
+import osqp
 import qpsolvers
 import scipy.sparse as sp
 
 from mpcpush.errors import ScenarioError, SolverError
-from mpcpush.spline import FloatArray
+from mpcpush.lipm.spline import FloatArray
 
 SUPPORTED: tuple[str, ...] = ("daqp", "quadprog", "osqp", "proxqp", "clarabel")
 """QP solvers the MPC backends accept, fastest first (measured on the lmpc QP; README)."""
@@ -103,15 +105,11 @@ class FixedQP:
         self._osqp: Any = None
         self._osqp_raw: Any = None
         if direct and solver == "daqp" and self.G is not None:
-            import daqp
-
             self._sense = np.zeros(m, dtype=c_int)  # every row an inequality, inactive
             self._daqp = daqp.Model()
             self._daqp.setup(self.P, np.zeros(self.n), G_, self._unbounded[1], self._unbounded[0],
                              self._sense)
         elif direct and solver == "osqp":
-            import osqp
-
             self._osqp = osqp.OSQP()
             self._osqp.setup(sp.triu(sp.csc_matrix(self.P), format="csc"), np.zeros(self.n),
                              sp.csc_matrix(G_), *self._unbounded, **SETTINGS["osqp"])

@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mpcpush.control.interface import Controller, References
 from mpcpush.control.pushing import PushingSetup, StartPose
-from mpcpush.control.references import Controller, References
-from mpcpush.lipm import GRAVITY
+from mpcpush.lipm.model import GRAVITY
 from mpcpush.models import humanoid
 from mpcpush.sim.measurement import FloorReaction, Measurement
 

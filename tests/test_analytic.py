@@ -7,11 +7,11 @@ import pytest
 
 import mpcpush
 from mpcpush.errors import ScenarioError, SolverError
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planning import initial_state, problem_at
+from mpcpush.lipm.trajectory import ClosedFormCOG
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.solvers.analytic import AnalyticPlanner, connect_banded, prepare_reference
 from mpcpush.solvers.connection import build_connection, right_hand_side
-from mpcpush.trajectory import ClosedFormCOG
 
 TOL = 1e-9  # [m], [m/s]: identities and continuity of the closed form
 VARIANTS = [(zvc, term) for zvc in (True, False) for term in ("position", "dcm", "rest")]
@@ -156,8 +156,8 @@ def test_factorisation_is_reused_at_other_absolute_times() -> None:
     noise of the knot differences) shares one factorisation; the COG agrees with a fresh build
     to 1e-9 m."""
     from mpcpush.control.cycle import PushingTiming, pushing_cycle
-    from mpcpush.lipm import LIPMState
-    from mpcpush.planner import PlanningProblem
+    from mpcpush.lipm.model import LIPMState
+    from mpcpush.planning.interface import PlanningProblem
 
     def problem(t0: float) -> PlanningProblem:
         tl = pushing_cycle(t0, (0.0, 0.09), (0.0, -0.09), (0.02, 0.0), 0.17, 0.08, 70.0,
@@ -183,7 +183,7 @@ def test_near_singular_first_section_is_reported(three_steps: dict) -> None:
     tl = FootstepTimeline.from_scenario(sc)
     t = tl.knots[1] - 1e-9
     base = AnalyticPlanner().trajectory(problem_at(sc, tl, initial_state(sc)))
-    from mpcpush.trajectory import state_at
+    from mpcpush.lipm.trajectory import state_at
 
     problem = problem_at(sc, tl, state_at(base, t))
     with pytest.raises(SolverError, match="analytic"):

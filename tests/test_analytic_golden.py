@@ -1,7 +1,8 @@
 """The analytic replans equal those of the code before the fast replan (commit 36cd0d9).
 
 ``tests/data/analytic_replans.npz`` holds, for the three scenarios of
-``tests/data/golden_scenarios/`` (the bundled examples as they were then), both ZMP-velocity
+``tests/data/hrp2_like_scenarios/`` (the bundled examples as they were then: an HRP-2-like
+pendulum, 0.8 m high, feet 0.2 m apart; the bundled ones now fit the built-in humanoid), both ZMP-velocity
 variants and the three terminal conditions, the plan from the initial state and two replans
 from kicked states (54 connections; the states are stored too), as computed by
 ``AnalyticPlanner.trajectory`` at 36cd0d9: ``P``, ``Q``, the particular and the ZMP
@@ -20,15 +21,15 @@ import numpy as np
 import pytest
 
 import mpcpush
-from mpcpush.gait import FootstepTimeline
-from mpcpush.lipm import LIPMState
-from mpcpush.planner import PlanningProblem
-from mpcpush.planning import initial_state, problem_at
+from mpcpush.lipm.model import LIPMState
+from mpcpush.lipm.trajectory import ClosedFormCOG
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.solvers.analytic import AnalyticPlanner, _closed_form
-from mpcpush.trajectory import ClosedFormCOG
 
 DATA = np.load(Path(__file__).parent / "data" / "analytic_replans.npz")
-EXAMPLES = Path(__file__).parent / "data" / "golden_scenarios"
+EXAMPLES = Path(__file__).parent / "data" / "hrp2_like_scenarios"
 
 
 def cases() -> Iterator[tuple[str, PlanningProblem]]:

@@ -7,9 +7,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import mpcpush
-from mpcpush.planning import problem_at
+from mpcpush.lipm.trajectory import state_at
+from mpcpush.planning.scenario_plan import problem_at
 from mpcpush.solvers.analytic import AnalyticPlanner
-from mpcpush.trajectory import state_at
 
 TOL = 1e-9  # [m], [m/s] for exact identities; 1e-8 where long plans accumulate rounding
 

@@ -14,11 +14,11 @@ import pytest
 
 import mpcpush
 from mpcpush.errors import PlannerNotFound, ScenarioError, SolverError
-from mpcpush.gait import FootstepTimeline
-from mpcpush.lipm import zmp_from_cog
-from mpcpush.planner import HandForce
-from mpcpush.planning import initial_state, problem_at
-from mpcpush.scenario import load_scenario
+from mpcpush.lipm.model import zmp_from_cog
+from mpcpush.planning.interface import HandForce
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import load_scenario
 from mpcpush.solvers import get_planner
 from mpcpush.solvers.qp import available_qp_solvers
 

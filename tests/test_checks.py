@@ -1,4 +1,4 @@
-"""Plans checked before they are returned (mpcpush.checks): every check passes on the bundled
+"""Plans checked before they are returned (mpcpush.planning.checks): every check passes on the bundled
 plans and fails, naming itself, on a plan that breaks it."""
 
 from __future__ import annotations
@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 import mpcpush
-from mpcpush.checks import check_plan
 from mpcpush.errors import SolverError
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planner import Plan, PlanningProblem
-from mpcpush.planning import initial_state, problem_at
-from mpcpush.scenario import Timing
-from mpcpush.trajectory import ConnectedTrajectory
+from mpcpush.lipm.trajectory import ConnectedTrajectory
+from mpcpush.planning.checks import check_plan
+from mpcpush.planning.interface import Plan, PlanningProblem
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.types import Timing
 
 
 def problem(double_support: float = 0.2, final_stop: float = 1.5) -> PlanningProblem:
@@ -82,7 +82,7 @@ def connected(offset: float) -> tuple[Plan, list[PlanningProblem]]:
     first = problem()
     a = pl.trajectory(first)
     sc = mpcpush.load_scenario("three_steps")
-    state = mpcpush.planning.state_at(a, 2.0)
+    state = mpcpush.planning.scenario_plan.state_at(a, 2.0)
     state = replace(state, com=state.com + offset)
     second = problem_at(sc, FootstepTimeline.from_scenario(sc), state)
     traj = ConnectedTrajectory((a, pl.trajectory(second)))
@@ -127,7 +127,7 @@ def test_kick_must_match_the_disturbance() -> None:
     tl = FootstepTimeline.from_scenario(sc)
     problems = [problem_at(sc, tl, initial_state(sc))]
     for d in sc.disturbances:
-        problems.append(problem_at(sc, tl, mpcpush.planning.state_at(p.trajectory, d.t)))
+        problems.append(problem_at(sc, tl, mpcpush.planning.scenario_plan.state_at(p.trajectory, d.t)))
     with pytest.raises(SolverError, match=r"COG velocity jumps by 0\.05 at the connection t = 2\.2000"):
         check_plan(p, problems)
     check_plan(p, problems, [(d.t, d.com_vel_delta) for d in sc.disturbances])
@@ -155,7 +155,7 @@ def test_numerics_turn_overflow_and_warnings_into_errors() -> None:
     before the error line); outside, numpy's settings are as they were."""
     import warnings
 
-    from mpcpush.planning import numerics
+    from mpcpush.planning.scenario_plan import numerics
 
     with pytest.raises(SolverError, match=r"^x: numerical failure while planning \(FloatingPointError"):
         with numerics("x"):

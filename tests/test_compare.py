@@ -15,30 +15,31 @@ from mpcpush.jobs.compare import AGREEMENT_M, EDGE_S, checks, compare
 
 
 @pytest.fixture
-def three_steps() -> Path:
+def three_steps_path() -> Path:
+    """The bundled three_steps example's file (conftest's ``three_steps`` is its dict)."""
     return example_path("three_steps")
 
 
-def test_preview_agrees_with_analytic(three_steps: Path) -> None:
+def test_preview_agrees_with_analytic(three_steps_path: Path) -> None:
     """Same footsteps: preview's COG within 5 mm of the analytic one except the first and last
     0.5 s, where preview needs its window (measured 1.0 mm)."""
-    a = mpcpush.plan(three_steps, "analytic")
-    b = mpcpush.plan(three_steps, "preview")
+    a = mpcpush.plan(three_steps_path, "analytic")
+    b = mpcpush.plan(three_steps_path, "preview")
     inner = (a.t > a.t[0] + EDGE_S) & (a.t < a.t[-1] - EDGE_S)
     assert np.abs(a.com - b.com)[inner].max() < AGREEMENT_M
 
 
-def test_every_check_passes_on_the_bundled_start(three_steps: Path) -> None:
+def test_every_check_passes_on_the_bundled_start(three_steps_path: Path) -> None:
     """Every available planner passes the cross-validation checks on the standing start."""
-    rows = compare(three_steps, ["analytic", "preview", "lmpc", "nmpc"])
+    rows = compare(three_steps_path, ["analytic", "preview", "lmpc", "nmpc"])
     results = checks(rows)
     assert results and all(c.passed for c in results), [c for c in results if not c.passed]
     assert rows[0].com_max == (0.0, 0.0)  # the analytic row is the baseline itself
 
 
-def test_checks_fail_when_planners_disagree(three_steps: Path) -> None:
+def test_checks_fail_when_planners_disagree(three_steps_path: Path) -> None:
     """A plan far from the analytic one fails the agreement check (the check can fail)."""
-    rows = compare(three_steps, ["analytic", "lmpc"], {"lmpc": {"zmp_weight": 1e-3}})
+    rows = compare(three_steps_path, ["analytic", "lmpc"], {"lmpc": {"zmp_weight": 1e-3}})
     bad = [c for c in checks(rows) if not c.passed]
     assert [c.planner for c in bad] == ["lmpc"]
 

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from mpcpush.lipm import GRAVITY
+from mpcpush.lipm.model import GRAVITY
 from mpcpush.models.mjcf import SceneOptions
 from mpcpush.sim.objects import OBJECT_BODY, PushedObject
 from mpcpush.sim.scene import Scene
@@ -60,9 +60,9 @@ def test_bad_contact_options_are_refused() -> None:
 
 def test_standing_soles_hold_a_push_reaction() -> None:
     """Standing with 70 N pushing the pelvis back (a push's reaction) for 3 s, the soles move < 0.5 mm."""
-    from mpcpush.control.references import FeetTarget
+    from mpcpush.control.interface import FeetTarget
     from mpcpush.control.scripted import ScriptedController
-    from mpcpush.jobs.harness import ClosedLoop
+    from mpcpush.loop.closed_loop import ClosedLoop
     from mpcpush.sim.perturbations import PelvisPush
 
     sim = ClosedLoop.humanoid(perturbations=[PelvisPush(0.5, 3.0, -70.0, 0.0)])

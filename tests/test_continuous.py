@@ -12,10 +12,10 @@ import pytest
 from mpcpush.control.balance import ForceBalance, ray_distance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm import omega
+from mpcpush.lipm.model import omega
+from mpcpush.lipm.support import foot_polygon
+from mpcpush.lipm.trajectory import state_at
 from mpcpush.solvers import get_planner
-from mpcpush.support import foot_polygon
-from mpcpush.trajectory import state_at
 
 W = omega(ip.COM_HEIGHT)
 DURATION = 14.0

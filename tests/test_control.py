@@ -9,7 +9,7 @@ from mpcpush.control.cycle import PushingTiming, pushing_cycle
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.lean import lean_offset
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm import hand_force_zmp_shift as zmp_shift
+from mpcpush.lipm.model import hand_force_zmp_shift as zmp_shift
 
 DT = 0.002
 

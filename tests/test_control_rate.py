@@ -10,8 +10,8 @@ import pytest
 
 from mpcpush.cli import main
 from mpcpush.errors import ScenarioError
-from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.walk import WalkOptions, walk
+from mpcpush.loop.closed_loop import LoopOptions
 
 
 @pytest.mark.parametrize(("rate", "every"), [(500, 1), (250, 2), (166.667, 3), (125, 4), (100, 5)])

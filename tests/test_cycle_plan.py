@@ -16,10 +16,10 @@ from mpcpush.control.cycle import (
     planned_zmp_margins,
     pushing_cycle,
 )
-from mpcpush.lipm import LIPMState, omega
+from mpcpush.lipm.model import LIPMState, omega
+from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.solvers import get_planner
-from mpcpush.trajectory import Trajectory, state_at
 
 OMEGA = omega(0.744)  # the humanoid's COM height [m]
 LEFT, RIGHT = (0.02, 0.09), (0.02, -0.09)

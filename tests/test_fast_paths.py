@@ -16,19 +16,19 @@ from test_loop_reference import ref_feedforward
 
 import mpcpush
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk, sole_pose
-from mpcpush.control.reference import PlanReference
-from mpcpush.control.references import FeetTarget
+from mpcpush.control.interface import FeetTarget
+from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.scripted import ScriptedController
-from mpcpush.gait import FootstepTimeline
-from mpcpush.jobs.harness import ClosedLoop
-from mpcpush.jobs.log import Channels, RunLog
-from mpcpush.lipm import dcm
+from mpcpush.lipm.model import dcm
+from mpcpush.lipm.spline import PiecewisePolynomial
+from mpcpush.loop.closed_loop import ClosedLoop
+from mpcpush.loop.log import Channels, RunLog
 from mpcpush.models.profile import HAND_FRAMES
-from mpcpush.scenario import load_scenario
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import load_scenario
 from mpcpush.sim.plant import foot_bodies
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import FloorContactSensor, HandForceSensor
-from mpcpush.spline import PiecewisePolynomial
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.ik import WholeBodyIK
 from mpcpush.wholebody.robot import load_robot

@@ -20,11 +20,11 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 import mpcpush
-from mpcpush.figures import NAMES
-from mpcpush.figures.push import push_figures
-from mpcpush.jobs.metrics import LOADED
-from mpcpush.jobs.push import PushOptions, run_push, write_outputs
-from mpcpush.lipm import GRAVITY
+from mpcpush.jobs.push import PushOptions, object_box, run_push, write_outputs
+from mpcpush.lipm.model import GRAVITY
+from mpcpush.output.figures import NAMES
+from mpcpush.output.figures.push import push_figures
+from mpcpush.sim.measurement import LOADED
 from mpcpush.sim.perturbations import ObjectForce
 
 OPTIONS = PushOptions(mass=5.0, duration=6.0, disturbance=ObjectForce(2.0, 3.0, 10.0))
@@ -41,7 +41,7 @@ def push():
 @pytest.fixture(scope="module")
 def figures(push) -> dict[str, Figure]:
     arrays, summary, _ = push
-    return push_figures(arrays, summary)
+    return push_figures(arrays, summary, object_box(OPTIONS))
 
 
 def time_axes(figures: dict[str, Figure]) -> list[Axes]:
@@ -86,14 +86,14 @@ import matplotlib
 matplotlib.use("svg")
 import numpy as np
 from matplotlib.figure import Figure
-import mpcpush.figures, mpcpush.figures.marks, mpcpush.figures.plan, mpcpush.figures.push
-import mpcpush.figures.walk
+import mpcpush.output.figures, mpcpush.output.figures.marks, mpcpush.output.figures.plan
+import mpcpush.output.figures.push, mpcpush.output.figures.walk
 from mpcpush.cli import example_path
-from mpcpush.figures.plan import plan_figure, plans_figure
-from mpcpush.figures.push import push_figures
-from mpcpush.figures.walk import walk_figure
+from mpcpush.output.figures.plan import plan_figure, plans_figure
+from mpcpush.output.figures.push import push_figures
+from mpcpush.output.figures.walk import walk_figure
 from mpcpush.jobs.walk import WalkOptions, walk
-from mpcpush.planning import plan
+from mpcpush.planning.scenario_plan import plan
 
 figures = dict(push_figures(dict(np.load(sys.argv[1])), json.loads(open(sys.argv[2]).read())))
 figures["plan"] = plan_figure(plan(example_path("three_steps"), "analytic"))
@@ -202,7 +202,7 @@ def test_fall_marked_where_it_happens(push):
     """Given a fall at 4.0 s, every time axes draws it at 4.0 s and the top view marks the
     measured COG of that instant."""
     arrays, summary, _ = push
-    fell = push_figures(arrays, dict(summary, fell_at=4.0, fall_reason="trunk tilt"))
+    fell = push_figures(arrays, dict(summary, fell_at=4.0, fall_reason="trunk tilt"), object_box(OPTIONS))
     for ax in time_axes(fell):
         (line,) = marked(ax, "fall")
         assert line.get_xdata()[0] == 4.0

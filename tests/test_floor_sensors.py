@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import mpcpush.jobs.walk as walk_job
-from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.loop.closed_loop import ClosedLoop
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.plant import Plant, foot_bodies
 from mpcpush.sim.scene import Scene

@@ -2,7 +2,7 @@
 planner options and command lines. The invariant of every example: a finite plan that meets
 its physics (eq 6, a continuous COG, the terminal condition), or an ``MpcpushError`` whose
 message is one line; never another exception. Each example's time is bounded by the size
-limits (mpcpush.limits), not by a timeout here.
+limits (mpcpush.scenario.limits), not by a timeout here.
 
 The default suite runs a few hundred examples; ``-m slow`` runs more than 5 000. With
 ``MPCPUSH_FUZZ_COUNTS=FILE`` the counts of outcomes are written to FILE (JSON) at the end.
@@ -257,8 +257,8 @@ def _options_example(data: st.DataObject) -> None:
     if name in FAST_PLANNERS:
         outcome("options", lambda: mpcpush.plan("three_steps", name, **options))
     else:  # slow planners: validation and construction, as plan() does before its first solve
-        from mpcpush.planning import planner_for
-        from mpcpush.validation import check_planner
+        from mpcpush.planning.options import check_planner
+        from mpcpush.planning.scenario_plan import planner_for
 
         sc = mpcpush.load_scenario("three_steps")
         size = sc.size()

@@ -11,12 +11,12 @@ import pytest
 from mpcpush.control.balance import ForceBalance, expected_force
 from mpcpush.control.steps import StepTiming, step_timeline, walking_steps
 from mpcpush.errors import ScenarioError
-from mpcpush.footholds import Footholds
-from mpcpush.lipm import LIPMState, hand_force_zmp_shift, omega, zmp_from_cog
+from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift, omega, zmp_from_cog
+from mpcpush.lipm.spline import PiecewisePolynomial
 from mpcpush.models import humanoid
-from mpcpush.planner import HandForce, PlanningProblem
+from mpcpush.planning.interface import HandForce, PlanningProblem
+from mpcpush.scenario.footholds import Footholds
 from mpcpush.solvers import get_planner
-from mpcpush.spline import PiecewisePolynomial
 
 W = omega(0.744)
 HAND, MASS = 0.95, 58.0

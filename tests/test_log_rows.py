@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.push import PushOptions, run_push
 from mpcpush.jobs.walk import WalkOptions, walk
+from mpcpush.loop.closed_loop import LoopOptions
 
 DT = 0.002
 """MuJoCo step of the built-in scene [s]."""

@@ -19,16 +19,16 @@ import numpy as np
 import placo
 import pytest
 
-import mpcpush.jobs.harness as harness
+import mpcpush.loop.closed_loop as harness
 import mpcpush.sim.plant as plant_module
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk, sole_pose
-from mpcpush.control.reference import PlanReference
-from mpcpush.control.references import FeetTarget
-from mpcpush.jobs.harness import HAND_CHANNELS, LOOP_CHANNELS, OBJECT_CHANNELS
-from mpcpush.jobs.log import RunLog
+from mpcpush.control.interface import FeetTarget
+from mpcpush.control.plan_reference import PlanReference
 from mpcpush.jobs.push import PushOptions, run_push
 from mpcpush.jobs.walk import WalkOptions, walk
-from mpcpush.lipm import dcm
+from mpcpush.lipm.model import dcm
+from mpcpush.loop.closed_loop import HAND_CHANNELS, LOOP_CHANNELS, OBJECT_CHANNELS
+from mpcpush.loop.log import RunLog
 from mpcpush.sim.measurement import JointCommand, Measurement
 from mpcpush.sim.plant import Plant
 from mpcpush.sim.sensors import FloorContactSensor, measured_com

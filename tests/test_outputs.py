@@ -1,4 +1,4 @@
-"""Outputs that cannot be lost or half-written (mpcpush.outputs): run directories checked and
+"""Outputs that cannot be lost or half-written (mpcpush.files): run directories checked and
 locked before any work, atomic files, summary.json last, SIGINT/SIGTERM at several moments,
 two runs into one directory, and `plan --out` writing exactly its path."""
 
@@ -19,7 +19,7 @@ from conftest import default_signals
 
 from mpcpush.cli import main
 from mpcpush.errors import ScenarioError
-from mpcpush.outputs import LOCK, SUMMARY, Interrupted, OutputDir, check_file_target, write_file
+from mpcpush.files import LOCK, SUMMARY, Interrupted, OutputDir, check_file_target, write_file
 
 
 def leftovers(path: Path) -> list[str]:
@@ -136,7 +136,7 @@ def test_out_created_with_parents(tmp_path: Path) -> None:
 
 HOLD = textwrap.dedent("""
     import sys, time
-    from mpcpush.outputs import OutputDir
+    from mpcpush.files import OutputDir
     with OutputDir(sys.argv[1]) as out:
         print("locked", flush=True)
         time.sleep(60)
@@ -187,7 +187,7 @@ JOB = textwrap.dedent("""
     import signal, sys, time
     from pathlib import Path
     import numpy as np
-    from mpcpush.outputs import Interrupted, OutputDir
+    from mpcpush.files import Interrupted, OutputDir
 
     out, moment = Path(sys.argv[1]), sys.argv[2]
 

@@ -19,7 +19,7 @@ from mpcpush.errors import PlannerNotFound, ScenarioError
 from mpcpush.jobs.push import PushOptions, parse_disturbance, push_scene, write_outputs
 
 ZMP_TOLERANCE = 5e-4
-"""[m]: the support polygon holds the soles carrying more than ``mpcpush.jobs.metrics.LOADED``
+"""[m]: the support polygon holds the soles carrying more than ``mpcpush.sim.measurement.LOADED``
 (1 N); a lifting sole just under it is left out while its force still enters the measured ZMP,
 which moves that ZMP by at most 1 N / 570 N x 0.2 m = 0.35 mm (measured: -0.1 mm once, at a
 lift-off with 0.998 N left on the sole)."""

@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.outcome import EXIT_DIVERGED, EXIT_FELL, EXIT_OK, EXIT_TRACKING, exit_code
 from mpcpush.jobs.push import PushOptions, parse_hold, run_push
 from mpcpush.jobs.walk import WalkOptions, walk
+from mpcpush.lipm.support import double_support_margin
+from mpcpush.loop.closed_loop import LoopOptions
 from mpcpush.models import humanoid
 from mpcpush.sim.perturbations import PelvisPush
-from mpcpush.support import double_support_margin
 
 ONE_FOOT = 1.0
 """[N]: a sole carrying less than this is off the floor: the robot is on one foot."""

@@ -10,9 +10,9 @@ import pytest
 
 import mpcpush
 from mpcpush.errors import SolverError
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planning import initial_state, problem_at
-from mpcpush.scenario import load_scenario
+from mpcpush.planning.scenario_plan import initial_state, problem_at
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import load_scenario
 from mpcpush.solvers import get_planner
 from mpcpush.solvers.lmpc import shifted
 from mpcpush.solvers.qp import FixedQP, available_qp_solvers

@@ -73,7 +73,7 @@ def test_pip_extras_exist() -> None:
 
 def test_toml_blocks_are_valid_sweep_specs(tmp_path) -> None:
     """The sweep spec shown in README loads and validates."""
-    from mpcpush.jobs.sweep_spec import load_sweep
+    from mpcpush.sweeps.spec import load_sweep
 
     specs = blocks("toml")
     assert specs

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import mpcpush
-from mpcpush.control.reference import PlanReference
+from mpcpush.control.plan_reference import PlanReference
 
 
 @pytest.fixture

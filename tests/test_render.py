@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from mpcpush.errors import ScenarioError
+from mpcpush.output.video import default_follow
 from mpcpush.sim.objects import OBJECT_GEOM, PushedObject
 from mpcpush.sim.render import FrameRenderer, RenderSettings
 from mpcpush.sim.scene import Scene
-from mpcpush.video import default_follow
 
 SMALL = (320, 240)
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mpcpush.errors import ScenarioError
-from mpcpush.spline import PiecewisePolynomial, hermite_cubic, taylor_shift
+from mpcpush.lipm.spline import PiecewisePolynomial, hermite_cubic, taylor_shift
 
 RNG = np.random.default_rng(0)
 

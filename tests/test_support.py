@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpcpush.support import double_support_margin, double_support_polygon
+from mpcpush.lipm.support import double_support_margin, double_support_polygon
 
 
 def test_double_support_margin_equals_hull_margin() -> None:

@@ -17,7 +17,8 @@ import pytest
 from conftest import default_signals
 
 from mpcpush.errors import ScenarioError
-from mpcpush.jobs.sweep import (
+from mpcpush.sweeps.engines import BLAS_ENV, LocalEngine, make_engine
+from mpcpush.sweeps.run import (
     SweepInterrupted,
     comparable,
     push_result,
@@ -25,8 +26,7 @@ from mpcpush.jobs.sweep import (
     run_directory,
     run_sweep,
 )
-from mpcpush.jobs.sweep_engines import BLAS_ENV, LocalEngine, make_engine
-from mpcpush.jobs.sweep_spec import load_sweep
+from mpcpush.sweeps.spec import load_sweep
 
 SMALL = {"job": "push", "base": {"duration": 0.5},
          "axes": {"mass": [5, 30], "mode": ["force", "position"]}}
@@ -94,7 +94,7 @@ def test_table_figures_computed_from_each_runs_log(small) -> None:
 
 def test_run_directory_is_named_by_its_options(small) -> None:
     """Each summary.json records options whose hash is the directory's name."""
-    from mpcpush.jobs.sweep_spec import run_hash
+    from mpcpush.sweeps.spec import run_hash
 
     spec, out, _, _ = small
     for run in spec.runs:
@@ -294,7 +294,7 @@ def group_members(pgid: int) -> list[int]:
 
 def test_figures_of_robots_that_did_not_walk() -> None:
     """The figures are drawn when every robot stood (walking speeds all <= 0, a 3 s push)."""
-    from mpcpush.figures.sweep import sweep_figures
+    from mpcpush.output.figures.sweep import sweep_figures
 
     rows = [{"mass": m, "friction": 0.3, "planner": "analytic", "mode": "force", "push_result": "stuck",
              "outcome": "ok", "mean_walking_speed": -0.002, "impedance.desired_force": 70.0}

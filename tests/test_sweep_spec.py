@@ -10,7 +10,7 @@ from mpcpush.cli import main
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.push import PushOptions
-from mpcpush.jobs.sweep_spec import SweepSpecError, bundled_sweeps, load_sweep, run_hash
+from mpcpush.sweeps.spec import SweepSpecError, bundled_sweeps, load_sweep, run_hash
 
 
 def errors(spec: dict) -> list[str]:

@@ -14,10 +14,7 @@ import pytest
 from video_checks import contrast, decode
 
 from mpcpush.errors import ScenarioError
-from mpcpush.sim.objects import OBJECT_BODY, PushedObject
-from mpcpush.sim.render import check_rendering
-from mpcpush.sim.scene import Scene
-from mpcpush.video import (
+from mpcpush.output.video import (
     VIDEO_FPS,
     QposRecorder,
     VideoRecorder,
@@ -27,6 +24,9 @@ from mpcpush.video import (
     parse_size,
     render_run,
 )
+from mpcpush.sim.objects import OBJECT_BODY, PushedObject
+from mpcpush.sim.render import check_rendering
+from mpcpush.sim.scene import Scene
 
 iio = pytest.importorskip("imageio.v3", reason='the video extra: pip install ".[video]"')
 
@@ -195,7 +195,7 @@ def test_backend_is_selected_before_mujoco_is_imported():
     """At process start without a display or MUJOCO_GL, mujoco then renders through EGL."""
     environ = {k: v for k, v in os.environ.items()
                if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")}
-    code = ("from mpcpush.video import select_gl_backend\n"
+    code = ("from mpcpush.output.video import select_gl_backend\n"
             "print(select_gl_backend())\n"
             "import mujoco\n"
             "print(mujoco.GLContext.__module__)\n")

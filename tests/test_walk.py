@@ -19,13 +19,14 @@ from video_checks import logged_state_matches
 import mpcpush
 from mpcpush.control.feet import TimelineFeet
 from mpcpush.control.scripted import ScriptedController
-from mpcpush.gait import Phase, PhaseTimeline
-from mpcpush.jobs.harness import ClosedLoop
 from mpcpush.jobs.metrics import SETTLE, loaded_support_margin
-from mpcpush.jobs.video import run_scene, scene_digest
+from mpcpush.jobs.render import run_scene
 from mpcpush.jobs.walk import WalkOptions, prepare, walk
+from mpcpush.lipm.support import double_support_polygon
+from mpcpush.loop.closed_loop import ClosedLoop
 from mpcpush.models import humanoid
-from mpcpush.support import double_support_polygon
+from mpcpush.output.recording import scene_digest
+from mpcpush.scenario.gait import Phase, PhaseTimeline
 
 QUIET = {"progress": False, "plots": False}
 

@@ -12,9 +12,9 @@ import pytest
 import mpcpush.jobs.push as push_job
 from mpcpush.control.continuous import ContinuousPushingController
 from mpcpush.jobs.push import PushOptions, run_push
+from mpcpush.lipm.trajectory import state_at
 from mpcpush.models.source import package_root
 from mpcpush.sim.perturbations import ObjectHold, PelvisPush
-from mpcpush.trajectory import state_at
 
 pytestmark = pytest.mark.slow
 

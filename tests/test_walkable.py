@@ -9,7 +9,7 @@ import pytest
 
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.reach import LegReach, generated_walk, place_on_robot
-from mpcpush.scenario import Scenario
+from mpcpush.scenario.model import Scenario
 from mpcpush.wholebody.robot import load_robot
 
 

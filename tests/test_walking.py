@@ -7,8 +7,8 @@ import pytest
 
 from mpcpush.control.cycle import PushingTiming, pushing_cycle
 from mpcpush.control.feet import SwitchedFeet, TimelineFeet
-from mpcpush.gait import FootstepTimeline
-from mpcpush.scenario import Footstep, Timing
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.types import Footstep, Timing
 
 LEFT, RIGHT = (0.0, 0.09), (0.0, -0.09)  # [m]
 TIMING = Timing(single_support=0.7, double_support=0.3, final_stop=0.5, initial_stop=1.0)

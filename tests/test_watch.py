@@ -17,10 +17,11 @@ from video_checks import contrast, decode
 
 from mpcpush.cli import main
 from mpcpush.jobs.push import PushOptions, push_scene
-from mpcpush.jobs.video import Video, render_directory
+from mpcpush.jobs.render import render_directory
 from mpcpush.jobs.walk import WalkOptions, walk
+from mpcpush.output.recording import Video
+from mpcpush.output.video import VIDEO_FPS, default_follow
 from mpcpush.sim.render import FrameRenderer
-from mpcpush.video import VIDEO_FPS, default_follow
 
 iio = pytest.importorskip("imageio.v3", reason='the video extra: pip install ".[video]"')
 

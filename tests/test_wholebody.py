@@ -7,20 +7,20 @@ import numpy as np
 import pytest
 
 from mpcpush.control.feet import TimelineFeet
-from mpcpush.control.references import FeetTarget
+from mpcpush.control.interface import FeetTarget
 from mpcpush.control.scripted import ScriptedController
 from mpcpush.errors import ControlError
-from mpcpush.gait import FootstepTimeline, PhaseTimeline
-from mpcpush.jobs.harness import ClosedLoop
-from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import loaded_support_margin
-from mpcpush.lipm import GRAVITY
+from mpcpush.lipm.model import GRAVITY
+from mpcpush.lipm.support import SupportPolygon
+from mpcpush.loop.closed_loop import ClosedLoop
+from mpcpush.loop.log import RunLog
 from mpcpush.models import humanoid
-from mpcpush.scenario import Footstep, Timing
+from mpcpush.scenario.gait import FootstepTimeline, PhaseTimeline
+from mpcpush.scenario.types import Footstep, Timing
 from mpcpush.sim.fall import FallDetector
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import sole_corners
-from mpcpush.support import SupportPolygon
 from mpcpush.wholebody.feedforward import GravityFeedForward
 from mpcpush.wholebody.robot import load_robot
 from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer

@@ -8,10 +8,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from mpcpush.output.video import default_follow
 from mpcpush.sim.objects import OBJECT_GEOM
 from mpcpush.sim.render import FrameRenderer
 from mpcpush.sim.scene import Scene
-from mpcpush.video import default_follow
 
 SHOWN = ("torso", "head", OBJECT_GEOM)
 """Geoms that must be visible: the robot's torso and head, the pushed box."""

@@ -15,16 +15,16 @@ import shutil
 import sys
 from pathlib import Path
 
-from mpcpush.video import select_gl_backend
+from mpcpush.output.video import select_gl_backend
 
 select_gl_backend()  # before anything imports mujoco
 
 import imageio.v3 as iio  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mpcpush.jobs.video import run_scene  # noqa: E402
+from mpcpush.jobs.render import run_scene  # noqa: E402
+from mpcpush.output.video import default_follow  # noqa: E402
 from mpcpush.sim.render import FrameRenderer  # noqa: E402
-from mpcpush.video import default_follow  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SPAN = (3.0, 8.4)  # [s]

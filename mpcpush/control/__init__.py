@@ -4,10 +4,11 @@ The pushing controller (arm impedance eqs 3-4, the push/step cycle of Fig. 2, eq
 the walking controller (a plan and its feet schedule). No MuJoCo in this layer.
 """
 
+from mpcpush.control.interface import Controller, FeetTarget, References, Replan
+from mpcpush.control.plan_reference import PlanReference
+
 from .feet import SwitchedFeet, TimelineFeet
 from .pushing import PushingController, PushingSetup, StartPose
-from .reference import PlanReference
-from .references import Controller, FeetTarget, References, Replan
 from .walking import WalkingController
 
 __all__ = [

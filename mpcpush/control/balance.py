@@ -3,7 +3,7 @@
 With ``k = z_H / (M g)`` (hands at ``z_H`` above the ZMP plane, robot mass ``M``), a hand force
 ``f`` (the paper's, > 0 pushing forward) moves the real ZMP by ``-k f`` (eq 1). The plan leans
 for an *expected* force ``f_e``: its pendulum follows the virtual ZMP, the real ZMP reference
-plus ``k f_e`` (:meth:`~mpcpush.planner.PlanningProblem.virtual_zmp_reference`), so the real
+plus ``k f_e`` (:meth:`~mpcpush.planning.interface.PlanningProblem.virtual_zmp_reference`), so the real
 ZMP is where it was planned while ``f = f_e``. Two things can then happen to a force the plan
 did not expect, and the support (the stance sole on one foot, the hull of the soles on two)
 must hold both with a ``margin``:
@@ -33,10 +33,10 @@ from functools import cached_property
 import numpy as np
 
 from mpcpush.errors import ScenarioError
-from mpcpush.gait import PhaseTimeline
-from mpcpush.lipm import GRAVITY, hand_force_zmp_shift
-from mpcpush.spline import FloatArray, PiecewisePolynomial, from_sections, hermite_cubic
-from mpcpush.support import SupportPolygon
+from mpcpush.lipm.model import GRAVITY, hand_force_zmp_shift
+from mpcpush.lipm.spline import FloatArray, PiecewisePolynomial, from_sections, hermite_cubic
+from mpcpush.lipm.support import SupportPolygon
+from mpcpush.scenario.gait import PhaseTimeline
 
 FORWARD = np.array([1.0, 0.0])
 """The pushing direction (x, the walking direction of eq 3)."""

@@ -1,6 +1,6 @@
 """Capture-point step adjustment: where a step lands when the robot is off its plan.
 
-The divergent component of motion ``xi = x + x_dot / omega`` (:func:`~mpcpush.lipm.dcm`)
+The divergent component of motion ``xi = x + x_dot / omega`` (:func:`~mpcpush.lipm.model.dcm`)
 runs away from the ZMP (``xi_dot = omega (xi - p)``): a DCM error the ankles cannot take back
 must be caught by the next footstep, moved with it. :func:`capture_offset` moves a landing by
 ``gain`` times the part of the error (measured minus planned DCM) beyond a dead band left to the
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpcpush.scenario import Side
+from mpcpush.scenario.types import Side
 
 Point = tuple[float, float]
 

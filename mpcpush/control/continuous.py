@@ -16,7 +16,7 @@ arm impedance never stops: the hands follow eq (4) from the wrist force at every
   (:func:`~.balance.expected_force`): the pendulum follows the virtual ZMP, the real ZMP
   reference plus its shift, so the COG is still the closed form of eqs 5-17 and the
   connection joins it to the current plan with COG position and velocity and ZMP position
-  and velocity continuous (:meth:`~mpcpush.planner.PlanningProblem.virtual_zmp_reference`).
+  and velocity continuous (:meth:`~mpcpush.planning.interface.PlanningProblem.virtual_zmp_reference`).
 - **Balance on one foot** (:mod:`.balance`): the impedance's desired force is limited at every
   control step to the force whose shift the support of that phase (the stance sole in single
   support) holds with ``force_margin``, for the planned ZMP and the expected force.
@@ -51,20 +51,21 @@ from mpcpush.control.capture import Adaptation, capture_offset, place_landing
 from mpcpush.control.feet import SwitchedFeet, TimelineFeet, cubic_blend
 from mpcpush.control.hands import HandTargets
 from mpcpush.control.impedance import ArmImpedance
+from mpcpush.control.interface import Controller, References, Replan
+from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.pushing import PushingSetup, StartPose
-from mpcpush.control.reference import PlanReference
-from mpcpush.control.references import Controller, References, Replan
 from mpcpush.control.steps import ContinuousGait, Point, Step, step_timeline
 
 __all__ = ["STAGES", "Adaptation", "ContinuousGait", "ContinuousPushingController"]
-from mpcpush.footholds import Footholds
-from mpcpush.gait import PhaseTimeline
-from mpcpush.lipm import LIPMState, dcm
-from mpcpush.planner import HandForce, Planner, PlanningProblem
-from mpcpush.scenario import Side
+from mpcpush.lipm.model import LIPMState, dcm
+from mpcpush.lipm.spline import PiecewisePolynomial
+from mpcpush.lipm.trajectory import Trajectory, state_at
+from mpcpush.planning.interface import HandForce, PlanningProblem
+from mpcpush.planning.planner import Planner
+from mpcpush.scenario.footholds import Footholds
+from mpcpush.scenario.gait import PhaseTimeline
+from mpcpush.scenario.types import Side
 from mpcpush.sim.measurement import Measurement
-from mpcpush.spline import PiecewisePolynomial
-from mpcpush.trajectory import Trajectory, state_at
 
 PLACED = 0.005
 """A footstep the planner placed this far [m] from the nominal one is logged as adapted."""
@@ -145,6 +146,7 @@ class ContinuousPushingController(Controller):
     # --- planning -------------------------------------------------------------------------
     @property
     def walking(self) -> bool:
+        """Whether a step is pending (the gait walks), as opposed to holding the push."""
         return self.pending is not None
 
     def force_expected(self, t: float) -> float:
@@ -358,6 +360,7 @@ class ContinuousPushingController(Controller):
 
     # --- one control step -----------------------------------------------------------------
     def start(self) -> References:
+        """The references before the first measurement (t = 0)."""
         return self._references(0.0, None)
 
     def step(self, m: Measurement) -> References:

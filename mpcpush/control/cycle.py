@@ -37,13 +37,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpcpush.errors import ScenarioError
-from mpcpush.gait import Phase, PhaseKind, PhaseTimeline
-from mpcpush.lipm import LIPMState
-from mpcpush.planner import PlanningProblem
-from mpcpush.scenario import Side, positive_fields
-from mpcpush.spline import PiecewisePolynomial, from_sections, hermite_cubic
-from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
-from mpcpush.trajectory import Trajectory
+from mpcpush.lipm.model import LIPMState
+from mpcpush.lipm.spline import PiecewisePolynomial, from_sections, hermite_cubic
+from mpcpush.lipm.support import SupportPolygon, double_support_polygon, foot_polygon
+from mpcpush.lipm.trajectory import Trajectory
+from mpcpush.planning.interface import PlanningProblem
+from mpcpush.scenario.gait import Phase, PhaseKind, PhaseTimeline
+from mpcpush.scenario.model import positive_fields
+from mpcpush.scenario.types import Side
 
 Point = tuple[float, float]
 
@@ -115,6 +116,7 @@ class PushingCycle:
     full_force: float = 0.0
 
     def desired_force(self, t: float) -> float:
+        """The desired hand force f_xd at time ``t`` [N] (the x part of the cycle's force profile)."""
         return self.force.at(t)[0]
 
     def lean_at(self, t: np.ndarray) -> np.ndarray:
@@ -126,6 +128,7 @@ class PushingCycle:
         return np.where(inside, self.lean * self.force(t)[:, 0] / self.full_force, 0.0)
 
     def pushing(self, t: float) -> bool:
+        """Whether ``t`` [s] is inside the pushing phase of this cycle."""
         return self.push_begin <= t < self.push_end
 
 

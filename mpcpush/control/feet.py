@@ -1,4 +1,4 @@
-r"""Sole targets and support share along a gait :class:`~mpcpush.gait.PhaseTimeline`.
+r"""Sole targets and support share along a gait :class:`~mpcpush.scenario.gait.PhaseTimeline`.
 
 The timeline is the planner's (a footstep timeline, or the stepping and pushing phases of
 :mod:`mpcpush.control.cycle`), so the feet and the COG plan share one timing. In a single
@@ -23,9 +23,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mpcpush.control.references import FeetTarget
+from mpcpush.control.interface import FeetTarget
 from mpcpush.errors import ControlError
-from mpcpush.gait import Phase, PhaseTimeline
+from mpcpush.scenario.gait import Phase, PhaseTimeline
 
 
 def min_jerk(s: float) -> float:

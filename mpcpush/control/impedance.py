@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from mpcpush.errors import ScenarioError
-from mpcpush.scenario import positive_fields
+from mpcpush.scenario.model import positive_fields
 
 
 @dataclass(frozen=True)
@@ -104,6 +104,7 @@ class ArmImpedance:
 
     @property
     def velocity(self) -> float:
+        """The hand's velocity along x over the last step [m/s] (backward difference)."""
         return (self.x - self.x_prev) / self.dt
 
     def step(self, force: float, desired_force: float | None = None) -> float:

@@ -9,10 +9,10 @@ so that the COG leans into the push.
 
 from __future__ import annotations
 
-from mpcpush.lipm import GRAVITY, hand_force_zmp_shift
+from mpcpush.lipm.model import GRAVITY, hand_force_zmp_shift
 
 
 def lean_offset(push_force: float, hand_height: float, mass: float, gravity: float = GRAVITY) -> float:
     """Forward shift [m] of the virtual ZMP (and so of the COG) cancelling eq (1)'s shift
-    (:func:`mpcpush.lipm.hand_force_zmp_shift`) for ``push_force`` [N] at ``hand_height`` [m]."""
+    (:func:`mpcpush.lipm.model.hand_force_zmp_shift`) for ``push_force`` [N] at ``hand_height`` [m]."""
     return -hand_force_zmp_shift(push_force, hand_height, mass, gravity)

@@ -6,7 +6,7 @@ which only the hands move. In ``"force"`` mode the hands follow the arm impedanc
 driven by the wrist force sensors; the hand travel of the phase, capped (``max_push``: 0.17 m
 as in the paper for the built-in robot), is the push amount. When a pushing phase ends the
 controller replans, explicitly and logged
-(:attr:`~mpcpush.control.references.Controller.replans`): the next cycle is built from that
+(:attr:`~mpcpush.control.interface.Controller.replans`): the next cycle is built from that
 push amount and the selected planner connects its COG trajectory to the current one, from the
 current plan state (COG position and velocity, ZMP position and velocity) at the connection
 time, so the COG and ZMP commands stay continuous (Section V). While pushing, the pendulum
@@ -40,24 +40,19 @@ from mpcpush.control.cycle import (
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk
 from mpcpush.control.hands import PALM_FORWARD, HandTargets
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
+from mpcpush.control.interface import Controller, References, Replan
 from mpcpush.control.lean import lean_offset
-from mpcpush.control.reference import PlanReference
-from mpcpush.control.references import Controller, References, Replan
+from mpcpush.control.plan_reference import PlanReference
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm import LIPMState, hand_force_zmp_shift
+from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
+from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
-from mpcpush.planner import Planner
-from mpcpush.scenario import positive_fields
+from mpcpush.planning.planner import Planner
+from mpcpush.scenario.gait import PHASES
+from mpcpush.scenario.model import positive_fields
 from mpcpush.sim.measurement import Measurement
-from mpcpush.trajectory import Trajectory, state_at
 
 __all__ = ["PALM_FORWARD", "PHASES", "PushingController", "PushingSetup", "StartPose"]
-
-PHASES = ("stand", "stepping, double support", "stepping, single support", "pushing")
-"""The stages of the cycles, by the code of the log channel ``phase``: 0 standing while the
-palms reach the object, 1 and 2 the stepping phase's double and single supports, 3 the pushing
-phase (double support: transfer, force ramps and hold)."""
-
 
 @dataclass(frozen=True)
 class PushingSetup:
@@ -277,6 +272,7 @@ class PushingController(Controller):
 
     # --- one control step -----------------------------------------------------------------
     def start(self) -> References:
+        """The references before the first measurement (t = 0)."""
         return self._references(0.0, None)
 
     def step(self, m: Measurement) -> References:

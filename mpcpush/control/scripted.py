@@ -10,7 +10,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from mpcpush.control.references import Controller, FeetTarget, References
+from mpcpush.control.interface import Controller, FeetTarget, References
 from mpcpush.sim.measurement import Measurement
 
 ComFunction = Callable[[float], tuple[np.ndarray, np.ndarray]]
@@ -37,7 +37,9 @@ class ScriptedController(Controller):
                           self.feet(t), self.hands(t) if self.hands else None, "scripted")
 
     def start(self) -> References:
+        """The references at t = 0."""
         return self._references(0.0)
 
     def step(self, m: Measurement) -> References:
+        """The scripted references at the measurement's time (the measurement is not used otherwise)."""
         return self._references(m.t)

@@ -26,9 +26,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mpcpush.errors import ScenarioError
-from mpcpush.gait import Phase, PhaseKind, PhaseTimeline
-from mpcpush.scenario import Side, positive_fields
-from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
+from mpcpush.lipm.support import SupportPolygon, double_support_polygon, foot_polygon
+from mpcpush.scenario.gait import Phase, PhaseKind, PhaseTimeline
+from mpcpush.scenario.model import positive_fields
+from mpcpush.scenario.types import Side
 
 Point = tuple[float, float]
 

@@ -2,15 +2,15 @@
 
 The plan is made before the run (:func:`mpcpush.plan`, with the scenario's replans and
 disturbances as events already connected), so each control step only samples it: the COG
-reference on the control grid (:class:`~mpcpush.control.reference.PlanReference`) and the sole
+reference on the control grid (:class:`~mpcpush.control.plan_reference.PlanReference`) and the sole
 targets and support share of the timeline in force (:class:`~mpcpush.control.feet.SwitchedFeet`).
 """
 
 from __future__ import annotations
 
 from mpcpush.control.feet import SwitchedFeet
-from mpcpush.control.reference import PlanReference
-from mpcpush.control.references import Controller, References
+from mpcpush.control.interface import Controller, References
+from mpcpush.control.plan_reference import PlanReference
 from mpcpush.sim.measurement import Measurement
 
 
@@ -29,6 +29,7 @@ class WalkingController(Controller):
 
     @property
     def duration(self) -> float:
+        """Length of the walk's plan [s]."""
         return self._duration
 
     def _references(self, t: float) -> References:
@@ -36,7 +37,9 @@ class WalkingController(Controller):
         return References(t, com, com_vel, zmp, self.feet(t), None, self.feet.phase_at(t).kind)
 
     def start(self) -> References:
+        """The references at t = 0."""
         return self._references(0.0)
 
     def step(self, m: Measurement) -> References:
+        """The plan's references at the measurement's time."""
         return self._references(m.t)

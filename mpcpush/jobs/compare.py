@@ -16,11 +16,12 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from mpcpush.gait import FootstepTimeline
-from mpcpush.planner import Plan
-from mpcpush.planning import event_timelines, plan, planner_for
-from mpcpush.scenario import Scenario, load_scenario
-from mpcpush.validation import check_planner_names
+from mpcpush.output.figures.plan import plans_figure
+from mpcpush.planning.interface import Plan
+from mpcpush.planning.options import check_planner_names
+from mpcpush.planning.scenario_plan import event_timelines, plan, planner_for
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import Scenario, load_scenario
 
 AGREEMENT_M = 5e-3
 """Bound on |COG - analytic COG| outside the first and last ``EDGE_S`` [m] (issue's tolerance)."""
@@ -174,6 +175,4 @@ def format_checks(results: Sequence[Check]) -> str:
 
 def plot_overlay(rows: Sequence[ComparisonRow]) -> Figure:
     """COG and ZMP of each compared planner over time, both axes (the rows' plans)."""
-    from mpcpush.figures.plan import plans_figure
-
     return plans_figure({r.planner: r.plan for r in rows if r.plan is not None})

@@ -10,13 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from mpcpush.jobs.log import RunLog
-from mpcpush.support import double_support_margin
+from mpcpush.lipm.support import double_support_margin
+from mpcpush.loop.log import RunLog
+from mpcpush.sim.measurement import LOADED
 
-LOADED = 1.0
-"""[N]: a sole carrying more than this vertical force is in contact and belongs to the support
-polygon (a noise floor: the measured ZMP, a weighted mean over all contacts, includes a lifting
-sole's last newtons, so a higher threshold would put it outside a polygon that lacks that sole)."""
 SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact forces still zero
 
 

@@ -4,9 +4,9 @@
 :func:`run_push` builds the plant (robot and object in MuJoCo, the disturbances), the
 controller of the gait (:class:`~mpcpush.control.pushing.PushingController`, the paper's
 stop-and-push, or :class:`~mpcpush.control.continuous.ContinuousPushingController`) and the
-whole body, runs the closed loop (:func:`~mpcpush.jobs.harness.run_loop`) and returns a
+whole body, runs the closed loop (:func:`~mpcpush.loop.closed_loop.run_loop`) and returns a
 :class:`PushResult` (summary numbers and logged arrays, the qpos at the video rate, the video
-if one was asked: :class:`~mpcpush.jobs.video.Video`); :func:`write_outputs` writes
+if one was asked: :class:`~mpcpush.output.recording.Video`); :func:`write_outputs` writes
 ``summary.json``, ``log.npz`` and the figures of Figs 7-10 and more.
 """
 
@@ -21,8 +21,7 @@ import numpy as np
 
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
-from mpcpush.jobs.harness import ClosedLoop, Hook
-from mpcpush.jobs.log import RunLog
+from mpcpush.files import OutputDir
 from mpcpush.jobs.metrics import (
     final_com_error,
     loaded_support_margin,
@@ -43,10 +42,14 @@ from mpcpush.jobs.push_options import (
     parse_hold,
     parse_pelvis_push,
 )
-from mpcpush.jobs.video import Video, run_recorded
+from mpcpush.loop.closed_loop import ClosedLoop, Hook
+from mpcpush.loop.log import RunLog
 from mpcpush.models.profile import HAND_FRAMES
-from mpcpush.outputs import OutputDir
+from mpcpush.output.recording import Video, run_recorded
 from mpcpush.sim.scene import Scene
+from mpcpush.sim.viewer import check_display
+from mpcpush.solvers import get_planner
+from mpcpush.wholebody.ik import IKWeights
 
 __all__ = ["GAITS", "MIN_STEP", "MODES", "TRANSFER", "PushOptions", "PushResult", "parse_disturbance",
            "parse_hold", "parse_pelvis_push", "push_scene", "run_push", "write_outputs"]
@@ -64,7 +67,7 @@ class PushResult:
     Attributes:
         summary: JSON-ready numbers. arrays: the log, one row per control step (and
         ``replan_t``). video_log: ``t_video``, ``qpos_video``, ``scene_sha256`` (the qpos at
-        the video rate, :class:`~mpcpush.jobs.video.Recording`). video: the MP4 written.
+        the video rate, :class:`~mpcpush.output.recording.Recording`). video: the MP4 written.
     """
 
     summary: dict[str, Any]
@@ -130,10 +133,6 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     simulated time and the MuJoCo data after every control step; ``video`` records the run's MP4
     (checked before simulating). The qpos at the video rate are recorded in any case.
     """
-    from mpcpush.sim.viewer import check_display
-    from mpcpush.solvers import get_planner
-    from mpcpush.wholebody.ik import IKWeights
-
     if viewer:
         check_display()  # before anything is built or simulated
     if video is not None:
@@ -168,18 +167,27 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
 
 
+def object_box(options: PushOptions) -> tuple[float, float] | None:
+    """Depth (x) and width (y) of the pushed box [m], the figures' outline of it; ``None`` for a
+    run without an object."""
+    obj = options.object
+    return None if obj is None else (obj.depth, obj.width)
+
+
 def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool = True) -> list[Path]:
     """Write ``log.npz`` (the log and the video log), the figures (unless ``figures`` is false)
     and, last, ``summary.json`` into ``out``, each file atomically
-    (:class:`~mpcpush.outputs.OutputDir`; a path is opened as one, checked and locked: open it
+    (:class:`~mpcpush.files.OutputDir`; a path is opened as one, checked and locked: open it
     yourself before simulating to fail early)."""
-    from mpcpush.figures.push import push_figures
+    from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up: only for figures
+    from mpcpush.output.figures.push import push_figures
 
     if not isinstance(out, OutputDir):
         with OutputDir(out) as opened:
             return write_outputs(result, opened, figures)
     paths = [out.write_npz("log.npz", {**result.arrays, **result.video_log})]
     if figures:
-        paths += [out.write_figure(f"{name}.png", fig)
-                  for name, fig in push_figures(result.arrays, result.summary).items()]
+        box = object_box(PushOptions.from_dict(result.summary["options"]))
+        paths += [out.write_figure(f"{name}.png", fig, save_figure)
+                  for name, fig in push_figures(result.arrays, result.summary, box).items()]
     return [out.write_summary(result.summary), *paths]

@@ -22,14 +22,15 @@ from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.control.pushing import PushingSetup
 from mpcpush.errors import ScenarioError
-from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict
 from mpcpush.jobs.reach import ArmReach
 from mpcpush.jobs.robot import JobRobot, job_robot
-from mpcpush.limits import LIMITS
-from mpcpush.scenario import positive_fields
+from mpcpush.loop.closed_loop import LoopOptions
+from mpcpush.scenario.limits import LIMITS
+from mpcpush.scenario.model import positive_fields
 from mpcpush.sim.objects import PushedObject
 from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
+from mpcpush.solvers import planner_class
 
 MODES = ("force", "position")
 GAITS = ("stop-and-push", "continuous")
@@ -164,7 +165,6 @@ class PushOptions:
                 raise ScenarioError(name, start, f"starts after the run ends ({self.duration:g} s)")
         if self.mass == 0.0 and (self.disturbance is not None or self.hold is not None):
             raise ScenarioError("mass", 0.0, "no object (mass 0) to disturb or hold")
-        from mpcpush.solvers import planner_class
 
         planner_class(self.planner)  # PlannerNotFound for unknown or unavailable names
         body = self.body  # RobotNotFound / ProfileError for a bad robot

@@ -28,12 +28,12 @@ import placo
 
 from mpcpush.errors import ScenarioError
 from mpcpush.examples import resolve
-from mpcpush.gait import FootstepTimeline
 from mpcpush.models import humanoid
 from mpcpush.models.profile import RobotProfile
-from mpcpush.planning import event_timelines
-from mpcpush.scenario import Scenario, load_scenario
-from mpcpush.validation import read_json
+from mpcpush.planning.scenario_plan import event_timelines
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.model import Scenario, load_scenario
+from mpcpush.scenario.validation import read_json
 from mpcpush.wholebody.limbs import limb_lengths
 
 
@@ -170,7 +170,7 @@ class ArmReach:
 
 def robot_scenario(source: str | Path | Mapping[str, Any] | Scenario,
                    foot: tuple[float, float]) -> Scenario:
-    """The scenario of ``source`` (:func:`~mpcpush.scenario.load_scenario`'s), with the
+    """The scenario of ``source`` (:func:`~mpcpush.scenario.model.load_scenario`'s), with the
     robot's sole ``foot`` (length, width) [m] unless the scenario states its own ``foot``."""
     if isinstance(source, Scenario):
         return source

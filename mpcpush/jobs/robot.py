@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 import placo
 
-from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.reach import ArmReach, LegReach
+from mpcpush.loop.closed_loop import LoopOptions
 from mpcpush.models.profile import RobotProfile
 from mpcpush.models.robots import robot_profile
 from mpcpush.models.spec import SceneObject

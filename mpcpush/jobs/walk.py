@@ -3,10 +3,10 @@
 :func:`walk` fits the scenario to the robot (or generates a straight walk from its soles),
 validates everything (planner name, leg reach, durations) before the first simulated step,
 plans the COG with the planner named in :class:`WalkOptions` through :func:`mpcpush.plan`,
-and runs the closed loop (:func:`~mpcpush.jobs.harness.run_loop`) with the
+and runs the closed loop (:func:`~mpcpush.loop.closed_loop.run_loop`) with the
 :class:`~mpcpush.control.walking.WalkingController` on that plan and the feet of the same
 footstep timeline. It records the qpos at the video rate, and the run's MP4 when a
-:class:`~mpcpush.jobs.video.Video` is asked. With an output directory it writes
+:class:`~mpcpush.output.recording.Video` is asked. With an output directory it writes
 ``summary.json``, ``log.npz``, ``walk.png`` and the ``scenario.json`` it walked.
 """
 
@@ -26,27 +26,28 @@ import numpy as np
 import placo
 
 from mpcpush.control.feet import SwitchedFeet, TimelineFeet
-from mpcpush.control.reference import PlanReference
+from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.walking import WalkingController
 from mpcpush.errors import ScenarioError
-from mpcpush.gait import FootstepTimeline
-from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions
-from mpcpush.jobs.log import RunLog
+from mpcpush.files import OutputDir
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import generated_walk, place_on_robot, robot_scenario
 from mpcpush.jobs.robot import JobRobot, job_robot
-from mpcpush.jobs.video import Video, run_recorded
-from mpcpush.limits import LIMITS
-from mpcpush.outputs import OutputDir
-from mpcpush.planner import Plan
-from mpcpush.planning import event_timelines
-from mpcpush.planning import plan as plan_scenario
-from mpcpush.scenario import Scenario, positive_fields
+from mpcpush.loop.closed_loop import ClosedLoop, Hook, LoopOptions
+from mpcpush.loop.log import RunLog
+from mpcpush.output.recording import Video, run_recorded
+from mpcpush.planning.interface import Plan
+from mpcpush.planning.scenario_plan import event_timelines
+from mpcpush.planning.scenario_plan import plan as plan_scenario
+from mpcpush.scenario.gait import FootstepTimeline
+from mpcpush.scenario.limits import LIMITS
+from mpcpush.scenario.model import Scenario, positive_fields
 from mpcpush.sim.perturbations import PelvisPush, Perturbation, VelocityKick
 from mpcpush.sim.scene import Scene
 from mpcpush.sim.viewer import check_display
+from mpcpush.solvers import planner_class
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,6 @@ class WalkOptions:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0.0):
                 raise ScenarioError(name, v, "must be >= 0")
-        from mpcpush.solvers import planner_class
 
         planner_class(self.planner)  # PlannerNotFound for unknown or unavailable names
         if not isinstance(self.robot, str) or not self.robot:
@@ -149,7 +149,7 @@ class WalkResult:
         zmp_margin: distance of the measured ZMP inside the loaded soles per row [m].
         summary: figures of merit.
         video_log: ``t_video``, ``qpos_video``, ``scene_sha256`` (the qpos at the video rate,
-            :class:`~mpcpush.jobs.video.Recording`).
+            :class:`~mpcpush.output.recording.Recording`).
         files: written files by kind (``summary``, ``log``, ``plot``, ``scenario``, ``video``).
     """
 
@@ -203,7 +203,7 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     Every input error (unknown planner, unreachable step, bad duration, an unusable ``out``,
     a video that cannot be written) raises an :class:`~mpcpush.errors.MpcpushError` before the
     simulation starts; ``out`` is checked and locked before any work and its files are written
-    atomically, ``summary.json`` last (:class:`~mpcpush.outputs.OutputDir`). ``hooks`` are
+    atomically, ``summary.json`` last (:class:`~mpcpush.files.OutputDir`). ``hooks`` are
     called with the simulated time and the MuJoCo data after every control step; ``video``
     records the run's MP4 (``files["video"]``).
     """
@@ -278,8 +278,9 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
         "footstep_sides": np.array([s.side for s in steps]),
         "fell_at": math.nan if log.fell_at is None else log.fell_at})
     if plots:
-        from mpcpush.figures.walk import walk_figure
+        from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up
+        from mpcpush.output.figures.walk import walk_figure
 
-        files["plot"] = out.write_figure("walk.png", walk_figure(result, arrays))
+        files["plot"] = out.write_figure("walk.png", walk_figure(result, arrays), save_figure)
     files["summary"] = out.write_summary(result.summary.to_dict())
     return files

@@ -12,6 +12,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+LOADED = 1.0
+"""[N]: a sole carrying more than this vertical force is in contact and belongs to the support
+polygon (a noise floor: the measured ZMP, a weighted mean over all contacts, includes a lifting
+sole's last newtons, so a higher threshold would put it outside a polygon that lacks that sole)."""
+
 
 class FloorReaction(NamedTuple):
     """Floor contact forces on the robot over the last physics step.

@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass
 
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm import GRAVITY
-from mpcpush.scenario import positive_fields
+from mpcpush.lipm.model import GRAVITY
+from mpcpush.scenario.model import positive_fields
 
 OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"

@@ -70,9 +70,11 @@ class ObjectForce(Perturbation):
         return -self.force if self.t0 <= t < self.t1 else 0.0
 
     def bind(self, scene: Scene) -> None:
+        """Find the object's body in ``scene``."""
         object.__setattr__(self, "_body", scene.body_id(OBJECT_BODY))
 
     def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Apply the force at time ``t`` [s] to the object."""
         data.xfrc_applied[self._body, 0] = self.at(t)
 
 
@@ -87,9 +89,11 @@ class VelocityKick(Perturbation):
         self._dof = -1
 
     def bind(self, scene: Scene) -> None:
+        """Find the robot's free joint in ``scene``."""
         self._dof = int(scene.model.jnt_dofadr[root_joint(scene.model)])
 
     def impulse(self, data: mujoco.MjData, t: float) -> None:
+        """Add the kicks due by time ``t`` [s] to the base velocity."""
         while self.pending and t >= self.pending[0][0] - 1e-9:
             _, delta = self.pending.pop(0)
             data.qvel[self._dof:self._dof + 2] += delta
@@ -124,6 +128,7 @@ class ObjectHold(Perturbation):
             raise ScenarioError("hold", values, "FMAX must be > 0 N")
 
     def bind(self, scene: Scene) -> None:
+        """Find the object's sliding joint in ``scene``."""
         model = scene.model
         body = scene.body_id(OBJECT_BODY)
         object.__setattr__(self, "_dof", int(model.jnt_dofadr[model.body_jntadr[body]]))
@@ -131,6 +136,7 @@ class ObjectHold(Perturbation):
         model.dof_frictionloss[self._dof] = 0.0
 
     def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Set the object's friction loss at time ``t`` [s]: the hold's force while it lasts, else 0."""
         model, dof = self._model[0], self._dof
         loss = self.max_force if self.t0 <= t < self.t1 else 0.0
         if model.dof_frictionloss[dof] != loss:
@@ -158,8 +164,10 @@ class PelvisPush(Perturbation):
             raise ScenarioError("push_robot", values, "needs T >= 0 and DURATION > 0 [s]")
 
     def bind(self, scene: Scene) -> None:
+        """Find the robot's base body in ``scene``."""
         object.__setattr__(self, "_body", int(scene.model.jnt_bodyid[root_joint(scene.model)]))
 
     def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Apply the push's force to the pelvis while it lasts, else none, at time ``t`` [s]."""
         on = self.t <= t < self.t + self.duration
         data.xfrc_applied[self._body, :2] = (self.fx, self.fy) if on else (0.0, 0.0)

@@ -4,7 +4,7 @@ MuJoCo chooses its OpenGL backend once, when ``mujoco`` is first imported, from 
 environment variable ``MUJOCO_GL`` (``egl``: headless through EGL, with a GPU or Mesa's
 software llvmpipe; ``osmesa``: Mesa's software OSMesa; unset: GLFW, which needs a display).
 Setting ``MUJOCO_GL`` later has no effect in that process, so it is set first:
-:func:`mpcpush.video.select_gl_backend` (called by :func:`mpcpush.video.check_video`) sets it
+:func:`mpcpush.output.video.select_gl_backend` (called by :func:`mpcpush.output.video.check_video`) sets it
 when nothing has imported mujoco yet, as at the start of the command line; from Python, set it
 before ``import mujoco``.
 :func:`check_rendering` cannot change the backend: it renders one tiny frame with the backend

@@ -23,7 +23,7 @@ def check_display() -> None:
 def passive_viewer(scene: Scene) -> tuple[Any, Callable[[float, Any], None]]:
     """MuJoCo's passive viewer on ``scene`` and a hook ``sync(t, data)`` that syncs it in real
     time."""
-    import mujoco.viewer
+    import mujoco.viewer  # GLFW and a window: only when a viewer is opened
 
     handle = mujoco.viewer.launch_passive(scene.model, scene.data)
     start = time.perf_counter()

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpcpush.control.feet import min_jerk
-from mpcpush.control.references import FeetTarget
+from mpcpush.control.interface import FeetTarget
 from mpcpush.errors import ControlError
 from mpcpush.sim.measurement import Measurement
 

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import placo
 
-from mpcpush.control.references import FeetTarget, References
+from mpcpush.control.interface import FeetTarget, References
 from mpcpush.errors import ControlError
 from mpcpush.sim.measurement import JointCommand, Measurement
 from mpcpush.wholebody.anchors import FootAnchors

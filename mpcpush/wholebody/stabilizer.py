@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpcpush.errors import ControlError
-from mpcpush.lipm import dcm, omega
+from mpcpush.lipm.model import dcm, omega
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,371 @@
+"""Outputs that cannot be lost or half-written: checked targets, atomic files, a locked run
+directory whose ``summary.json`` means the run is complete.
+
+A job (walk, push) writes its results through an :class:`OutputDir`::
+
+    with OutputDir(path) as out:          # checked and locked before any work
+        log = simulate(...)
+        out.write_npz("log.npz", arrays)  # each file: a temporary name, then a rename
+        out.write_figure("walk.png", fig, save_figure)
+        out.write_summary(summary)        # summary.json, last: the run is complete
+
+- Before any work, ``path`` is created if needed and must be a writable directory that no
+  other run is using: an exclusive lock (``fcntl.flock`` on ``.mpcpush.lock``, which holds the
+  pid) refuses a second run into the same directory with a :class:`ScenarioError` naming the
+  pid; a lock left by a run that died (the kernel released it) is taken over and reported in
+  :attr:`OutputDir.stale_lock`. A previous run's ``summary.json`` is removed on entry, so the
+  directory never claims a run complete while a new one writes into it.
+- Every file is written to ``.NAME.tmp-PID-N.SUFFIX`` in the same directory, flushed to disk
+  and renamed over ``NAME`` (``os.replace``: atomic), so a reader sees the old file or the new
+  one, never a part.
+- SIGTERM is handled like SIGINT (Ctrl-C): both raise :class:`Interrupted` (a
+  ``KeyboardInterrupt``) in the job; leaving the ``with`` block removes the temporary files and
+  the lock, and writes no summary. The command line prints one line and exits 130 or 143.
+
+:func:`check_file_target` and :func:`write_file` do the same for one file (``plan --out``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import itertools
+import json
+import math
+import os
+import signal
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterator, Mapping
+from pathlib import Path
+from types import FrameType, TracebackType
+from typing import Any
+
+import numpy as np
+
+from mpcpush.errors import ScenarioError
+
+SUMMARY = "summary.json"
+"""The file written last: its presence means the run completed."""
+LOCK = ".mpcpush.lock"
+"""The lock file of a run directory (holds the running process's pid, host and start)."""
+TMP_GLOB = ".*.tmp-*"
+"""Temporary files of this module (removed on entry and on exit)."""
+
+_counter = itertools.count()
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived while a job was running.
+
+    Attributes:
+        signum: the signal number. name: ``"SIGINT"`` or ``"SIGTERM"``.
+        output_dir: the run directory left incomplete (set by :class:`OutputDir`), or None.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        self.name = signal.Signals(signum).name
+        self.output_dir: Path | None = None
+        super().__init__(self.name)
+
+
+def _raise_interrupted(signum: int, frame: FrameType | None) -> None:
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def signals_interrupt() -> Iterator[None]:
+    """SIGTERM (and SIGINT) raise :class:`Interrupted` inside the block, where their handlers
+    are the defaults; the previous handlers come back after it. Main thread only (elsewhere
+    a no-op: Python delivers signals to the main thread)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
+    for s, h in previous.items():
+        if h is defaults[s]:
+            signal.signal(s, _raise_interrupted)
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            if h is defaults[s]:
+                signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def _signals_blocked() -> Iterator[None]:
+    """SIGINT and SIGTERM held back (delivered after the block): cleanup is not cut short."""
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+# --- one file -----------------------------------------------------------------------------
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def check_file_target(path: str | os.PathLike[str], suffix: str, field: str = "--out") -> Path:
+    """``path`` as the target of one output file, checked before any work: it must end in
+    ``suffix``, its directory must exist and be writable, and it must not exist or be a
+    regular file (overwritten). A directory, a device (``/dev/null``), a missing directory or
+    a read-only one is a ScenarioError naming ``field``. Returns the path written exactly."""
+    p = Path(path)
+    if "\0" in str(p):
+        raise ScenarioError(field, str(p), "a path cannot hold a NUL character")
+    if p.is_dir():
+        raise ScenarioError(field, str(p), "is a directory; give a file name ending in " + suffix)
+    if p.exists() and not p.is_file():
+        raise ScenarioError(field, str(p), "exists and is not a regular file")
+    if p.suffix != suffix:
+        raise ScenarioError(field, str(p), f"must end in {suffix} (this exact path is written)")
+    parent = p.parent
+    if not parent.is_dir():
+        raise ScenarioError(field, str(p), f"the directory {str(parent)!r} does not exist")
+    probe = parent / f".{p.name}.tmp-{os.getpid()}-probe"
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ScenarioError(field, str(p), f"cannot write in {str(parent)!r} ({_why(exc)})") from None
+    return p
+
+
+def _temp_name(path: Path) -> Path:
+    return path.with_name(f".{path.stem}.tmp-{os.getpid()}-{next(_counter)}{path.suffix}")
+
+
+def write_file(path: str | os.PathLike[str], write: Callable[[Path], Any]) -> Path:
+    """Write ``path`` atomically: ``write(tmp)`` writes a temporary file beside it, which is
+    flushed to disk and renamed over ``path``. On any exception (an interrupt included) the
+    temporary file is removed and ``path`` is untouched. Returns ``path``."""
+    path = Path(path)
+    tmp = _temp_name(path)
+    try:
+        write(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        with _signals_blocked():
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        raise
+    return path
+
+
+def _npz_writer(arrays: Mapping[str, Any], compressed: bool) -> Callable[[Path], None]:
+    """A writer of ``arrays`` as ``.npz`` to exactly the path given (through a file object:
+    numpy appends ``.npz`` to a name without it)."""
+    save = np.savez_compressed if compressed else np.savez
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            save(f, **arrays)
+
+    return write
+
+
+def write_npz_file(path: str | os.PathLike[str], arrays: Mapping[str, Any],
+                   compressed: bool = False) -> Path:
+    """Arrays into an ``.npz`` at exactly ``path``, atomically (:func:`write_file`)."""
+    return write_file(path, _npz_writer(arrays, compressed))
+
+
+def _jsonable(obj: Any) -> Any:
+    """``obj`` with numpy values as Python ones and non-finite floats as None (strict JSON)."""
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+# --- a run directory ----------------------------------------------------------------------
+
+
+class OutputDir:
+    """A job's output directory: checked and locked before any work, files written
+    atomically, ``summary.json`` last (see the module docstring).
+
+    Args:
+        path: the directory (created with its parents if missing).
+        field: the name of the option in error messages (``"--out"``).
+
+    Attributes:
+        path: the directory. files: name -> path of every file written, in order.
+        complete: True once the summary is written. stale_lock: pid of a dead run whose lock
+            was found (and taken over), else None.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], field: str = "--out") -> None:
+        self.path = Path(path)
+        self.field = field
+        self.files: dict[str, Path] = {}
+        self.complete = False
+        self.stale_lock: int | None = None
+        self._fd: int | None = None
+        self._signals: contextlib.ExitStack | None = None
+
+    # --- entry: check, lock, clean ---------------------------------------------------------
+
+    def _error(self, reason: str) -> ScenarioError:
+        return ScenarioError(self.field, str(self.path), reason)
+
+    def __enter__(self) -> OutputDir:
+        if self._fd is not None:
+            raise RuntimeError("OutputDir is not reentrant")
+        p = self.path
+        if "\0" in str(p):
+            raise self._error("a path cannot hold a NUL character")
+        if p.exists() and not p.is_dir():
+            raise self._error("exists and is not a directory")
+        try:
+            p.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise self._error(f"cannot be created ({_why(exc)})") from None
+        self._lock()
+        try:
+            for stale in p.glob(TMP_GLOB):
+                with contextlib.suppress(OSError):
+                    stale.unlink()
+            with contextlib.suppress(FileNotFoundError):
+                (p / SUMMARY).unlink()
+        except OSError as exc:
+            self._unlock()
+            raise self._error(f"cannot be cleaned ({_why(exc)})") from None
+        self._signals = contextlib.ExitStack()
+        self._signals.enter_context(signals_interrupt())
+        return self
+
+    def _lock(self) -> None:
+        lock = self.path / LOCK
+        for _ in range(5):
+            try:
+                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise self._error(f"not writable ({_why(exc)})") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                info = _read_lock(fd)
+                os.close(fd)
+                if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                    who = f"pid {info.get('pid', '?')} on {info.get('host', '?')}"
+                    raise self._error(f"in use by another run ({who}; lock {str(lock)!r})") from None
+                raise self._error(f"cannot be locked ({_why(exc)})") from None
+            try:  # the lock file may have been replaced between open and flock: retry
+                same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
+                continue
+            pid = _read_lock(fd).get("pid")
+            if isinstance(pid, int):  # left by a run that ended without releasing it (killed)
+                self.stale_lock = pid
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                      "started": time.time()}).encode(), 0)
+            self._fd = fd
+            return
+        raise self._error("cannot be locked (the lock file keeps changing)")
+
+    def _unlock(self) -> None:
+        if self._fd is None:
+            return
+        with contextlib.suppress(OSError):
+            os.unlink(self.path / LOCK)
+        os.close(self._fd)
+        self._fd = None
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        with _signals_blocked():
+            if self._signals is not None:
+                self._signals.close()
+                self._signals = None
+            for stale in self.path.glob(TMP_GLOB):
+                with contextlib.suppress(OSError):
+                    stale.unlink()
+            self._unlock()
+        if isinstance(exc, Interrupted):
+            exc.output_dir = self.path
+
+    # --- writing ---------------------------------------------------------------------------
+
+    def file(self, name: str) -> Path:
+        """The final path of output ``name`` (a plain file name, no directories)."""
+        if not name or name in (".", "..") or Path(name).name != name or name.startswith("."):
+            raise ValueError(f"output name {name!r}: a plain file name")
+        return self.path / name
+
+    def write_with(self, name: str, write: Callable[[Path], Any]) -> Path:
+        """Write output ``name`` with ``write(tmp_path)``, atomically (:func:`write_file`)."""
+        if self._fd is None:
+            raise RuntimeError("write inside `with OutputDir(...)`")
+        if self.complete:
+            raise RuntimeError(f"{SUMMARY} is written last; {name!r} comes after it")
+        path = write_file(self.file(name), write)
+        self.files[name] = path
+        return path
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        """``data`` into ``name``, atomically."""
+        return self.write_with(name, lambda tmp: tmp.write_bytes(data))
+
+    def write_text(self, name: str, text: str) -> Path:
+        """``text`` (UTF-8) into ``name``, atomically."""
+        return self.write_with(name, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+    def write_json(self, name: str, obj: Any) -> Path:
+        """``obj`` as indented strict JSON (numpy values converted, NaN and inf as null)."""
+        if name == SUMMARY:
+            return self.write_summary(obj)
+        return self.write_text(name, json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n")
+
+    def write_npz(self, name: str, arrays: Mapping[str, Any], compressed: bool = False) -> Path:
+        """Arrays into ``name`` (``.npz``), atomically."""
+        return self.write_with(name, _npz_writer(arrays, compressed))
+
+    def write_figure(self, name: str, fig: Any, save: Callable[[Any, Path], Any]) -> Path:
+        """A figure into ``name``, atomically, written by ``save(fig, path)`` (the figures' own
+        :func:`mpcpush.output.figures.save_figure`: this module imports no plotting)."""
+        return self.write_with(name, lambda tmp: save(fig, tmp))
+
+    def write_summary(self, obj: Any) -> Path:
+        """``summary.json``, the last file: after it the run is complete (:attr:`complete`)."""
+        text = json.dumps(_jsonable(obj), indent=2, allow_nan=False) + "\n"
+        path = self.write_with(SUMMARY, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        self.complete = True
+        return path
+
+
+def _read_lock(fd: int) -> dict[str, Any]:
+    try:
+        info = json.loads(os.pread(fd, 4096, 0).decode() or "{}")
+    except (OSError, ValueError):
+        return {}
+    return info if isinstance(info, dict) else {}

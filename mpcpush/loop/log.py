@@ -1,0 +1,223 @@
+"""The log of a closed-loop run: one row per control step, written in place into preallocated
+arrays. Every channel is described once, in :data:`CHANNELS`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from mpcpush.errors import ChannelError
+
+CHANNELS = {
+    # the loop (every run)
+    "t": "time since the start of the run [s]",
+    "com_ref": "planned COG (x, y) [m]",
+    "com_vel_ref": "planned COG velocity (x, y) [m/s]",
+    "zmp_plan": "the plan's ZMP, eq (6) of the planned COG (x, y) [m]; while pushing, the "
+                "virtual ZMP that leans by eq (1)",
+    "com_cmd": "COG command after the DCM stabilizer (x, y) [m]",
+    "com": "measured COG (x, y, z) [m]",
+    "com_vel": "measured COG velocity (x, y, z) [m/s]",
+    "dcm": "measured DCM, com + com_vel / omega (x, y) [m]",
+    "zmp": "measured ZMP, centre of pressure of the floor contacts (x, y) [m], NaN without contact",
+    "floor_force": "total floor force on the robot (x, y, z) [N]",
+    "left_force_z": "vertical floor force on the left foot [N]",
+    "right_force_z": "vertical floor force on the right foot [N]",
+    "left_target": "left sole target position [m]",
+    "right_target": "right sole target position [m]",
+    "left_share": "support share of the left foot [-]",
+    "left_foot": "measured left sole position [m]",
+    "right_foot": "measured right sole position [m]",
+    "support_drift": "measured minus planned support point (share-weighted soles, x, y) [m]",
+    "q_target": "joint position targets [rad], in ``joint_names`` order",
+    "base_tilt": "angle between the root body z axis and the vertical [rad]",
+    # measured when the scene has hands and an object
+    "left_hand": "measured left palm position [m]",
+    "right_hand": "measured right palm position [m]",
+    "object_pos": "measured position of the pushed object's centre [m]",
+    # the pushing controller
+    "hand_force": "hand force on the object from the wrist sensors, both hands (x, y, z) [N] "
+                  "(the paper's f; f_x is its x)",
+    "desired_force": "desired pushing force f_xd of eq (3) [N]",
+    "zmp_expected": "expected real ZMP: zmp_plan plus eq (1)'s shift for f_xd (x, y) [m]",
+    "hand_target_x": "hand target along x from eq (4) [m]",
+    "pushing": "1 while the impedance pushes, else 0 [-]",
+    "cycle": "index of the push/step cycle [-]",
+    "phase": "stage of the cycle, a code of ``mpcpush.control.pushing.PHASES``: 0 standing "
+             "(the palms reach the object), 1 stepping phase in double support, 2 stepping "
+             "phase in single support, 3 pushing phase [-]",
+    # the continuous pushing gait's controller (also the channels above)
+    "force_expected": "hand force the plan in force leans for (eq 1), section by section [N]",
+    "force_limit": "largest hand force the support of the phase holds for the planned ZMP and "
+                   "the expected force (the desired force's limit) [N]",
+    "dcm_error": "measured minus planned DCM (x, y) [m] (what the step adjustment reads)",
+    # computed after the run
+    "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
+                  "[m], NaN without support",
+    # at the video's frame instants (30 per simulated second) instead of every control step,
+    # in the log.npz of every push and walk, with or without a video (mpcpush.output.video.Recording)
+    "t_video": "time of the state of each video frame, the first at or after k / 30 s [s]",
+    "qpos_video": "MuJoCo generalised positions at t_video, one row per frame (N, nq) [m, "
+                  "quaternion, rad]: ``mpcpush render`` makes the run's video from them",
+    "scene_sha256": "SHA-256 of the scene's MJCF text, the model qpos_video belongs to (a string)",
+}
+"""Every log channel with its unit: one row per control step, except the video's."""
+
+
+class Channels:
+    """Named channels of fixed-shape float rows, preallocated and grown by doubling.
+
+    A row is written in place (one array assignment per channel): no per-row arrays or lists,
+    so logging costs a few microseconds per tick.
+    """
+
+    def __init__(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024,
+                 derived: tuple[str, ...] = ()) -> None:
+        """Args:
+            shapes: channel name → shape of one row (``()`` for a scalar), in row order.
+            capacity: rows allocated up front (more are added as needed).
+            derived: channels computed from the others once all rows are in (:meth:`fill`);
+                :meth:`add` takes no value for them.
+        """
+        self.names = tuple(shapes)
+        unknown = [d for d in derived if d not in shapes]
+        if unknown:
+            raise ChannelError(f"Channels: derived channels {unknown} are not channels")
+        self._derived = frozenset(derived)
+        self._buffers = [np.empty((max(capacity, 1), *shape)) for shape in shapes.values()]
+        self._bind()
+        self._size = 0
+
+    def _bind(self) -> None:
+        self._added = [b for name, b in zip(self.names, self._buffers, strict=True)
+                       if name not in self._derived]
+
+    def add(self, *values: Any) -> None:
+        """Append one row: one value per channel that is not derived, in :attr:`names` order."""
+        n = self._size
+        if n == len(self._buffers[0]):
+            self._buffers = [np.concatenate([b, np.empty_like(b)]) for b in self._buffers]
+            self._bind()
+        for buffer, value in zip(self._added, values, strict=True):
+            buffer[n] = value
+        self._size = n + 1
+
+    def fill(self, name: str, rows: Any) -> None:
+        """Write every row of the derived channel ``name`` at once (after the last :meth:`add`)."""
+        if name not in self._derived:
+            raise ChannelError(f"Channels.fill: {name!r} is not a derived channel")
+        self._buffers[self.names.index(name)][:self._size] = rows
+
+    def __len__(self) -> int:
+        return self._size
+
+    def __contains__(self, key: object) -> bool:
+        return key in self.names
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        """A copy of the rows of channel ``key``."""
+        return self._buffers[self.names.index(key)][:self._size].copy()
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every channel's rows (copies)."""
+        return {k: b[:self._size].copy() for k, b in zip(self.names, self._buffers, strict=True)}
+
+
+OUTCOMES = ("ok", "fell", "diverged")
+"""How a run ended: it ran to its end, the fall detector fired, or the simulation diverged."""
+
+
+@dataclass
+class RunLog:
+    """Channels of a run (see :data:`CHANNELS`) and how it ended.
+
+    Attributes:
+        joint_names: names of the ``q_target`` columns.
+        fell_at: time of the fall [s], ``None`` if the robot stood.
+        fall_reason: why the fall detector fired.
+        diverged_at: time the simulation diverged [s] (MuJoCo's bad-acceleration warning).
+        wall_time: wall-clock duration of the loop [s].
+        sim_time: simulated duration [s].
+        dt: control period, the time between two rows [s].
+    """
+
+    joint_names: list[str] = field(default_factory=list)
+    fell_at: float | None = None
+    fall_reason: str | None = None
+    diverged_at: float | None = None
+    wall_time: float = 0.0
+    sim_time: float = 0.0
+    dt: float = 0.0
+    _rows: Channels | None = field(default=None, repr=False)
+
+    def start(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024,
+              derived: tuple[str, ...] = ()) -> None:
+        """Allocate the channels ``shapes`` (name → row shape, in row order) for :meth:`add`;
+        the ``derived`` ones are written by :meth:`fill` at the end."""
+        unknown = [k for k in shapes if k not in CHANNELS]
+        if unknown:
+            raise ChannelError(f"RunLog.start: channels without a description in CHANNELS: {unknown}")
+        self._rows = Channels(shapes, capacity, derived)
+
+    def add(self, *values: Any) -> None:
+        """Add one row, values in the order of the channels given to :meth:`start` (fast path)."""
+        assert self._rows is not None, "RunLog.add before RunLog.start"
+        self._rows.add(*values)
+
+    def fill(self, name: str, rows: Any) -> None:
+        """Write all rows of the derived channel ``name`` (:meth:`Channels.fill`)."""
+        assert self._rows is not None, "RunLog.fill before RunLog.start"
+        self._rows.fill(name, rows)
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        """The array of channel ``key`` (rows in time)."""
+        if self._rows is None or key not in self._rows:
+            logged = [] if self._rows is None else sorted(self._rows.names)
+            raise ChannelError(f"RunLog: no channel {key!r}; logged: {logged}")
+        return self._rows[key]
+
+    def __contains__(self, key: object) -> bool:
+        return self._rows is not None and key in self._rows
+
+    def __len__(self) -> int:
+        return 0 if self._rows is None else len(self._rows)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The logged channels, in row order."""
+        return () if self._rows is None else self._rows.names
+
+    @property
+    def fell(self) -> bool:
+        """Whether the fall detector fired."""
+        return self.fell_at is not None
+
+    @property
+    def outcome(self) -> str:
+        """``"diverged"``, ``"fell"`` or ``"ok"`` (:data:`OUTCOMES`)."""
+        if self.diverged_at is not None:
+            return "diverged"
+        return "fell" if self.fell else "ok"
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time over wall-clock time [-]."""
+        return self.sim_time / self.wall_time if self.wall_time > 0.0 else float("nan")
+
+    def com_error(self, relative: bool = False) -> np.ndarray:
+        """Horizontal distance between measured and planned COG at each row [m].
+
+        With ``relative``, both are taken relative to their support point (measured soles for
+        the measured COG, planned soles for the plan), which removes the drift of the feet.
+        """
+        error = self["com"][:, :2] - self["com_ref"]
+        if relative:
+            error = error - self["support_drift"]
+        return np.linalg.norm(error, axis=1)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every logged channel, stacked (rows in time)."""
+        return {} if self._rows is None else self._rows.arrays()
