@@ -1,19 +1,49 @@
-"""Shared fixtures: bundled scenarios as dicts. Offscreen rendering through EGL (no display)."""
+"""Shared fixtures: bundled scenarios as dicts. Offscreen rendering through EGL (no display).
+
+The report's header names the numerical kernels that ran (numpy's SIMD extensions, the BLAS
+libraries and their kernels); its last line names the extras whose absence skipped tests.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import sys
 from pathlib import Path
 
 import pytest
+from kernels import describe
 
 if sys.platform.startswith("linux"):  # before anything imports mujoco, which reads it once
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "mpcpush" / "examples"
+EXTRA_HINT = re.compile(r'pip install "\.\[(\w+)\]"')
+"""How a skip reason names the extra that would run the test (``pip install ".[robots]"``)."""
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    """numpy's SIMD extensions and the BLAS kernels (:mod:`kernels`): a result that depends on
+    them names them in the report."""
+    try:
+        return describe()
+    except ImportError as exc:  # threadpoolctl comes with the test extra
+        return f"kernels: unknown ({exc})"
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
+    """One line naming the extras that would run the tests skipped for want of them."""
+    missing: dict[str, int] = {}
+    for report in terminalreporter.stats.get("skipped", []):
+        reason = str(report.longrepr[-1]) if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        for extra in set(EXTRA_HINT.findall(reason)):
+            missing[extra] = missing.get(extra, 0) + 1
+    if missing:
+        counts = ", ".join(f"{name} ({n})" for name, n in sorted(missing.items()))
+        terminalreporter.write_line(f"skipped for missing extras: {counts}; run them with "
+                                    f'pip install ".[{",".join(sorted(missing))}]"')
 
 
 def default_signals() -> None:

@@ -5,9 +5,10 @@
 variants and the three terminal conditions, the plan from the initial state and two replans
 from kicked states (54 connections; the states are stored too), as computed by
 ``AnalyticPlanner.trajectory`` at 36cd0d9: ``P``, ``Q``, the particular and the ZMP
-coefficients. The banded path does the same floating-point operations as that code, so it is
-compared bitwise (with this machine's numpy and LAPACK); the solution map and the ZMP spline
-(now derived by eq 8) to tolerances.
+coefficients. Stored data is compared within tolerances written in each test, never bit for
+bit: another CPU, numpy build or LAPACK kernel gives other last bits (the coefficients of the
+hyperbolic terms reach 2.6e5, so an ulp of them is ~5e-11). Bit-for-bit equality is asserted
+only between two computations of this process (a replan and its repetition).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from mpcpush.planner import PlanningProblem
 from mpcpush.planning import initial_state, problem_at
 from mpcpush.solvers.analytic import AnalyticPlanner, _closed_form
 from mpcpush.trajectory import ClosedFormCOG
+
+pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
 
 DATA = np.load(Path(__file__).parent / "data" / "analytic_replans.npz")
 EXAMPLES = Path(__file__).parent / "data" / "golden_scenarios"
@@ -57,22 +60,52 @@ def before(key: str, problem: PlanningProblem) -> ClosedFormCOG:
                         DATA[f"{key}/particular"])
 
 
+COEFF_RTOL = 1e-9
+"""Coefficients against the stored ones, relative to the largest stored coefficient of the same
+array (measured 1.6e-11 at worst on an AMD EPYC, also with numpy's AVX2/FMA3 and OpenBLAS's
+Haswell kernels disabled; 1e-15 on the machine that wrote them)."""
+COG_TOLERANCE = 1e-9
+"""[m, m/s]: the COG position and velocity of a connection against the stored one (measured
+6.2e-11 at worst: a 54 ms first section, rcond 2e-9)."""
+
+
+def assert_close_to_stored(key: str, name: str, value: np.ndarray) -> None:
+    """``value`` equals the stored ``key/name`` within :data:`COEFF_RTOL` of its scale."""
+    stored = DATA[f"{key}/{name}"]
+    scale = float(np.abs(stored).max())
+    np.testing.assert_allclose(value, stored, rtol=0, atol=COEFF_RTOL * scale, err_msg=name)
+
+
 @pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
-def test_banded_connection_is_bitwise_unchanged(key: str, problem: PlanningProblem) -> None:
-    """With the solution map disabled (``map_sections=0``) a replan, also a repeated one, gives
-    the stored P, Q and particular coefficients bit for bit."""
+def test_banded_connection_equals_the_stored_one(key: str, problem: PlanningProblem) -> None:
+    """With the solution map disabled (``map_sections=0``) a replan gives the stored P, Q and
+    particular coefficients within COEFF_RTOL, and its repetition the same bits as the first."""
     planner = AnalyticPlanner(map_sections=0)
-    planner.trajectory(problem)
+    first = planner.trajectory(problem)
     traj = planner.trajectory(problem)
-    np.testing.assert_array_equal(traj.P, DATA[f"{key}/P"])
-    np.testing.assert_array_equal(traj.Q, DATA[f"{key}/Q"])
-    np.testing.assert_array_equal(traj.particular.coeffs, DATA[f"{key}/particular"])
+    for name in ("P", "Q"):
+        np.testing.assert_array_equal(getattr(traj, name), getattr(first, name))  # same process
+        assert_close_to_stored(key, name, getattr(traj, name))
+    np.testing.assert_array_equal(traj.particular.coeffs, first.particular.coeffs)
+    assert_close_to_stored(key, "particular", traj.particular.coeffs)
+
+
+@pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
+def test_banded_connection_gives_the_stored_cog(key: str, problem: PlanningProblem) -> None:
+    """The banded connection's COG position and velocity equal the stored trajectory's within
+    COG_TOLERANCE (measured 2.4e-11)."""
+    planner = AnalyticPlanner(map_sections=0)
+    traj = planner.trajectory(problem)
+    t = np.linspace(problem.t0, problem.tf, 400)
+    new, old = traj.evaluate(t), before(key, problem).evaluate(t)
+    assert np.abs(new.com - old.com).max() < COG_TOLERANCE
+    assert np.abs(new.com_vel - old.com_vel).max() < COG_TOLERANCE
 
 
 @pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
 def test_mapped_replan_equals_the_stored_cog(key: str, problem: PlanningProblem) -> None:
     """A second replan of the same timing (the solution map) gives the stored COG position
-    and velocity to 1e-10 m, m/s (measured 2.9e-11 at worst: a 54 ms first section, rcond
+    and velocity within COG_TOLERANCE (measured 6.2e-11 at worst: a 54 ms first section, rcond
     2e-9; 1e-14 typically)."""
     planner = AnalyticPlanner()
     planner.trajectory(problem)
@@ -80,15 +113,17 @@ def test_mapped_replan_equals_the_stored_cog(key: str, problem: PlanningProblem)
     assert "map" in planner.built_for(problem).memo
     t = np.linspace(problem.t0, problem.tf, 400)
     new, old = traj.evaluate(t), before(key, problem).evaluate(t)
-    assert np.abs(new.com - old.com).max() < 1e-10
-    assert np.abs(new.com_vel - old.com_vel).max() < 1e-10
+    assert np.abs(new.com - old.com).max() < COG_TOLERANCE
+    assert np.abs(new.com_vel - old.com_vel).max() < COG_TOLERANCE
 
 
 @pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
 def test_zmp_plan_equals_the_stored_spline(key: str, problem: PlanningProblem) -> None:
-    """The ZMP spline derived by eq (8) equals the stored one to 1e-12 m (measured 4e-15)."""
+    """The ZMP spline derived by eq (8) equals the stored one within COG_TOLERANCE [m]
+    (measured 1.2e-11 on an AMD EPYC, 4e-15 on the machine that wrote it: eq (8) differences
+    the large hyperbolic coefficients)."""
     traj = AnalyticPlanner().trajectory(problem)
     ref = AnalyticPlanner().reference(problem)
     old = mpcpush.PiecewisePolynomial(ref.knots, DATA[f"{key}/zmp_plan"])
     t = np.linspace(problem.t0, problem.tf, 400)
-    assert np.abs(traj.zmp_plan(t) - old(t)).max() < 1e-12
+    assert np.abs(traj.zmp_plan(t) - old(t)).max() < COG_TOLERANCE

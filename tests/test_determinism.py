@@ -12,6 +12,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
 
 
 def push(out: Path) -> None:

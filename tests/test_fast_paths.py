@@ -34,6 +34,8 @@ from mpcpush.wholebody.ik import WholeBodyIK
 from mpcpush.wholebody.robot import load_robot
 from mpcpush.wholebody.stabilizer import DCMGains, DCMStabilizer
 
+pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
+
 RNG = np.random.default_rng(7)
 
 

@@ -22,6 +22,8 @@ from mpcpush.sim.scene import Scene
 from mpcpush.sim.sensors import FloorContactSensor, FloorWrenchSensor, floor_sensor
 from mpcpush.wholebody.robot import load_robot
 
+pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
+
 ZMP_AGREEMENT = 1e-12
 """[m] the two sensors' centres of pressure (the same moment, summed in another order)."""
 

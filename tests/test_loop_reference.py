@@ -36,6 +36,8 @@ from mpcpush.wholebody.anchors import ON_FLOOR, FootAnchors
 from mpcpush.wholebody.controller import Command, WholeBody
 from mpcpush.wholebody.feedforward import GravityFeedForward
 
+pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
+
 ZMP_TOL = 1e-12
 """[m] the two floor sensors' centres of pressure (tests/test_floor_sensors.py)."""
 

@@ -114,16 +114,41 @@ def test_hand_yields_to_an_object_that_pushes_back(heavy):
     assert a["hand_force"][:, 0].max() <= 1.3 * 70.0
 
 
-def test_a_diverged_simulation_ends_as_diverged_at_its_time():
-    """A billion newtons on the box: the run ends 'diverged' at the step it blew up, with its
-    own exit code, and the log stops there (no reset inside the log)."""
+@pytest.fixture(scope="module")
+def diverged(tmp_path_factory: pytest.TempPathFactory):
+    """10^12 N on the box from 1 s (MuJoCo warns of a huge acceleration), run from an empty
+    working directory."""
     from mpcpush.sim.perturbations import ObjectForce
 
-    result = run_push(PushOptions(duration=2.0, disturbance=ObjectForce(1.0, 1.5, 1e9)))
+    cwd = tmp_path_factory.mktemp("cwd")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(cwd)
+        result = run_push(PushOptions(duration=2.0, disturbance=ObjectForce(1.0, 1.5, 1e12)))
+    return result, cwd
+
+
+def test_a_diverged_simulation_ends_as_diverged_at_its_time(diverged):
+    """10^12 N on the box: the run ends 'diverged' at the step it blew up, with its
+    own exit code, and the log stops there (no reset inside the log)."""
+    result, _ = diverged
     s, t = result.summary, result.arrays["t"]
     assert s["outcome"] == "diverged" and 1.0 <= s["diverged_at"] < 1.1
     assert exit_code(s) == EXIT_DIVERGED
     assert np.all(np.diff(t) > 0) and t[-1] <= s["diverged_at"] + 1e-9
+
+
+def test_mujoco_warnings_are_the_runs_not_a_file(diverged):
+    """MuJoCo's bad-acceleration warning of the diverged run is in its summary, and nothing
+    (no MUJOCO_LOG.TXT) is written into the working directory."""
+    result, cwd = diverged
+    assert any("QACC" in w for w in result.summary["mujoco_warnings"])
+    assert list(cwd.iterdir()) == []
+
+
+def test_a_quiet_run_has_no_mujoco_warnings(light):
+    """The 10 s default push issues no MuJoCo warning (and the diverged run's are not carried
+    into a later run)."""
+    assert light.summary["mujoco_warnings"] == []
 
 
 @pytest.mark.parametrize(("summary", "code"), [

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
+from mpcpush.jobs.log import CHANNELS
 from mpcpush.jobs.metrics import loaded_support_margin
 from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict
@@ -25,66 +28,98 @@ from mpcpush.models import humanoid
 from mpcpush.models.robots import robot_profile
 from mpcpush.models.source import package_root
 
+pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
+
 DATA = Path(__file__).parent / "data"
 _spec = importlib.util.spec_from_file_location("builtin_reference", DATA / "builtin_reference.py")
 assert _spec is not None and _spec.loader is not None
 reference = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(reference)
 REF = json.loads(reference.PATH.read_text())
-NEAR = np.load(DATA / "builtin_reference.npz")
-ULP_TOLERANCE = 1e-15  # [m]: the expected ZMP's eq (1) mass summed in another order (NEAR)
+STORED = np.load(reference.ARRAYS)
 ZMP_TOLERANCE = 5e-4  # [m]: contact-force noise of the measured ZMP (see test_push.py)
 ERD = package_root("example-robot-data") is not None
 needs_erd = pytest.mark.skipif(not ERD, reason='needs pip install ".[robots]"')
+DESCRIBED = {**CHANNELS, "plan_t": "[s]", "plan_com": "[m]", "plan_zmp": "[m]"}
+"""The walk's plan arrays are stored beside its log channels."""
 
 
-def same_builds() -> None:
-    """Skip unless numpy, scipy, MuJoCo, placo and pinocchio are the reference's builds (the
-    bits of a simulation depend on them)."""
-    here = reference.builds()
-    if here != REF["builds"]:
-        differ = {k: (v, here.get(k)) for k, v in REF["builds"].items() if here.get(k) != v}
-        pytest.skip(f"builtin_reference.json was made with other builds: {differ}")
+def stored(job: str) -> dict[str, np.ndarray]:
+    """The reference arrays of ``job`` ("push" or "walk")."""
+    return {k.split("/", 1)[1]: STORED[k] for k in STORED.files if k.startswith(f"{job}/")}
 
 
-def differing(digests: dict[str, str], expected: dict[str, str]) -> list[str]:
-    return sorted(k for k in set(digests) | set(expected) if digests.get(k) != expected.get(k))
+def far_channels(arrays: dict[str, np.ndarray], expected: dict[str, np.ndarray]) -> list[str]:
+    """Channels missing on one side, of another shape or kind, or farther from the reference
+    than the tolerance of their unit (:data:`builtin_reference.TOLERANCE`), with the worst
+    difference."""
+    out = sorted(f"{k}: missing" for k in set(arrays) ^ set(expected))
+    for name in sorted(set(arrays) & set(expected)):
+        a, b = np.asarray(arrays[name]), np.asarray(expected[name])
+        if a.shape != b.shape or a.dtype.kind != b.dtype.kind:
+            out.append(f"{name}: {a.dtype}{a.shape} against {b.dtype}{b.shape}")
+        elif a.dtype.kind != "f":
+            if not np.array_equal(a, b):
+                out.append(f"{name}: {a!r} against {b!r}")
+        else:
+            tol = reference.tolerance(DESCRIBED[name])
+            if not np.array_equal(np.isnan(a), np.isnan(b)):
+                out.append(f"{name}: NaN in other rows")
+            elif a.size and np.nanmax(np.abs(a - b), initial=0.0) > tol:
+                out.append(f"{name}: {np.nanmax(np.abs(a - b)):.3g} > {tol:g}")
+    return out
+
+
+def far_numbers(summary: Any, expected: Any, path: str = "") -> list[str]:
+    """The leaves of two summaries that differ: numbers beyond SUMMARY_RTOL and SUMMARY_ATOL,
+    anything else at all."""
+    if isinstance(expected, dict) and isinstance(summary, dict):
+        keys = sorted(set(summary) | set(expected))
+        return [d for k in keys for d in far_numbers(summary.get(k), expected.get(k), f"{path}.{k}")]
+    if isinstance(expected, list) and isinstance(summary, list) and len(summary) == len(expected):
+        return [d for i, (a, b) in enumerate(zip(summary, expected, strict=True))
+                for d in far_numbers(a, b, f"{path}[{i}]")]
+    numbers = (int, float)
+    if isinstance(expected, numbers) and isinstance(summary, numbers) \
+            and not isinstance(expected, bool) and not isinstance(summary, bool):
+        if math.isclose(summary, expected, rel_tol=reference.SUMMARY_RTOL,
+                        abs_tol=reference.SUMMARY_ATOL) or (math.isnan(summary) and math.isnan(expected)):
+            return []
+    elif summary == expected:
+        return []
+    return [f"{path}: {summary!r} against {expected!r}"]
 
 
 @pytest.fixture(scope="module")
 def builtin_push():
-    same_builds()
     return reference.push_run(robot="builtin")
 
 
 @pytest.fixture(scope="module")
 def builtin_walk():
-    same_builds()
     return reference.walk_run(robot="builtin")
 
 
-def test_builtin_push_log_is_the_former_log(builtin_push):
-    """robot="builtin": every array of the 6 s push's log (and video log) equals the reference's
-    bit for bit, but the NEAR ones (within 1e-15 m)."""
-    digests, _, near = builtin_push
-    assert differing(digests, REF["push"]["arrays"]) == []
-    for name in reference.NEAR:
-        np.testing.assert_allclose(near[name], NEAR[name], rtol=0, atol=ULP_TOLERANCE, err_msg=name)
+def test_builtin_push_log_is_the_reference_log(builtin_push):
+    """robot="builtin": every array of the 6 s push's log and video log equals the reference's
+    within the tolerance of its unit (builtin_reference.TOLERANCE), on any build."""
+    arrays, _ = builtin_push
+    assert far_channels(arrays, stored("push")) == []
 
 
-def test_builtin_push_summary_is_the_former_summary(builtin_push):
+def test_builtin_push_summary_is_the_reference_summary(builtin_push):
     """robot="builtin": the push's summary (but wall-clock numbers, options, versions and the
-    new robot record) equals the reference's."""
-    _, summary, _ = builtin_push
-    assert summary == REF["push"]["summary"]
+    robot record) equals the reference's, numbers within SUMMARY_RTOL/SUMMARY_ATOL."""
+    _, summary = builtin_push
+    assert far_numbers(summary, REF["push"]) == []
 
 
-def test_builtin_walk_is_the_former_walk(builtin_walk):
-    """robot="builtin": the 2-step walk's log, plan and summary equal the reference's, bit for
-    bit."""
-    digests, summary = builtin_walk
-    assert differing(digests, REF["walk"]["arrays"]) == []
-    assert summary == REF["walk"]["summary"]
+def test_builtin_walk_is_the_reference_walk(builtin_walk):
+    """robot="builtin": the 2-step walk's log, plan and summary equal the reference's within
+    the tolerances of builtin_reference."""
+    arrays, summary = builtin_walk
+    assert far_channels(arrays, stored("walk")) == []
+    assert far_numbers(summary, REF["walk"]) == []
 
 
 # --- a user's robot: one TOML file ----------------------------------------------------------

@@ -128,7 +128,7 @@ def test_figures_written(small) -> None:
 
 def test_parquet_equals_csv(small) -> None:
     """results.parquet (when pyarrow is installed) has the rows and columns of results.csv."""
-    pq = pytest.importorskip("pyarrow.parquet")
+    pq = pytest.importorskip("pyarrow.parquet", reason='needs pip install ".[parquet]"')
     _, out, report, _ = small
     table = pq.read_table(out / "results.parquet").to_pylist()
     assert table == [{k: r.get(k) for k in table[0]} for r in report.rows]
@@ -220,7 +220,7 @@ def test_ray_missing_names_the_extra(monkeypatch) -> None:
 def test_ray_address_checked() -> None:
     """A Ray address where nothing listens, or not HOST:PORT, is refused at once (Ray itself
     retries for minutes)."""
-    pytest.importorskip("ray")
+    pytest.importorskip("ray", reason='needs pip install ".[ray]"')
     import socket
 
     with socket.socket() as s:  # a free port: bound, never listening
@@ -234,7 +234,7 @@ def test_ray_address_checked() -> None:
 
 def test_ray_gives_the_local_table(small, tmp_path) -> None:
     """A local Ray runs the sweep to the same table as the local engine (all but wall times)."""
-    pytest.importorskip("ray")
+    pytest.importorskip("ray", reason='needs pip install ".[ray]"')
     spec, _, report, _ = small
     ray_report = run_sweep(spec, tmp_path, make_engine("ray", workers=2), progress=False, figures=False)
     assert comparable(ray_report.rows) == comparable(report.rows)

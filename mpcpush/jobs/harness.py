@@ -198,6 +198,7 @@ def run_loop(plant: Plant, controller: Controller, body: WholeBody, duration: fl
             log.fell_at, log.fall_reason = m.t, reason
             break
     log.wall_time = time.perf_counter() - wall
+    log.mujoco_warnings = plant.take_warnings()
     log.sim_time = plant.time if log.diverged_at is None else log.diverged_at + plant.dt_control
     log.fill("dcm", dcm(log["com"][:, :2], log["com_vel"][:, :2], body.omega))  # float by float
     return log

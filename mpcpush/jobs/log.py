@@ -57,6 +57,7 @@ CHANNELS = {
     # computed after the run
     "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
                   "[m], NaN without support",
+    "replan_t": "time of each replan of a pushing controller, one row per replan [s]",
     # at the video's frame instants (30 per simulated second) instead of every control step,
     # in the log.npz of every push and walk, with or without a video (mpcpush.video.Recording)
     "t_video": "time of the state of each video frame, the first at or after k / 30 s [s]",
@@ -139,6 +140,8 @@ class RunLog:
         fell_at: time of the fall [s], ``None`` if the robot stood.
         fall_reason: why the fall detector fired.
         diverged_at: time the simulation diverged [s] (MuJoCo's bad-acceleration warning).
+        mujoco_warnings: MuJoCo's warnings during the run (scene compilation included), in the
+            order it issued them.
         wall_time: wall-clock duration of the loop [s].
         sim_time: simulated duration [s].
         dt: control period, the time between two rows [s].
@@ -148,6 +151,7 @@ class RunLog:
     fell_at: float | None = None
     fall_reason: str | None = None
     diverged_at: float | None = None
+    mujoco_warnings: list[str] = field(default_factory=list)
     wall_time: float = 0.0
     sim_time: float = 0.0
     dt: float = 0.0

@@ -57,7 +57,8 @@ class WalkSummary:
         distance: horizontal travel of the measured COG [m]; planned_distance: of the plan.
         steps: footsteps taken. sim_time, wall_time [s]; real_time_factor: their ratio [-].
         plan_solve_s: time the planner spent solving [s].
-        outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s].
+        outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s]. mujoco_warnings:
+            MuJoCo's warnings during the run (:attr:`~mpcpush.jobs.log.RunLog.mujoco_warnings`).
         tracking_ok: the largest and the final COG error are within ``tracking_bound_m``
             [m] (:func:`tracking_ok`); final_com_error [m].
         options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the
@@ -86,6 +87,7 @@ class WalkSummary:
     plan_solve_s: float
     outcome: str = "ok"
     diverged_at: float | None = None
+    mujoco_warnings: list[str] = field(default_factory=list)
     tracking_ok: bool = True
     tracking_bound_m: float = float("nan")
     final_com_error: float = float("nan")
@@ -128,6 +130,7 @@ def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.nd
         plan_solve_s=float(plan_solve_s),
         outcome=log.outcome,
         diverged_at=log.diverged_at,
+        mujoco_warnings=list(log.mujoco_warnings),
         tracking_ok=tracking_ok(float(error.max()), final, tracking_bound),
         tracking_bound_m=tracking_bound,
         final_com_error=final,

@@ -88,6 +88,7 @@ def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingCon
     return {
         "outcome": log.outcome, "fell": log.fell, "fall_reason": log.fall_reason,
         "fell_at": log.fell_at, "diverged_at": log.diverged_at,
+        "mujoco_warnings": list(log.mujoco_warnings),
         "tracking_ok": tracking_ok(float(error.max()), final, TRACKING_BOUND),
         "tracking_bound_m": TRACKING_BOUND,
         "com_tracking_error_max": float(error.max()), "final_com_error": final,

@@ -24,6 +24,7 @@ import numpy as np
 
 from mpcpush.errors import ModelError
 from mpcpush.models.profile import FOOT_FRAMES, HAND_FRAMES
+from mpcpush.sim import mujoco_log
 from mpcpush.sim.fall import FallDetector, FallThresholds, tilt_angle
 from mpcpush.sim.joint_map import JointMap
 from mpcpush.sim.measurement import FloorReaction, JointCommand, Measurement
@@ -79,6 +80,7 @@ class Plant:
         """
         self.scene, self.jmap = scene, jmap
         self.options = PlantOptions() if options is None else options
+        mujoco_log.record()
         model = scene.model
         if np.any(jmap.mj_actuator < 0):
             missing = [n for n, a in zip(jmap.names, jmap.mj_actuator, strict=True) if a < 0]
@@ -187,6 +189,12 @@ class Plant:
     def fallen(self, m: Measurement) -> str | None:
         """Why the robot of measurement ``m`` has fallen (a sentence with the value), else ``None``."""
         return self.fall.check(m.base_height, m.base_tilt)
+
+    @staticmethod
+    def take_warnings() -> list[str]:
+        """MuJoCo's warnings since the last call (the scene's compilation and the steps so
+        far), forgotten here: see :mod:`mpcpush.sim.mujoco_log`."""
+        return mujoco_log.take()
 
 
 def _index(ix: np.ndarray) -> slice | np.ndarray:

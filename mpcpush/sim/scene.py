@@ -13,6 +13,7 @@ from mpcpush.models import humanoid
 from mpcpush.models.mjcf import SceneOptions
 from mpcpush.models.profile import RobotProfile
 from mpcpush.models.spec import SceneObject, scene_spec
+from mpcpush.sim import mujoco_log
 
 
 @dataclass
@@ -32,6 +33,7 @@ class Scene:
     @classmethod
     def from_xml(cls, xml: str) -> Scene:
         """Compile ``xml`` and reset to its ``"home"`` keyframe (if any)."""
+        mujoco_log.record()  # MuJoCo's warnings from here on are the run's, not MUJOCO_LOG.TXT's
         try:
             model = mujoco.MjModel.from_xml_string(xml)
         except ValueError as exc:
@@ -68,6 +70,7 @@ class Scene:
         if profile.model.kind == "builtin":
             return cls.humanoid(options, extra_bodies=[obj.mjcf()] if obj is not None else [])
         spec = scene_spec(profile, obj, options)
+        mujoco_log.record()
         try:
             model = spec.compile()
         except ValueError as exc:

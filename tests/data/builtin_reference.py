@@ -1,29 +1,29 @@
-"""The built-in robot's short push and walk, digested: ``builtin_reference.json``.
+"""The built-in robot's short push and walk as reference data: ``builtin_reference.npz`` and
+``builtin_reference.json``.
 
-``python tests/data/builtin_reference.py COMMIT`` writes, for a 6 s push (the default options:
-one pushing phase, its replan and a step) and a generated walk of 2 steps, the SHA-256 of every
-logged array (the log and the video log, bit for bit) and the summary without its wall-clock
-numbers, its options and its versions; ``builtin_reference.npz`` holds the arrays of
-:data:`NEAR` themselves. ``tests/test_robot_jobs.py`` runs the same two jobs with
-``robot="builtin"`` and compares.
+``python tests/data/builtin_reference.py COMMIT`` runs a 6 s push (the default options: one
+pushing phase, its replan and a step) and a generated walk of 2 steps, and stores every logged
+array (the log as means over blocks of :data:`EVERY` control steps, the video log and, for the
+walk, its plan) in the ``.npz`` (``push/NAME``, ``walk/NAME``), and in the ``.json`` the
+summaries without their wall-clock numbers, options and versions, the commit and the builds
+that made them.
 
-History: first written at commit e899dd4, before the jobs read the robot from a profile
-(``PYTHONPATH`` set to an export of that commit); the profile-driven jobs gave every array bit
-for bit but the logged expected ZMP (one ulp, see :data:`NEAR`). Rewritten at the merge of the
-closed-loop speed work (after 51e4ff0), which made the measured ZMP the centre of pressure on
-the floor plane read from MuJoCo's contact sensors and added those sensors to the scene: only
-``scene_sha256``, ``zmp``, ``zmp_margin`` (and the summary's ``min_zmp_margin``, by 45 µm in the
-push, 22 µm in the walk) differed from e899dd4's; every state, command and force array kept
-its bits. The push summary gained ``"gait": "stop-and-push"`` with the continuous gait (the
-log's arrays unchanged).
+``tests/test_robot_jobs.py`` runs the same two jobs with ``robot="builtin"`` and compares within
+the tolerances of :data:`TOLERANCE` (per unit of the channel, from the log's ``CHANNELS``), on
+any CPU and any build: the bits of a simulation depend on the CPU, numpy's and OpenBLAS's
+kernels and MuJoCo's version, its physics to far less than these tolerances.
+
+History: digests of every array (bit for bit) from e899dd4 to 659253b, a test that skipped on
+other builds; arrays within tolerances since then.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import platform
+import re
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -31,26 +31,42 @@ import numpy as np
 
 PUSH_DURATION = 6.0  # [s]
 WALK_STEPS = 2
+EVERY = 50
+"""Rows averaged into one stored row: 0.1 s of control steps. A contact force chatters from step
+to step, and another CPU shifts an impact by a step: sample by sample the 6 s push then differs
+by up to 69 N and 15 mm of measured ZMP, its 0.1 s means by 2.2 N and 1 mm."""
 WALL = {"wall_time", "real_time_factor", "replan_times_us", "plan_solve_s", "options", "versions",
         "robot"}
 """Summary keys left out: measured on the wall clock, or the record of the inputs."""
 PACKAGES = ("numpy", "scipy", "mujoco", "placo", "pin")
-"""The builds the bits depend on."""
-NEAR = ("zmp_expected",)
-"""Push log channels kept as arrays, compared within a tolerance rather than by digest (at
-e899dd4 the logged expected ZMP moved by an ulp: eq (1)'s robot mass became the whole-body
-model's sum, 57.99999999999999 kg, instead of the description's 58.00000000000001 kg)."""
+"""The builds the bits depend on (recorded, not required)."""
 PATH = Path(__file__).with_suffix(".json")
+ARRAYS = PATH.with_suffix(".npz")
+
+TOLERANCE = {"m": 1e-2, "m/s": 1e-2, "N": 10.0, "rad": 3e-2, "quaternion": 3e-2, "s": 1e-9,
+             "-": 0.1}
+"""Absolute tolerance of a stored row against the reference, by the unit ``CHANNELS`` gives the
+channel (the loosest of several: ``qpos_video`` is [m, quaternion, rad]), about 3x the worst
+difference measured on an AMD EPYC against this reference (written with MuJoCo 4.2.0):
+
+- numpy's AVX2/FMA3 and OpenBLAS's Sandybridge kernels instead of the native ones: the push's
+  measured ZMP 1.0 mm, object 0.2 mm, qpos_video 1.9 mm, COG velocity 0.4 mm/s, floor force
+  2.2 N, hand force 1.2 N, joint targets 1.2 mrad; the walk 1e-10 at most.
+- MuJoCo 4.0.1: measured ZMP 5.0 mm, object 2.1 mm, qpos_video 9.8 mm, COG velocity 0.9 mm/s,
+  floor force 2.5 N, hand force 2.1 N, joint targets 9.0 mrad; the walk 1e-10 at most.
+- phases and cycles: equal in both."""
+SUMMARY_RTOL = 1e-2
+"""Relative tolerance of a summary number (and :data:`SUMMARY_ATOL` absolute): measured 3e-3
+at worst (the object's displacement, MuJoCo 4.0.1), 3e-4 with the other kernels."""
+SUMMARY_ATOL = 1e-3
 
 
-def digest(array: np.ndarray) -> str:
-    """SHA-256 of an array's dtype, shape and bytes."""
-    a = np.ascontiguousarray(array)
-    return hashlib.sha256(f"{a.dtype.str}{a.shape}".encode() + a.tobytes()).hexdigest()
-
-
-def digests(arrays: dict[str, np.ndarray]) -> dict[str, str]:
-    return {name: digest(np.asarray(value)) for name, value in sorted(arrays.items())}
+def tolerance(description: str) -> float:
+    """The :data:`TOLERANCE` of a ``CHANNELS`` description's unit: its last ``[...]`` (the
+    loosest of the units it lists; ``-`` without one)."""
+    found = re.findall(r"\[([^\]]*)\]", description)
+    units = [u.strip() for u in found[-1].split(",")] if found else ["-"]
+    return max(TOLERANCE[u] for u in units)
 
 
 def kept(summary: dict[str, Any]) -> dict[str, Any]:
@@ -64,36 +80,52 @@ def builds() -> dict[str, str]:
     return {"machine": platform.machine(), **{p: metadata.version(p) for p in PACKAGES}}
 
 
-def push_run(**robot: str) -> tuple[dict[str, str], dict[str, Any], dict[str, np.ndarray]]:
-    """Digests of the log (and video log), the kept summary and the :data:`NEAR` arrays of the
-    short default push."""
+def thinned(arrays: dict[str, Any]) -> dict[str, np.ndarray]:
+    """Per-step arrays as means over blocks of :data:`EVERY` rows (NaN where a block has none);
+    the video log and the other arrays whole."""
+    n = len(arrays["t"])
+    blocks = n // EVERY
+    out = {}
+    for name, value in sorted(arrays.items()):
+        a = np.asarray(value)
+        if a.ndim >= 1 and len(a) == n and a.dtype.kind == "f" and not name.endswith("_video"):
+            rows = a[:blocks * EVERY].reshape(blocks, EVERY, *a.shape[1:])
+            with warnings.catch_warnings():  # a block without a finite row (no contact): NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                out[name] = np.nanmean(rows, axis=1)
+        else:
+            out[name] = a
+    return out
+
+
+def push_run(**robot: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The thinned log (and video log) and the kept summary of the short default push."""
     from mpcpush.jobs.push import PushOptions, run_push
 
     result = run_push(PushOptions(duration=PUSH_DURATION, **robot))
-    arrays = {**result.arrays, **result.video_log}
-    return digests(arrays), kept(result.summary), {k: arrays[k] for k in NEAR}
+    return thinned({**result.arrays, **result.video_log}), kept(result.summary)
 
 
-def walk_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
-    """Digests of the log (and video log) and the kept summary of the short generated walk."""
+def walk_run(**robot: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The thinned log (and video log, plan) and the kept summary of the short generated walk."""
     from mpcpush.jobs.walk import WalkOptions, walk
 
     result = walk(None, WalkOptions(steps=WALK_STEPS, progress=False, plots=False, **robot))
-    arrays = {**result.log.arrays(), **result.video_log, "zmp_margin": result.zmp_margin,
-              "plan_com": result.plan.com, "plan_zmp": result.plan.zmp}
-    return digests(arrays), kept(result.summary.to_dict())
+    arrays = thinned({**result.log.arrays(), "zmp_margin": result.zmp_margin,
+                      **result.video_log})
+    plan = {"plan_t": result.plan.t, "plan_com": result.plan.com, "plan_zmp": result.plan.zmp}
+    return {**arrays, **plan}, kept(result.summary.to_dict())
 
 
 def main() -> None:
     commit = sys.argv[1] if len(sys.argv) > 1 else "unknown"
-    push_arrays, push_summary, near = push_run()
+    push_arrays, push_summary = push_run()
     walk_arrays, walk_summary = walk_run()
-    PATH.write_text(json.dumps({"commit": commit, "builds": builds(),
-                                "push": {"arrays": push_arrays, "summary": push_summary},
-                                "walk": {"arrays": walk_arrays, "summary": walk_summary}},
-                               indent=1) + "\n")
-    np.savez_compressed(PATH.with_suffix(".npz"), **near)
-    print(f"wrote {PATH} and {PATH.with_suffix('.npz')}")
+    PATH.write_text(json.dumps({"commit": commit, "builds": builds(), "every": EVERY,
+                                "push": push_summary, "walk": walk_summary}, indent=1) + "\n")
+    np.savez_compressed(ARRAYS, **{f"push/{k}": v for k, v in push_arrays.items()},
+                        **{f"walk/{k}": v for k, v in walk_arrays.items()})
+    print(f"wrote {PATH} and {ARRAYS}")
 
 
 if __name__ == "__main__":
