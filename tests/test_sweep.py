@@ -232,6 +232,7 @@ def test_ray_address_checked() -> None:
         make_engine("ray", address="nonsense")
 
 
+@pytest.mark.slow  # 26 s, most of it starting Ray; CI runs it (.ci/run: the extras' slow tests)
 def test_ray_gives_the_local_table(small, tmp_path) -> None:
     """A local Ray runs the sweep to the same table as the local engine (all but wall times)."""
     pytest.importorskip("ray", reason='needs pip install ".[ray]"')
