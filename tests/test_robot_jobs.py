@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from mpcpush.jobs.log import CHANNELS
 from mpcpush.jobs.metrics import loaded_support_margin
 from mpcpush.jobs.outcome import TRACKING_BOUND
 from mpcpush.jobs.provenance import options_from_dict
 from mpcpush.jobs.push import PushOptions, run_push
 from mpcpush.jobs.walk import WalkOptions, walk
+from mpcpush.loop.log import CHANNELS
 from mpcpush.models import humanoid
 from mpcpush.models.robots import robot_profile
 from mpcpush.models.source import package_root
