@@ -1,9 +1,10 @@
 """README.md's code runs: every Python block executed in order, every shell command parsed.
 
 The Python blocks run one after the other in one namespace (as a reader types them), in a
-temporary working directory. In the shell blocks, every ``mpcpush ...`` command is parsed by
-the CLI's own parser (its subcommand and flags exist and take those values) and every
-``pip install`` names extras that pyproject.toml defines; the TOML blocks are valid sweep specs.
+temporary working directory. In the shell blocks of README.md and of docs/, every ``mpcpush
+...`` command is parsed by the CLI's own parser (its subcommand and flags exist and take those
+values) and every ``pip install`` names extras that pyproject.toml defines; the TOML blocks are
+valid sweep specs.
 """
 
 from __future__ import annotations
@@ -19,7 +20,11 @@ from mpcpush.cli import parser
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
-BLOCKS = re.findall(r"^```(\w+)\n(.*?)^```", README, flags=re.S | re.M)
+FENCE = re.compile(r"^```(\w+)\n(.*?)^```", flags=re.S | re.M)
+BLOCKS = FENCE.findall(README)
+DOCS = sorted((ROOT / "docs").glob("*.md"))
+DOC_BLOCKS = [block for path in DOCS for block in FENCE.findall(path.read_text())]
+"""The blocks of the long sections that moved from README to docs/."""
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -27,14 +32,16 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
-def blocks(kind: str) -> list[str]:
-    return [code for lang, code in BLOCKS if lang == kind]
+def blocks(kind: str, docs: bool = False) -> list[str]:
+    """The code of README's blocks of language ``kind`` (and of docs/'s with ``docs``)."""
+    return [code for lang, code in BLOCKS + (DOC_BLOCKS if docs else []) if lang == kind]
 
 
 def commands() -> list[str]:
-    """The single commands of the shell blocks (comments dropped, ``&&`` chains split)."""
+    """The single commands of the shell blocks of README and docs/ (comments dropped, ``&&``
+    chains split)."""
     out = []
-    for code in blocks("bash"):
+    for code in blocks("bash", docs=True):
         for line in code.splitlines():
             line = line.split("#", 1)[0].strip()
             out += [part.strip() for part in line.split("&&") if part.strip()]
@@ -75,7 +82,7 @@ def test_toml_blocks_are_valid_sweep_specs(tmp_path) -> None:
     """The sweep spec shown in README loads and validates."""
     from mpcpush.sweeps.spec import load_sweep
 
-    specs = blocks("toml")
+    specs = blocks("toml", docs=True)
     assert specs
     for k, text in enumerate(specs):
         path = tmp_path / f"spec{k}.toml"
