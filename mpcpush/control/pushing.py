@@ -48,11 +48,10 @@ from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
-from mpcpush.scenario.gait import PHASES
 from mpcpush.scenario.model import positive_fields
 from mpcpush.sim.measurement import Measurement
 
-__all__ = ["PALM_FORWARD", "PHASES", "PushingController", "PushingSetup", "StartPose"]
+__all__ = ["PALM_FORWARD", "PushingController", "PushingSetup", "StartPose"]
 
 @dataclass(frozen=True)
 class PushingSetup:
@@ -145,7 +144,7 @@ class PushingSetup:
 
 
 _STAGE_OF_KIND = {"stop": 0, "double": 1, "single": 2, "push": 3}
-"""Code in :data:`PHASES` of a gait phase kind outside the pushing phase."""
+"""Code in :data:`~mpcpush.scenario.gait.PHASES` of a gait phase kind outside the pushing phase."""
 
 
 class StartPose(NamedTuple):

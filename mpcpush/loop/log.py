@@ -46,7 +46,7 @@ CHANNELS = {
     "hand_target_x": "hand target along x from eq (4) [m]",
     "pushing": "1 while the impedance pushes, else 0 [-]",
     "cycle": "index of the push/step cycle [-]",
-    "phase": "stage of the cycle, a code of ``mpcpush.control.pushing.PHASES``: 0 standing "
+    "phase": "stage of the cycle, a code of ``mpcpush.scenario.gait.PHASES``: 0 standing "
              "(the palms reach the object), 1 stepping phase in double support, 2 stepping "
              "phase in single support, 3 pushing phase [-]",
     # the continuous pushing gait's controller (also the channels above)
