@@ -30,8 +30,7 @@ from mpcpush.scenario.types import (
 )
 from mpcpush.scenario.validation import Checker, json_depth_exceeds, positive_fields, read_json
 
-__all__ = ["SIDES", "TERMINALS", "Disturbance", "Footstep", "Replan", "Scenario", "Timing",
-           "load_scenario", "positive_fields"]
+__all__ = ["Disturbance", "Replan", "Scenario", "load_scenario", "positive_fields"]
 
 def _footstep(c: Checker, name: str, raw: Any) -> Footstep | None:
     obj = c.mapping(name, raw, 'an object {"side": "left"|"right", "x": .., "y": ..}')
