@@ -162,13 +162,16 @@ def test_resume_after_sigterm_runs_each_run_once(tmp_path) -> None:
 
 def test_timeout_and_error_are_rows(tmp_path) -> None:
     """A run past --run-timeout is killed and a ``timeout`` row; a run that raises is an
-    ``error`` row with its message; the others finish; neither is run again on resume."""
-    spec = load_sweep({"job": "push", "axes": {"duration": [0.5, 60.0]}})
-    report = run_sweep(spec, tmp_path, LocalEngine(workers=2, run_timeout=4.0), progress=False,
+    ``error`` row with its message; the others finish; neither is run again on resume.
+
+    The 0.5 s push takes ~2 s in its worker on an idle 2-core machine (spawn, imports, run,
+    files); 8 s leaves room for a loaded one, and the 120 s push needs ~25 s."""
+    spec = load_sweep({"job": "push", "axes": {"duration": [0.5, 120.0]}})
+    report = run_sweep(spec, tmp_path, LocalEngine(workers=2, run_timeout=8.0), progress=False,
                        figures=False)
     ok, slow = report.rows
     assert ok["outcome"] == "ok"
-    assert slow["outcome"] == "timeout" and "killed after 4 s" in slow["message"]
+    assert slow["outcome"] == "timeout" and "killed after 8 s" in slow["message"]
     assert not (tmp_path / slow["run_dir"] / "summary.json").exists()
     assert multiprocessing.active_children() == []
     again = Recording(workers=1)
