@@ -6,6 +6,9 @@ Public API::
     mpcpush.available_planners()              # ['analytic', ...]
     plan = mpcpush.plan("scenario.json", planner="analytic")
     plan.com, plan.zmp, plan.at(1.2)
+    mpcpush.register_planner("mine", MyPlanner)  # your own Planner subclass, everywhere
+
+Your own controller in the closed loop, and the helpers it needs: :mod:`mpcpush.api`.
 """
 
 from .errors import MpcpushError, PlannerNotFound, ScenarioError, SolverError
@@ -14,7 +17,7 @@ from .lipm import LIPMState, omega
 from .planner import HandForce, Plan, Planner, PlanningProblem
 from .planning import plan, problem_at
 from .scenario import Footstep, Scenario, Timing, load_scenario
-from .solvers import available_planners, get_planner, planner_names
+from .solvers import available_planners, get_planner, planner_names, register_planner
 from .spline import PiecewisePolynomial
 from .support import SupportPolygon
 
@@ -44,4 +47,5 @@ __all__ = [
     "plan",
     "planner_names",
     "problem_at",
+    "register_planner",
 ]

@@ -65,10 +65,14 @@ def cmd_planners(args: argparse.Namespace) -> int:
     """List the registered planners and the QP solvers available on this machine."""
     import qpsolvers
 
-    for name, spec in solvers.REGISTRY.items():
+    for name, spec in solvers.specs().items():
+        if spec.broken:
+            print(f"{name:12s} {'broken':12s} {spec.broken}")
+            continue
         missing = spec.missing()
         state = "available" if not missing else f"missing {', '.join(missing)}"
-        print(f"{name:12s} {state:12s} {spec.summary}")
+        origin = "" if spec.source == "built-in" else f" [{spec.source}]"
+        print(f"{name:12s} {state:12s} {spec.summary}{origin}")
     print(f"QP solvers (qpsolvers): {', '.join(qpsolvers.available_solvers)}")
     return 0
 
@@ -133,7 +137,7 @@ def planner_list(arg: str) -> list[str]:
 
 def takes_solver(name: str) -> bool:
     """Whether planner ``name`` takes a QP solver (a qpsolvers name, ``--solver``)."""
-    spec = solvers.REGISTRY.get(name)
+    spec = solvers.specs().get(name)
     return spec is not None and spec.qp
 
 

@@ -2,23 +2,33 @@
 
 Each entry names the module and class of a :class:`~mpcpush.planner.Planner` and the Python
 packages it needs; a backend whose package is missing is listed as unavailable with the
-install hint instead of breaking the import of mpcpush.
+install hint instead of breaking the import of mpcpush. :data:`REGISTRY` holds the built-in
+planners; :func:`specs` adds the installed (entry point ``mpcpush.planners``) and the
+session-registered ones (:func:`register_planner`, :mod:`mpcpush.solvers.plugins`).
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from mpcpush.errors import PlannerNotFound, ScenarioError
+
+from .plugins import register_planner, unregister_planner
+
+__all__ = ["REGISTRY", "PlannerSpec", "available_planners", "get_planner", "planner_class",
+           "planner_names", "register_planner", "specs", "unregister_planner"]
 
 
 @dataclass(frozen=True)
 class PlannerSpec:
     """A registry entry: ``name`` -> ``module:cls``, needing the import names ``requires``;
-    ``qp`` when its constructor's ``solver`` is a qpsolvers name (``mpcpush compare --solver``)."""
+    ``qp`` when its constructor's ``solver`` is a qpsolvers name (``mpcpush compare --solver``);
+    ``source``: ``built-in``, ``session`` or the entry point (``module:Class from DIST VERSION``);
+    ``loaded``: the class of a plugin, already imported; ``broken``: why a plugin cannot be used
+    (one line), empty otherwise."""
 
     name: str
     module: str
@@ -26,6 +36,9 @@ class PlannerSpec:
     summary: str
     requires: tuple[str, ...] = ()
     qp: bool = False
+    source: str = "built-in"
+    loaded: type | None = field(default=None, repr=False, compare=False)
+    broken: str = ""
 
     def missing(self) -> list[str]:
         return [r for r in self.requires if importlib.util.find_spec(r) is None]
@@ -52,26 +65,38 @@ REGISTRY: dict[str, PlannerSpec] = {
 }
 
 
+def specs() -> dict[str, PlannerSpec]:
+    """Every registry entry: the built-in planners, then the installed ones (entry points, read
+    once per process), then the session's (:func:`register_planner`)."""
+    from .plugins import entry_point_specs, session_specs
+
+    return {**REGISTRY, **entry_point_specs(), **session_specs()}
+
+
 def planner_names() -> list[str]:
     """Every registered planner name, available or not."""
-    return list(REGISTRY)
+    return list(specs())
 
 
 def available_planners() -> list[str]:
-    """The planners whose dependencies are installed on this machine."""
-    return [name for name, spec in REGISTRY.items() if not spec.missing()]
+    """The planners whose dependencies are installed on this machine (broken plugins out)."""
+    return [name for name, spec in specs().items() if not spec.broken and not spec.missing()]
 
 
 def planner_class(name: str) -> type:
     """The Planner class registered as ``name``."""
-    spec = REGISTRY.get(name)
+    spec = specs().get(name)
     if spec is None:
         raise PlannerNotFound(name, planner_names())
+    if spec.broken:
+        raise PlannerNotFound(name, planner_names(), spec.broken)
     missing = spec.missing()
     if missing:
         raise PlannerNotFound(
             name, planner_names(), f"needs {', '.join(missing)} (pip install {' '.join(missing)})"
         )
+    if spec.loaded is not None:
+        return spec.loaded
     return getattr(importlib.import_module(spec.module), spec.cls)
 
 

@@ -41,6 +41,7 @@ from mpcpush.errors import ScenarioError
 from mpcpush.jobs.provenance import versions
 from mpcpush.jobs.sweep_engines import Engine, Record, Task
 from mpcpush.jobs.sweep_spec import Run, SweepSpec
+from mpcpush.solvers.plugins import portable, registrations
 
 RUNS = "runs"
 SUMMARY = "summary.json"
@@ -223,6 +224,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool =
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", str(out), "exists and is not a directory")
+    planners = registrations()  # the session's planners, to register again in the workers
+    portable([reg for reg in planners if any(r.options.get("planner") == reg.name for r in spec.runs)],
+             engine.name)
     (out / RUNS).mkdir(parents=True, exist_ok=True)
     runs = {r.index: r for r in spec.runs}
     todo = [r for r in spec.runs if not finished(run_directory(out, r), retry_failed)]
@@ -244,7 +248,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool =
             write_table([rows[i] for i in sorted(rows)], out)
             last_write[0] = time.monotonic()
 
-    tasks = [Task(r.index, r.run_id, r.job, r.options, r.inputs, spec.plots) for r in todo]
+    tasks = [Task(r.index, r.run_id, r.job, r.options, r.inputs, spec.plots, planners) for r in todo]
     try:
         with interrupt_signals():
             engine.run(tasks, done)

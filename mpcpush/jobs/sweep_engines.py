@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from mpcpush.errors import ScenarioError
+from mpcpush.solvers.plugins import Registration, apply
 
 BLAS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Set in every worker's environment before it starts."""
@@ -48,7 +49,9 @@ Record = dict[str, Any]
 @dataclass(frozen=True)
 class Task:
     """One run to execute: its ``index`` in the sweep, ``run_id``, ``job``, complete
-    ``options`` (``to_dict()``), job ``inputs`` and whether to write the job's figures."""
+    ``options`` (``to_dict()``), job ``inputs``, whether to write the job's figures, and the
+    driver's session planners (:func:`mpcpush.register_planner`), registered again in the
+    worker before the run (entry point planners the worker finds itself)."""
 
     index: int
     run_id: str
@@ -56,6 +59,7 @@ class Task:
     options: Mapping[str, Any]
     inputs: Mapping[str, Any]
     plots: bool
+    planners: tuple[Registration, ...] = ()
 
 
 Done = Callable[[Task, Record], None]
@@ -98,6 +102,7 @@ def execute(task: Task) -> Record:
     t0, c0 = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="mpcpush-run-") as tmp:
         try:
+            apply(task.planners)
             summary = run_job(task.job, task.options, task.inputs, Path(tmp), task.plots)
             record.update(outcome=summary.get("outcome", "ok"), message=_message(summary))
         except Exception as exc:  # a failing run is a row of the table; the sweep goes on

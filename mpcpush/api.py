@@ -1,0 +1,92 @@
+"""The public names for using mpcpush your way: your own controller, your own planner.
+
+Everything a controller or a planner of one's own needs, from one module (the names below are
+re-exported from where they live; their docstrings are the reference, ``docs/extending.md``
+the guide)::
+
+    from mpcpush.api import ClosedLoop, Controller, References, TimelineFeet, ...
+
+**A controller** (:class:`Controller`) maps each :class:`Measurement` (the plant's state at the
+start of a control step: time, COM, soles, floor reaction, hand force, object) to the
+:class:`References` of that step (COG and its velocity, the plan's ZMP, the sole targets
+:class:`FeetTarget` with the left support share, optional hand poses, the phase name); it
+implements ``start()`` (the references at t = 0) and ``step(m)``, records replans in
+``self.replans`` (:class:`Replan`) and runs in :meth:`ClosedLoop.run`, which returns the
+:class:`RunLog` (one row per control step; ``log["com"]``, ``log["zmp"]``, ...). The helpers:
+gait phases and timelines (:class:`Phase`, :class:`PhaseTimeline`, :class:`FootstepTimeline`),
+the feet schedule along them (:class:`TimelineFeet`, :class:`SwitchedFeet` across replans), a
+plan on the control grid (:class:`PlanReference`), support polygons
+(:class:`SupportPolygon`, :func:`foot_polygon`, :func:`double_support_polygon`) and the
+measured ZMP's margin in a log (:func:`loaded_support_margin`). :class:`ScriptedController`
+(references as functions of time) and :class:`WalkingController` (a plan made ahead) are the
+simplest controllers to start from; a robot's sole size and COM height are in its profile
+(:func:`robot_profile`).
+
+**A planner** (:class:`Planner`) receives a :class:`PlanningProblem` and returns an evaluable
+COG :class:`Trajectory` (e.g. a :class:`JerkTrajectory` of the cart-table model,
+:func:`cart_table`); :func:`register_planner` makes it usable by name everywhere the built-in
+ones are, :func:`compare` and :func:`checks` cross-validate it against the analytic planner.
+"""
+
+from __future__ import annotations
+
+from mpcpush.control.feet import SwitchedFeet, TimelineFeet
+from mpcpush.control.reference import PlanReference
+from mpcpush.control.references import Controller, FeetTarget, References, Replan
+from mpcpush.control.scripted import ScriptedController
+from mpcpush.control.walking import WalkingController
+from mpcpush.gait import FootstepTimeline, Phase, PhaseTimeline
+from mpcpush.jobs.compare import checks, compare, format_checks, format_table
+from mpcpush.jobs.harness import ClosedLoop, LoopOptions
+from mpcpush.jobs.log import RunLog
+from mpcpush.jobs.metrics import loaded_support_margin
+from mpcpush.lipm import LIPMState
+from mpcpush.models.robots import robot_profile
+from mpcpush.planner import HandForce, Plan, Planner, PlanningProblem
+from mpcpush.planning import plan
+from mpcpush.sim.measurement import FloorReaction, Measurement
+from mpcpush.solvers import available_planners, register_planner
+from mpcpush.solvers.condensed import cart_table
+from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
+from mpcpush.trajectory import COGSamples, JerkTrajectory, Trajectory
+
+__all__ = [
+    "COGSamples",
+    "ClosedLoop",
+    "Controller",
+    "FeetTarget",
+    "FloorReaction",
+    "FootstepTimeline",
+    "HandForce",
+    "JerkTrajectory",
+    "LIPMState",
+    "LoopOptions",
+    "Measurement",
+    "Phase",
+    "PhaseTimeline",
+    "Plan",
+    "PlanReference",
+    "Planner",
+    "PlanningProblem",
+    "References",
+    "Replan",
+    "RunLog",
+    "ScriptedController",
+    "SupportPolygon",
+    "SwitchedFeet",
+    "TimelineFeet",
+    "Trajectory",
+    "WalkingController",
+    "available_planners",
+    "cart_table",
+    "checks",
+    "compare",
+    "double_support_polygon",
+    "foot_polygon",
+    "format_checks",
+    "format_table",
+    "loaded_support_margin",
+    "plan",
+    "register_planner",
+    "robot_profile",
+]
