@@ -30,25 +30,86 @@ ones are, :func:`compare` and :func:`checks` cross-validate it against the analy
 
 from __future__ import annotations
 
-from mpcpush.control.feet import SwitchedFeet, TimelineFeet
-from mpcpush.control.reference import PlanReference
-from mpcpush.control.references import Controller, FeetTarget, References, Replan
-from mpcpush.control.scripted import ScriptedController
-from mpcpush.control.walking import WalkingController
-from mpcpush.gait import FootstepTimeline, Phase, PhaseTimeline
-from mpcpush.jobs.compare import checks, compare, format_checks, format_table
-from mpcpush.jobs.harness import ClosedLoop, LoopOptions
-from mpcpush.jobs.log import RunLog
-from mpcpush.jobs.metrics import loaded_support_margin
-from mpcpush.lipm import LIPMState
-from mpcpush.models.robots import robot_profile
-from mpcpush.planner import HandForce, Plan, Planner, PlanningProblem
-from mpcpush.planning import plan
-from mpcpush.sim.measurement import FloorReaction, Measurement
-from mpcpush.solvers import available_planners, register_planner
-from mpcpush.solvers.condensed import cart_table
-from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
-from mpcpush.trajectory import COGSamples, JerkTrajectory, Trajectory
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from mpcpush.control.feet import SwitchedFeet, TimelineFeet
+    from mpcpush.control.reference import PlanReference
+    from mpcpush.control.references import Controller, FeetTarget, References, Replan
+    from mpcpush.control.scripted import ScriptedController
+    from mpcpush.control.walking import WalkingController
+    from mpcpush.gait import FootstepTimeline, Phase, PhaseTimeline
+    from mpcpush.jobs.compare import checks, compare, format_checks, format_table
+    from mpcpush.jobs.harness import ClosedLoop, LoopOptions
+    from mpcpush.jobs.log import RunLog
+    from mpcpush.jobs.metrics import loaded_support_margin
+    from mpcpush.lipm import LIPMState
+    from mpcpush.models.robots import robot_profile
+    from mpcpush.planner import HandForce, Plan, Planner, PlanningProblem
+    from mpcpush.planning import plan
+    from mpcpush.sim.measurement import FloorReaction, Measurement
+    from mpcpush.solvers import available_planners, register_planner
+    from mpcpush.solvers.condensed import cart_table
+    from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
+    from mpcpush.trajectory import COGSamples, JerkTrajectory, Trajectory
+
+_WHERE = {
+    "COGSamples": "mpcpush.trajectory",
+    "ClosedLoop": "mpcpush.jobs.harness",
+    "Controller": "mpcpush.control.references",
+    "FeetTarget": "mpcpush.control.references",
+    "FloorReaction": "mpcpush.sim.measurement",
+    "FootstepTimeline": "mpcpush.gait",
+    "HandForce": "mpcpush.planner",
+    "JerkTrajectory": "mpcpush.trajectory",
+    "LIPMState": "mpcpush.lipm",
+    "LoopOptions": "mpcpush.jobs.harness",
+    "Measurement": "mpcpush.sim.measurement",
+    "Phase": "mpcpush.gait",
+    "PhaseTimeline": "mpcpush.gait",
+    "Plan": "mpcpush.planner",
+    "PlanReference": "mpcpush.control.reference",
+    "Planner": "mpcpush.planner",
+    "PlanningProblem": "mpcpush.planner",
+    "References": "mpcpush.control.references",
+    "Replan": "mpcpush.control.references",
+    "RunLog": "mpcpush.jobs.log",
+    "ScriptedController": "mpcpush.control.scripted",
+    "SupportPolygon": "mpcpush.support",
+    "SwitchedFeet": "mpcpush.control.feet",
+    "TimelineFeet": "mpcpush.control.feet",
+    "Trajectory": "mpcpush.trajectory",
+    "WalkingController": "mpcpush.control.walking",
+    "available_planners": "mpcpush.solvers",
+    "cart_table": "mpcpush.solvers.condensed",
+    "checks": "mpcpush.jobs.compare",
+    "compare": "mpcpush.jobs.compare",
+    "double_support_polygon": "mpcpush.support",
+    "foot_polygon": "mpcpush.support",
+    "format_checks": "mpcpush.jobs.compare",
+    "format_table": "mpcpush.jobs.compare",
+    "loaded_support_margin": "mpcpush.jobs.metrics",
+    "plan": "mpcpush.planning",
+    "register_planner": "mpcpush.solvers",
+    "robot_profile": "mpcpush.models.robots",
+}
+"""Where each public name lives: imported on first use (a planner of one's own does not load
+MuJoCo and placo with the controller's names)."""
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'mpcpush.api' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
 
 __all__ = [
     "COGSamples",
