@@ -26,6 +26,10 @@ simplest controllers to start from; a robot's sole size and COM height are in it
 COG :class:`Trajectory` (e.g. a :class:`JerkTrajectory` of the cart-table model,
 :func:`cart_table`); :func:`register_planner` makes it usable by name everywhere the built-in
 ones are, :func:`compare` and :func:`checks` cross-validate it against the analytic planner.
+
+**The jobs from Python**: :func:`walk` (:class:`WalkOptions`), :func:`run_push`
+(:class:`PushOptions`) and :func:`write_outputs`, a sweep with :func:`load_sweep` (a TOML
+file, a bundled name or a dict), :func:`make_engine` and :func:`run_sweep`.
 """
 
 from __future__ import annotations
@@ -44,6 +48,11 @@ if TYPE_CHECKING:
     from mpcpush.jobs.harness import ClosedLoop, LoopOptions
     from mpcpush.jobs.log import RunLog
     from mpcpush.jobs.metrics import loaded_support_margin
+    from mpcpush.jobs.push import PushOptions, run_push, write_outputs
+    from mpcpush.jobs.sweep import run_sweep
+    from mpcpush.jobs.sweep_engines import make_engine
+    from mpcpush.jobs.sweep_spec import load_sweep
+    from mpcpush.jobs.walk import WalkOptions, walk
     from mpcpush.lipm import LIPMState
     from mpcpush.models.robots import robot_profile
     from mpcpush.planner import HandForce, Plan, Planner, PlanningProblem
@@ -55,6 +64,14 @@ if TYPE_CHECKING:
     from mpcpush.trajectory import COGSamples, JerkTrajectory, Trajectory
 
 _WHERE = {
+    "walk": "mpcpush.jobs.walk",
+    "WalkOptions": "mpcpush.jobs.walk",
+    "write_outputs": "mpcpush.jobs.push",
+    "run_push": "mpcpush.jobs.push",
+    "PushOptions": "mpcpush.jobs.push",
+    "make_engine": "mpcpush.jobs.sweep_engines",
+    "run_sweep": "mpcpush.jobs.sweep",
+    "load_sweep": "mpcpush.jobs.sweep_spec",
     "COGSamples": "mpcpush.trajectory",
     "ClosedLoop": "mpcpush.jobs.harness",
     "Controller": "mpcpush.control.references",
@@ -129,6 +146,7 @@ __all__ = [
     "PlanReference",
     "Planner",
     "PlanningProblem",
+    "PushOptions",
     "References",
     "Replan",
     "RunLog",
@@ -137,6 +155,7 @@ __all__ = [
     "SwitchedFeet",
     "TimelineFeet",
     "Trajectory",
+    "WalkOptions",
     "WalkingController",
     "available_planners",
     "cart_table",
@@ -146,8 +165,14 @@ __all__ = [
     "foot_polygon",
     "format_checks",
     "format_table",
+    "load_sweep",
     "loaded_support_margin",
+    "make_engine",
     "plan",
     "register_planner",
     "robot_profile",
+    "run_push",
+    "run_sweep",
+    "walk",
+    "write_outputs",
 ]

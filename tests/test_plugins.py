@@ -133,7 +133,7 @@ def test_builtin_name_is_refused() -> None:
 
 def test_non_planner_is_refused() -> None:
     """Registering a class that is not a Planner subclass is a ScenarioError."""
-    with pytest.raises(ScenarioError, match="not a subclass of mpcpush.Planner"):
+    with pytest.raises(ScenarioError, match=r"not a subclass of mpcpush\.Planner"):
         mpcpush.register_planner("dicts", dict)
 
 
