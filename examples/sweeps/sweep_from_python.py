@@ -12,10 +12,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "planning"))  # own_planner.py
 
-from own_planner import SmallMPC  # noqa: E402
+from own_planner import SmallMPC
 
-import mpcpush  # noqa: E402
-from mpcpush.api import load_sweep, make_engine, run_sweep  # noqa: E402
+import mpcpush
+from mpcpush.api import load_sweep, make_engine, run_sweep
 
 
 def main() -> int:
