@@ -49,7 +49,7 @@ from mpcpush.outputs import OutputDir
 from mpcpush.sim.scene import Scene
 
 __all__ = ["GAITS", "MIN_STEP", "MODES", "TRANSFER", "PushOptions", "PushResult", "parse_disturbance",
-           "parse_hold", "parse_pelvis_push", "push_scene", "run_push", "write_outputs"]
+           "parse_hold", "parse_pelvis_push", "push_loop", "push_scene", "run_push", "write_outputs"]
 
 
 def push_scene(options: PushOptions) -> Scene:
@@ -132,17 +132,31 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     (checked before simulating). The qpos at the video rate are recorded in any case.
     """
     from mpcpush.sim.viewer import check_display
-    from mpcpush.solvers import get_planner
-    from mpcpush.wholebody.ik import IKWeights
 
     if viewer:
         check_display()  # before anything is built or simulated
     if video is not None:
         video.check()
     options = options.resolved()
+    loop, ctl = push_loop(options)
+    label = f"{options.object_mass:g} kg" if options.object is not None else "no object"
+    log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
+                                  video, viewer, progress, hooks)
+    arrays = log.arrays()
+    arrays["zmp_margin"] = loaded_support_margin(arrays, *options.body.sole)
+    arrays["replan_t"] = np.array([r.t for r in ctl.replans])
+    return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
+
+
+def push_loop(options: PushOptions) -> tuple[ClosedLoop, PushingController | ContinuousPushingController]:
+    """The closed loop (plant with the robot, the object and the disturbances; the whole body)
+    and the controller of the gait of ``options`` (resolved: :meth:`PushOptions.resolved`),
+    ready to run from t = 0."""
+    from mpcpush.solvers import get_planner
+    from mpcpush.wholebody.ik import IKWeights
+
     body = options.body
     setup = options.setup()
-    obj = options.object
     scene = push_scene(options)
     # while pushing the hands must track their targets against the COM lean: hand weight 30,
     # a softer trunk orientation (with equal weights the hands drag the COM onto the box); the
@@ -160,13 +174,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     gait = typing.cast(ContinuousGait, options.continuous)
     ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
            if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
-    label = f"{options.object_mass:g} kg" if obj is not None else "no object"
-    log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
-                                  video, viewer, progress, hooks)
-    arrays = log.arrays()
-    arrays["zmp_margin"] = loaded_support_margin(arrays, *body.sole)
-    arrays["replan_t"] = np.array([r.t for r in ctl.replans])
-    return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
+    return loop, ctl
 
 
 def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool = True) -> list[Path]:

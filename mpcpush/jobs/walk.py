@@ -229,6 +229,29 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     plan = plan_scenario(sc, options.planner, **options.planner_options)
     if options.progress:
         print(f"walk: planned in {time.perf_counter() - wall:.1f} s", file=sys.stderr, flush=True)
+    loop, controller, timeline = walk_loop(sc, robot, options, plan)
+    body = options.body
+    log, recording = run_recorded(loop, controller, controller.duration, f"walk [{plan.planner}]",
+                                  video, options.viewer, options.progress, hooks)
+    margins = loaded_support_margin(log, *body.sole)
+    planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
+    summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
+                        len(timeline.footsteps), plan.timings.get("solve_s", math.nan),
+                        TRACKING_BOUND)
+    summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
+                      robot=body.describe(), versions=versions())
+    result = WalkResult(sc, plan, timeline, log, margins, summary, recording.arrays())
+    if recording.path is not None:
+        result.files["video"] = recording.path
+    return result
+
+
+def walk_loop(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
+              plan: Plan) -> tuple[ClosedLoop, WalkingController, FootstepTimeline]:
+    """The closed loop of a walk (the robot alone, the scenario's kicks and ``options``'
+    pelvis push as perturbations), the :class:`WalkingController` on ``plan`` with the feet of
+    the scenario's timelines, and the footstep timeline after the last replan; ``sc`` and
+    ``robot`` from :func:`prepare`, ``options`` resolved."""
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
     timeline = timelines[-1][1]
@@ -246,19 +269,7 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     feet = SwitchedFeet([(t, TimelineFeet(tl, height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
-    log, recording = run_recorded(loop, controller, duration, f"walk [{plan.planner}]", video,
-                                  options.viewer, options.progress, hooks)
-    margins = loaded_support_margin(log, *body.sole)
-    planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
-    summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
-                        len(timeline.footsteps), plan.timings.get("solve_s", math.nan),
-                        TRACKING_BOUND)
-    summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
-                      robot=body.describe(), versions=versions())
-    result = WalkResult(sc, plan, timeline, log, margins, summary, recording.arrays())
-    if recording.path is not None:
-        result.files["video"] = recording.path
-    return result
+    return loop, controller, timeline
 
 
 def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, Path]:
