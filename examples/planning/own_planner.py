@@ -34,9 +34,13 @@ class SmallMPC(mpcpush.Planner):
         dt, n = problem.dt, max(1, round(self.horizon / problem.dt))
         A, B = cart_table(dt)
         C = np.array([1.0, 0.0, -1.0 / problem.omega**2])  # zmp = C x (eq 6)
-        powers = [np.linalg.matrix_power(A, i) for i in range(n + 1)]
-        Zx = np.array([C @ powers[i + 1] for i in range(n)])  # (n, 3)
-        Zu = np.array([[C @ powers[i - j] @ B if j <= i else 0.0 for j in range(n)] for i in range(n)])
+        powers = [np.eye(3)]
+        for _ in range(n):
+            powers.append(A @ powers[-1])
+        Zx = np.array([C @ powers[i + 1] for i in range(n)])  # (n, 3): zmp_i from x0
+        h = np.array([C @ powers[k] @ B for k in range(n)])  # zmp_i from u_j: h[i - j], j <= i
+        lag = np.subtract.outer(np.arange(n), np.arange(n))
+        Zu = np.where(lag >= 0, h[np.maximum(lag, 0)], 0.0)  # (n, n), lower triangular Toeplitz
         gain = np.linalg.solve(Zu.T @ Zu + self.jerk_weight * np.eye(n), Zu.T)[0]  # first jerk
         return gain @ Zx, gain  # u = gain @ (ref - Zx x0)
 
