@@ -30,6 +30,7 @@ import functools
 import importlib
 import importlib.metadata
 import inspect
+import os
 import re
 import sys
 from collections.abc import Iterable, Sequence
@@ -47,12 +48,14 @@ NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,39}")
 @dataclass(frozen=True)
 class Registration:
     """A session registration as it travels to a sweep's worker: ``target`` is
-    ``"module:QualifiedClass"``."""
+    ``"module:QualifiedClass"``, ``path`` the directory its top-level module was imported from
+    (added to the worker's ``sys.path`` if missing: a Ray worker does not inherit the driver's)."""
 
     name: str
     target: str
     summary: str
     requires: tuple[str, ...]
+    path: str | None = None
 
 
 _SESSION: dict[str, tuple[type, Registration]] = {}
@@ -122,7 +125,19 @@ def register_planner(name: str, cls: type, summary: str | None = None,
     if not all(isinstance(r, str) and r for r in req):
         raise ScenarioError(f"{name}.requires", list(req), "expected import names (strings)")
     text = default_summary(cls) if summary is None else " ".join(str(summary).split())
-    _SESSION[name] = (cls, Registration(name, f"{cls.__module__}:{cls.__qualname__}", text, req))
+    _SESSION[name] = (cls, Registration(name, f"{cls.__module__}:{cls.__qualname__}", text, req,
+                                        import_root(cls.__module__)))
+
+
+def import_root(module: str) -> str | None:
+    """The ``sys.path`` directory the top-level package of ``module`` was imported from
+    (``None`` for ``__main__`` or a module without a file)."""
+    top = sys.modules.get(module.partition(".")[0])
+    file = getattr(top, "__file__", None)
+    if module == "__main__" or file is None:
+        return None
+    where = os.path.dirname(os.path.abspath(file))
+    return os.path.dirname(where) if os.path.basename(file) == "__init__.py" else where
 
 
 def unregister_planner(name: str) -> None:
@@ -162,6 +177,8 @@ def apply(regs: Iterable[Registration]) -> None:
     for reg in regs:
         if reg.name in _SESSION:
             continue
+        if reg.path is not None and reg.path not in sys.path:
+            sys.path.append(reg.path)
         try:
             cls = load_target(reg.target)
         except Exception as exc:

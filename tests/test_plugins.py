@@ -169,3 +169,13 @@ def test_main_module_planner_refused_for_ray(registered: str) -> None:
     reg = plugins.Registration("x", "__main__:X", "", ())
     with pytest.raises(ScenarioError, match="Ray workers"):
         plugins.portable([reg], "ray")
+
+
+@pytest.mark.slow
+def test_session_planner_reaches_ray_workers(tmp_path: Path) -> None:
+    """examples/sweeps/sweep_from_python.py on Ray: the session planner's runs are ok rows."""
+    pytest.importorskip("ray", reason='needs pip install ".[ray]"')
+    script = ROOT / "examples" / "sweeps" / "sweep_from_python.py"
+    done = subprocess.run([sys.executable, str(script), str(tmp_path), "1", "ray"], capture_output=True,
+                          text=True, timeout=900)
+    assert done.returncode == 0 and "small-mpc  ok" in done.stdout, done.stdout + done.stderr[-2000:]
