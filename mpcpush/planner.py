@@ -206,7 +206,18 @@ def durations_key(knots: FloatArray) -> bytes:
 
 
 class Planner(ABC):
-    """A COG planner. Subclasses set ``name`` and implement :meth:`build` and :meth:`solve`."""
+    """A COG planner. Subclasses set ``name`` and implement :meth:`build` and :meth:`solve`.
+
+    The protocol (``docs/extending.md``): :meth:`build` receives a :class:`PlanningProblem` and
+    returns whatever depends only on :meth:`build_key` (matrices, factorisations, gains), cached
+    per key; :meth:`solve` receives the problem and that build and returns an evaluable COG
+    :class:`~mpcpush.trajectory.Trajectory` starting from ``problem.initial`` (raising
+    :class:`~mpcpush.errors.SolverError` on failure); :meth:`trajectory` does both, timed. A
+    replan is one more :meth:`trajectory` call, on the problem from the state executed at that
+    time (:func:`mpcpush.problem_at`). Constructor keyword arguments are the planner's options.
+    A subclass outside mpcpush is used by name after :func:`mpcpush.register_planner` or through
+    the entry point group ``mpcpush.planners`` (:mod:`mpcpush.solvers.plugins`).
+    """
 
     name: ClassVar[str]
     description: ClassVar[str] = ""
