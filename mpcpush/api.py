@@ -39,29 +39,30 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from mpcpush.control.feet import SwitchedFeet, TimelineFeet
-    from mpcpush.control.reference import PlanReference
-    from mpcpush.control.references import Controller, FeetTarget, References, Replan
+    from mpcpush.control.interface import Controller, FeetTarget, References, Replan
+    from mpcpush.control.plan_reference import PlanReference
     from mpcpush.control.scripted import ScriptedController
     from mpcpush.control.walking import WalkingController
-    from mpcpush.gait import FootstepTimeline, Phase, PhaseTimeline
     from mpcpush.jobs.compare import checks, compare, format_checks, format_table
-    from mpcpush.jobs.harness import ClosedLoop, LoopOptions
-    from mpcpush.jobs.log import RunLog
     from mpcpush.jobs.metrics import loaded_support_margin
     from mpcpush.jobs.push import PushOptions, run_push, write_outputs
-    from mpcpush.jobs.sweep import run_sweep
-    from mpcpush.jobs.sweep_engines import make_engine
-    from mpcpush.jobs.sweep_spec import load_sweep
     from mpcpush.jobs.walk import WalkOptions, walk
-    from mpcpush.lipm import LIPMState
+    from mpcpush.lipm.model import LIPMState
+    from mpcpush.lipm.support import SupportPolygon, double_support_polygon, foot_polygon
+    from mpcpush.lipm.trajectory import COGSamples, JerkTrajectory, Trajectory
+    from mpcpush.loop.closed_loop import ClosedLoop, LoopOptions
+    from mpcpush.loop.log import RunLog
     from mpcpush.models.robots import robot_profile
-    from mpcpush.planner import HandForce, Plan, Planner, PlanningProblem
-    from mpcpush.planning import plan
+    from mpcpush.planning.interface import HandForce, Plan, PlanningProblem
+    from mpcpush.planning.planner import Planner
+    from mpcpush.planning.scenario_plan import plan
+    from mpcpush.scenario.gait import FootstepTimeline, Phase, PhaseTimeline
     from mpcpush.sim.measurement import FloorReaction, Measurement
     from mpcpush.solvers import available_planners, register_planner
     from mpcpush.solvers.condensed import cart_table
-    from mpcpush.support import SupportPolygon, double_support_polygon, foot_polygon
-    from mpcpush.trajectory import COGSamples, JerkTrajectory, Trajectory
+    from mpcpush.sweeps.engines import make_engine
+    from mpcpush.sweeps.run import run_sweep
+    from mpcpush.sweeps.spec import load_sweep
 
 _WHERE = {
     "walk": "mpcpush.jobs.walk",
@@ -69,45 +70,45 @@ _WHERE = {
     "write_outputs": "mpcpush.jobs.push",
     "run_push": "mpcpush.jobs.push",
     "PushOptions": "mpcpush.jobs.push",
-    "make_engine": "mpcpush.jobs.sweep_engines",
-    "run_sweep": "mpcpush.jobs.sweep",
-    "load_sweep": "mpcpush.jobs.sweep_spec",
-    "COGSamples": "mpcpush.trajectory",
-    "ClosedLoop": "mpcpush.jobs.harness",
-    "Controller": "mpcpush.control.references",
-    "FeetTarget": "mpcpush.control.references",
+    "make_engine": "mpcpush.sweeps.engines",
+    "run_sweep": "mpcpush.sweeps.run",
+    "load_sweep": "mpcpush.sweeps.spec",
+    "COGSamples": "mpcpush.lipm.trajectory",
+    "ClosedLoop": "mpcpush.loop.closed_loop",
+    "Controller": "mpcpush.control.interface",
+    "FeetTarget": "mpcpush.control.interface",
     "FloorReaction": "mpcpush.sim.measurement",
-    "FootstepTimeline": "mpcpush.gait",
-    "HandForce": "mpcpush.planner",
-    "JerkTrajectory": "mpcpush.trajectory",
-    "LIPMState": "mpcpush.lipm",
-    "LoopOptions": "mpcpush.jobs.harness",
+    "FootstepTimeline": "mpcpush.scenario.gait",
+    "HandForce": "mpcpush.planning.interface",
+    "JerkTrajectory": "mpcpush.lipm.trajectory",
+    "LIPMState": "mpcpush.lipm.model",
+    "LoopOptions": "mpcpush.loop.closed_loop",
     "Measurement": "mpcpush.sim.measurement",
-    "Phase": "mpcpush.gait",
-    "PhaseTimeline": "mpcpush.gait",
-    "Plan": "mpcpush.planner",
-    "PlanReference": "mpcpush.control.reference",
-    "Planner": "mpcpush.planner",
-    "PlanningProblem": "mpcpush.planner",
-    "References": "mpcpush.control.references",
-    "Replan": "mpcpush.control.references",
-    "RunLog": "mpcpush.jobs.log",
+    "Phase": "mpcpush.scenario.gait",
+    "PhaseTimeline": "mpcpush.scenario.gait",
+    "Plan": "mpcpush.planning.interface",
+    "PlanReference": "mpcpush.control.plan_reference",
+    "Planner": "mpcpush.planning.planner",
+    "PlanningProblem": "mpcpush.planning.interface",
+    "References": "mpcpush.control.interface",
+    "Replan": "mpcpush.control.interface",
+    "RunLog": "mpcpush.loop.log",
     "ScriptedController": "mpcpush.control.scripted",
-    "SupportPolygon": "mpcpush.support",
+    "SupportPolygon": "mpcpush.lipm.support",
     "SwitchedFeet": "mpcpush.control.feet",
     "TimelineFeet": "mpcpush.control.feet",
-    "Trajectory": "mpcpush.trajectory",
+    "Trajectory": "mpcpush.lipm.trajectory",
     "WalkingController": "mpcpush.control.walking",
     "available_planners": "mpcpush.solvers",
     "cart_table": "mpcpush.solvers.condensed",
     "checks": "mpcpush.jobs.compare",
     "compare": "mpcpush.jobs.compare",
-    "double_support_polygon": "mpcpush.support",
-    "foot_polygon": "mpcpush.support",
+    "double_support_polygon": "mpcpush.lipm.support",
+    "foot_polygon": "mpcpush.lipm.support",
     "format_checks": "mpcpush.jobs.compare",
     "format_table": "mpcpush.jobs.compare",
     "loaded_support_margin": "mpcpush.jobs.metrics",
-    "plan": "mpcpush.planning",
+    "plan": "mpcpush.planning.scenario_plan",
     "register_planner": "mpcpush.solvers",
     "robot_profile": "mpcpush.models.robots",
 }

@@ -1,6 +1,6 @@
 """Planner backends, one module each, behind one registry.
 
-Each entry names the module and class of a :class:`~mpcpush.planner.Planner` and the Python
+Each entry names the module and class of a :class:`~mpcpush.planning.planner.Planner` and the Python
 packages it needs; a backend whose package is missing is listed as unavailable with the
 install hint instead of breaking the import of mpcpush. :data:`REGISTRY` holds the built-in
 planners; :func:`specs` adds the installed (entry point ``mpcpush.planners``) and the
@@ -10,66 +10,20 @@ session-registered ones (:func:`register_planner`, :mod:`mpcpush.solvers.plugins
 from __future__ import annotations
 
 import importlib
-import importlib.util
-from dataclasses import dataclass, field
 from typing import Any
 
 from mpcpush.errors import PlannerNotFound, ScenarioError
 
-from .plugins import register_planner, unregister_planner
+from .plugins import entry_point_specs, register_planner, session_specs, unregister_planner
+from .registry import REGISTRY, PlannerSpec
 
 __all__ = ["REGISTRY", "PlannerSpec", "available_planners", "get_planner", "planner_class",
            "planner_names", "register_planner", "specs", "unregister_planner"]
 
 
-@dataclass(frozen=True)
-class PlannerSpec:
-    """A registry entry: ``name`` -> ``module:cls``, needing the import names ``requires``;
-    ``qp`` when its constructor's ``solver`` is a qpsolvers name (``mpcpush compare --solver``);
-    ``source``: ``built-in``, ``session`` or the entry point (``module:Class from DIST VERSION``);
-    ``loaded``: the class of a plugin, already imported; ``broken``: why a plugin cannot be used
-    (one line), empty otherwise."""
-
-    name: str
-    module: str
-    cls: str
-    summary: str
-    requires: tuple[str, ...] = ()
-    qp: bool = False
-    source: str = "built-in"
-    loaded: type | None = field(default=None, repr=False, compare=False)
-    broken: str = ""
-
-    def missing(self) -> list[str]:
-        return [r for r in self.requires if importlib.util.find_spec(r) is None]
-
-
-REGISTRY: dict[str, PlannerSpec] = {
-    spec.name: spec
-    for spec in (
-        PlannerSpec("analytic", "mpcpush.solvers.analytic", "AnalyticPlanner",
-                    "closed-form COG connection, Harada et al. 2004 eqs 5-17", ("scipy",)),
-        PlannerSpec("preview", "mpcpush.solvers.preview", "PreviewPlanner",
-                    "ZMP preview control, Kajita et al. 2003 (DARE gains)", ("scipy",)),
-        PlannerSpec("preview-qp", "mpcpush.solvers.preview_qp", "PreviewQPPlanner",
-                    "preview cost as a receding-horizon QP (qpsolvers)", ("qpsolvers",), qp=True),
-        PlannerSpec("lmpc", "mpcpush.solvers.lmpc", "LinearMPCPlanner",
-                    "linear MPC with ZMP constraints, Wieber 2006 (qpsolvers/osqp)", ("qpsolvers",),
-                    qp=True),
-        PlannerSpec("nmpc", "mpcpush.solvers.nmpc", "NonlinearMPCPlanner",
-                    "casadi Opti MPC with the hand force of eq (1)", ("casadi",)),
-        PlannerSpec("herdt", "mpcpush.solvers.herdt", "FootstepMPCPlanner",
-                    "linear MPC placing the next footsteps, Herdt et al. 2010 (daqp)",
-                    ("qpsolvers",), qp=True),
-    )
-}
-
-
 def specs() -> dict[str, PlannerSpec]:
     """Every registry entry: the built-in planners, then the installed ones (entry points, read
     once per process), then the session's (:func:`register_planner`)."""
-    from .plugins import entry_point_specs, session_specs
-
     return {**REGISTRY, **entry_point_specs(), **session_specs()}
 
 

@@ -1,6 +1,6 @@
 """Planners from outside the package: registered in a session, or installed with an entry point.
 
-Two ways to add a planner next to the built-in ones (:data:`mpcpush.solvers.REGISTRY`):
+Two ways to add a planner next to the built-in ones (:data:`mpcpush.solvers.registry.REGISTRY`):
 
 - for a session, ``mpcpush.register_planner(name, cls, summary=..., requires=...)``;
 - for every session, an installed package declaring the entry point group ``mpcpush.planners``
@@ -11,7 +11,7 @@ Two ways to add a planner next to the built-in ones (:data:`mpcpush.solvers.REGI
 
 Either way the planner is listed by ``mpcpush planners`` and usable wherever a planner name is
 (``plan``, ``compare``, ``walk``, ``push``, sweeps, the benches). ``cls`` must be a concrete
-:class:`~mpcpush.planner.Planner` subclass whose ``name`` is the registered name (it labels its
+:class:`~mpcpush.planning.planner.Planner` subclass whose ``name`` is the registered name (it labels its
 plans); the summary defaults to its ``description`` (or its docstring's first line), the import
 names it needs to ``cls.requires``. An entry point that cannot be loaded (import error, not a
 Planner, a built-in's name) is kept as a *broken* entry: one line in ``mpcpush planners`` and in
@@ -38,6 +38,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from mpcpush.errors import ScenarioError
+from mpcpush.planning.planner import Planner
+
+from .registry import REGISTRY, PlannerSpec
 
 GROUP = "mpcpush.planners"
 """The entry point group of installed planners."""
@@ -59,7 +62,7 @@ class Registration:
 
 
 _SESSION: dict[str, tuple[type, Registration]] = {}
-_ENTRY: dict[str, Any] | None = None  # name -> PlannerSpec, filled on first use
+_ENTRY: dict[str, PlannerSpec] | None = None  # filled on first use
 _LOADING = False
 
 
@@ -71,8 +74,6 @@ def default_summary(cls: type) -> str:
 
 def planner_problem(name: str, cls: Any) -> str | None:
     """Why ``cls`` cannot be the planner ``name`` (``None`` if it can)."""
-    from mpcpush.planner import Planner
-
     if not isinstance(cls, type):
         return f"{cls!r} is not a class (expected a subclass of mpcpush.Planner)"
     if not issubclass(cls, Planner):
@@ -110,8 +111,6 @@ def register_planner(name: str, cls: type, summary: str | None = None,
     ``requires``: import names it needs (default ``cls.requires`` or none; a missing one makes it
     unavailable with an install hint). Registering a session name again replaces it; a built-in
     or installed planner's name is refused (a ScenarioError naming it)."""
-    from . import REGISTRY
-
     check_name(name)
     if name in REGISTRY:
         raise ScenarioError("planner", name, "is a built-in planner; register yours under another name")
@@ -187,17 +186,15 @@ def apply(regs: Iterable[Registration]) -> None:
         register_planner(reg.name, cls, reg.summary, reg.requires)
 
 
-def session_specs() -> dict[str, Any]:
+def session_specs() -> dict[str, PlannerSpec]:
     """The session planners as registry entries (name -> PlannerSpec)."""
-    from . import PlannerSpec
-
     return {name: PlannerSpec(name, reg.target.partition(":")[0], reg.target.partition(":")[2],
                               reg.summary, reg.requires, takes_solver(cls), source="session",
                               loaded=cls)
             for name, (cls, reg) in _SESSION.items()}
 
 
-def entry_point_specs() -> dict[str, Any]:
+def entry_point_specs() -> dict[str, PlannerSpec]:
     """The installed planners (name -> PlannerSpec), loaded once per process; a broken entry
     has ``broken`` set to its one-line reason."""
     global _ENTRY, _LOADING
@@ -218,15 +215,13 @@ def rescan() -> None:
     _ENTRY = None
 
 
-def _broken(spec: Any, reason: str) -> Any:
+def _broken(spec: PlannerSpec, reason: str) -> PlannerSpec:
     """``spec`` marked broken for ``reason`` (one line)."""
     return dataclasses.replace(spec, broken=f"entry point {spec.source}: {' '.join(reason.split())}")
 
 
-def _load_entry_points() -> dict[str, Any]:
-    from . import REGISTRY, PlannerSpec
-
-    out: dict[str, Any] = {}
+def _load_entry_points() -> dict[str, PlannerSpec]:
+    out: dict[str, PlannerSpec] = {}
     for ep in importlib.metadata.entry_points(group=GROUP):
         dist = getattr(ep, "dist", None)
         origin = f"{ep.value} from {dist.name} {dist.version}" if dist is not None else ep.value

@@ -1,10 +1,11 @@
 """Planners from outside the package: an installed package's entry point, a session registration.
 
-The installed package is a ``*.dist-info`` (``METADATA`` and ``entry_points.txt``, group
-``mpcpush.planners``) and its module in a temporary directory on ``PYTHONPATH`` of a
-subprocess: what ``pip install`` leaves in site-packages, without a network or a build. Its
-planner is ``examples/planning/own_planner.py``'s ``SmallMPC``; two more entries are broken (a
-module that does not exist, a class that is not a Planner).
+The installed package is ``tests/data/planner_package`` (a ``pyproject.toml`` declaring the
+entry point group ``mpcpush.planners``) with ``examples/planning/own_planner.py`` as its
+module, installed by pip (``pip install --target``, no network: the package's own build
+backend) into a temporary directory on ``PYTHONPATH`` of a subprocess. Its planner is
+``SmallMPC``; two more entries are broken (a module that does not exist, a function that is not
+a Planner).
 """
 
 from __future__ import annotations
@@ -26,17 +27,21 @@ ROOT = Path(__file__).resolve().parents[1]
 OWN_PLANNER = ROOT / "examples" / "planning" / "own_planner.py"
 
 
+PACKAGE = ROOT / "tests" / "data" / "planner_package"
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A directory holding the installed package ``mpcpush-small-mpc`` (module ``own_planner``)."""
-    root = tmp_path_factory.mktemp("site")
-    shutil.copy(OWN_PLANNER, root / "own_planner.py")
-    info = root / "mpcpush_small_mpc-0.1.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: mpcpush-small-mpc\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text(
-        "[mpcpush.planners]\nsmall-mpc = own_planner:SmallMPC\nno-module = not_a_module_here:X\n"
-        "not-planner = own_planner:main\n")
+    """A directory into which pip has installed the package ``mpcpush-small-mpc`` (module
+    ``own_planner``, three entry points)."""
+    source, root = tmp_path_factory.mktemp("package"), tmp_path_factory.mktemp("site")
+    for path in (*PACKAGE.iterdir(), OWN_PLANNER):
+        shutil.copy(path, source / path.name)
+    done = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-index",
+                           "--no-build-isolation", "--no-deps", "--target", str(root), str(source)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert (root / "mpcpush_small_mpc-0.1.dist-info" / "entry_points.txt").is_file()
     return root
 
 

@@ -1,7 +1,7 @@
 """The closed loop as a Gymnasium environment: an agent's action every ``decision_period``.
 
 Each :meth:`ClosedLoopEnv.step` runs ``decision_period / control period`` control steps of the
-loop of :func:`mpcpush.jobs.harness.run_loop` (measure, the model-based controller's references
+loop of :func:`mpcpush.loop.closed_loop.run_loop` (measure, the model-based controller's references
 plus the action's residual (:func:`~mpcpush.envs.spaces.apply_residual`), the whole body, the
 plant) and returns the observation of the next measurement
 (:func:`~mpcpush.envs.spaces.observe`). An episode ends (``terminated``) when the robot falls or
@@ -20,10 +20,12 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from mpcpush.control.references import Controller, References
+from mpcpush.control.interface import Controller, References
 from mpcpush.errors import ScenarioError
-from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.loop.closed_loop import ClosedLoop
+from mpcpush.output.video import default_follow
 from mpcpush.sim.measurement import Measurement
+from mpcpush.sim.render import FrameRenderer
 
 from .spaces import OBSERVATION, Component, apply_residual, bounds, observe, size
 
@@ -109,9 +111,6 @@ class ClosedLoopEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         if self.render_mode is None or self.loop is None:
             return None
         if self._renderer is None:
-            from mpcpush.sim.render import FrameRenderer
-            from mpcpush.video import default_follow
-
             model = self.loop.plant.scene.model
             self._renderer = FrameRenderer(model, self.render_size, default_follow(model))
         return self._renderer.render(self.loop.plant.scene.data.qpos)

@@ -13,9 +13,9 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from mpcpush.control.references import Controller, References
-from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.control.interface import Controller, References
 from mpcpush.jobs.push import PushOptions, push_loop
+from mpcpush.loop.closed_loop import ClosedLoop
 from mpcpush.sim.measurement import Measurement
 
 from .base import ClosedLoopEnv

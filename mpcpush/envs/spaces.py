@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpcpush.control.references import References
+from mpcpush.control.interface import References
 from mpcpush.sim.measurement import Measurement
 
 

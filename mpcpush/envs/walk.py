@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from mpcpush.control.references import Controller, References
-from mpcpush.jobs.harness import ClosedLoop
+from mpcpush.control.interface import Controller, References
 from mpcpush.jobs.walk import WalkOptions, prepare, walk_loop
-from mpcpush.planning import plan
+from mpcpush.loop.closed_loop import ClosedLoop
+from mpcpush.planning.scenario_plan import plan
 from mpcpush.sim.measurement import Measurement
 
 from .base import ClosedLoopEnv
