@@ -59,13 +59,20 @@ def test_check_env_passes(name: str) -> None:
     env.close()
 
 
-@pytest.mark.slow
-def test_random_episode_runs_to_its_end() -> None:
-    """Random residuals on Push-v0: the episode ends (a fall or the 3 s limit) with finite return."""
-    env = gymnasium.make("mpcpush/Push-v0", duration=3.0)
+@pytest.fixture(scope="module")
+def random_push() -> tuple[int, float, bool, bool, dict]:
+    """Random residuals (seed 0) on Push-v0 for at most 6 s."""
+    env = gymnasium.make("mpcpush/Push-v0", duration=6.0)
     env.action_space.seed(0)
-    steps, total, terminated, truncated, _ = episode(env, lambda obs: env.action_space.sample())
-    assert (terminated or truncated) and np.isfinite(total) and steps <= 60
+    return episode(env, lambda obs: env.action_space.sample())
+
+
+@pytest.mark.slow
+def test_random_episode_runs_to_its_end(random_push) -> None:
+    """Random residuals on Push-v0: the episode ends (a fall or the 6 s limit) with a finite
+    return, within the 120 decisions of 6 s."""
+    steps, total, terminated, truncated, _ = random_push
+    assert (terminated or truncated) and np.isfinite(total) and steps <= 120
 
 
 @pytest.fixture(scope="module")
@@ -93,6 +100,13 @@ def test_baseline_push_runs_to_the_time_limit(baseline_push) -> None:
 def test_baseline_push_moves_the_box(baseline_push) -> None:
     """The baseline's return is the box's progress: positive (measured ~16 cm, one push)."""
     assert baseline_push[1] > 5.0
+
+
+@pytest.mark.slow
+def test_baseline_beats_random_residuals(baseline_push, random_push) -> None:
+    """The reward ranks the model-based controller above random residuals (measured: 17.4
+    against -32.7, a fall after the box was shaken 67 cm: the fall penalty outweighs it)."""
+    assert baseline_push[1] > random_push[1] + 10.0
 
 
 @pytest.mark.slow

@@ -29,8 +29,11 @@ from mpcpush.sim.render import FrameRenderer
 
 from .spaces import OBSERVATION, Component, apply_residual, bounds, observe, size
 
-FALL_PENALTY = 10.0
-"""Reward of the step in which the robot falls or the simulation diverges [-]."""
+FALL_PENALTY = 100.0
+"""Subtracted from the reward of the step in which the robot falls or the simulation diverges,
+in the rewards' unit (cm of progress): a metre, more than the baseline pushes the 5 kg box in a
+20 s episode (~0.8 m), so that falling onto the object does not pay (with 10, random residuals
+that shook the box 67 cm forward in 3.2 s before a fall out-scored the baseline's 17 in 6 s)."""
 
 
 class ClosedLoopEnv(gymnasium.Env[np.ndarray, np.ndarray]):
