@@ -6,6 +6,9 @@ Public API::
     mpcpush.available_planners()              # ['analytic', ...]
     plan = mpcpush.plan("scenario.json", planner="analytic")
     plan.com, plan.zmp, plan.at(1.2)
+    mpcpush.register_planner("mine", MyPlanner)  # your own Planner subclass, everywhere
+
+Your own controller in the closed loop, and the helpers it needs: :mod:`mpcpush.api`.
 """
 
 from pathlib import Path
@@ -28,7 +31,7 @@ from mpcpush.planning.scenario_plan import plan, problem_at
 from mpcpush.scenario.gait import FootstepTimeline, Phase
 from mpcpush.scenario.model import Scenario, load_scenario
 from mpcpush.scenario.types import Footstep, Timing
-from mpcpush.solvers import available_planners, get_planner, planner_names
+from mpcpush.solvers import available_planners, get_planner, planner_names, register_planner
 
 __version__ = "0.1.0"
 
@@ -56,4 +59,5 @@ __all__ = [
     "plan",
     "planner_names",
     "problem_at",
+    "register_planner",
 ]

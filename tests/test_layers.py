@@ -39,7 +39,8 @@ LAYERS = (
     ("mpcpush.loop",),
     ("mpcpush.output",),
     ("mpcpush.jobs",),
-    ("mpcpush.sweeps",),
+    ("mpcpush.sweeps", "mpcpush.envs"),
+    ("mpcpush.api",),
     ("mpcpush.cli", "mpcpush.__main__"),
 )
 """The layers from the bottom up, by module prefix (the longest prefix names a module's layer;
