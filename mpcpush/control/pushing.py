@@ -44,6 +44,7 @@ from mpcpush.control.lean import lean_offset
 from mpcpush.control.reference import PlanReference
 from mpcpush.control.references import Controller, References, Replan
 from mpcpush.errors import ScenarioError
+from mpcpush.gait import PhaseTimeline
 from mpcpush.lipm import LIPMState, hand_force_zmp_shift
 from mpcpush.models import humanoid
 from mpcpush.planner import Planner
@@ -211,6 +212,7 @@ class PushingController(Controller):
         self.dt = dt
         self.pieces: list[Trajectory] = []
         self.starts: list[float] = []  # connection time of each piece
+        self.timelines: list[PhaseTimeline] = []  # the phases of each piece (from its start)
         self.reference: PlanReference | None = None  # the last piece on the control grid
         self.cycles: list[PushingCycle] = []
         self.push_amounts: list[float] = []
@@ -235,6 +237,7 @@ class PushingController(Controller):
         solve = time.perf_counter() - wall
         self.pieces.append(piece)
         self.starts.append(state.t)
+        self.timelines.append(timeline)
         self.reference = PlanReference(piece, self.dt)
         self.cycles.append(cycle)
         self.feet_schedule = TimelineFeet(timeline, s.step_height)

@@ -54,9 +54,34 @@ CHANNELS = {
     "force_limit": "largest hand force the support of the phase holds for the planned ZMP and "
                    "the expected force (the desired force's limit) [N]",
     "dcm_error": "measured minus planned DCM (x, y) [m] (what the step adjustment reads)",
+    # the contact solver, after every control step (mpcpush.jobs.contacts.ContactRecorder): the
+    # state the last physics step of the row started from, at t with one MuJoCo step per
+    # control step (500 Hz), at t + (control_every - 1) x 2 ms otherwise
+    "left_sole_force": "floor force on the left foot from the contact solver (mj_contactForce "
+                       "of its floor contacts), world (x, y, z) [N]; z >= 20 N: loaded",
+    "right_sole_force": "floor force on the right foot from the contact solver, world (x, y, z) "
+                        "[N]; z >= 20 N: loaded",
+    "left_sole_pose": "left sole frame: position (x, y, z) [m] and orientation quaternion "
+                      "(w, x, y, z) [-]",
+    "right_sole_pose": "right sole frame: position (x, y, z) [m] and orientation quaternion "
+                       "(w, x, y, z) [-]",
+    "left_palm_force": "force of the left palm on the object from the contact solver "
+                       "(palm-object contacts), world (x, y, z) [N]; zero without contact",
+    "right_palm_force": "force of the right palm on the object from the contact solver, world "
+                        "(x, y, z) [N]; zero without contact",
+    "object_pose": "the pushed object: position of its centre (x, y, z) [m] and orientation "
+                   "quaternion (w, x, y, z) [-]",
     # computed after the run
     "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
                   "[m], NaN without support",
+    # one row per event, not per control step (in log.npz)
+    "replan_t": "time of each replan of a push [s]",
+    "footsteps_planned": "the planned footsteps, each as planned when it landed (the plan in "
+                         "force at its touchdown): rows t, side (0 left, 1 right), x, y, yaw "
+                         "[s, -, m, m, rad]",
+    "phase_schedule": "the planned phases in force, each plan from its start to the next "
+                      "replan: rows t_begin, t_end, kind (0 double, 1 single, 2 stop, 3 push "
+                      "support) [s, s, -]",
     # at the video's frame instants (30 per simulated second) instead of every control step,
     # in the log.npz of every push and walk, with or without a video (mpcpush.video.Recording)
     "t_video": "time of the state of each video frame, the first at or after k / 30 s [s]",

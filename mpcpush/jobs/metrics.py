@@ -1,5 +1,8 @@
-"""Figures of merit of a closed-loop run computed from its log: fall, tilt, COG tracking,
-measured ZMP margin."""
+"""Figures of merit of a closed-loop run, each computed from its log once, here: fall, tilt,
+COG tracking, ZMP margins (measured, planned, planned with the measured hand force), sole slip,
+landings and measured steps, the object's motion and the hand force in single support, the
+hand force's tracking and peak. ``docs/metrics.md`` gives each figure's formula, threshold and
+channels; the contact states come from :mod:`mpcpush.jobs.contacts`."""
 
 from __future__ import annotations
 
@@ -10,40 +13,160 @@ from typing import Any
 
 import numpy as np
 
+from mpcpush.jobs.contacts import SIDES, loaded, runs, single_support, touchdowns, yaw
 from mpcpush.jobs.log import RunLog
+from mpcpush.lipm import hand_force_zmp_shift
 from mpcpush.support import double_support_margin
 
-LOADED = 1.0
+CONTACT = 1.0
 """[N]: a sole carrying more than this vertical force is in contact and belongs to the support
-polygon (a noise floor: the measured ZMP, a weighted mean over all contacts, includes a lifting
-sole's last newtons, so a higher threshold would put it outside a polygon that lacks that sole)."""
+polygon of the measured ZMP (a noise floor: the measured ZMP, a weighted mean over all
+contacts, includes a lifting sole's last newtons, so a higher threshold would put it outside a
+polygon that lacks that sole). Not :data:`~mpcpush.jobs.contacts.LOADED` (20 N), the threshold
+of the single-support figures."""
 SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact forces still zero
+MIN_SWING = 0.1
+"""[s]: a loaded interval is a touchdown only after the sole was unloaded this long (a sole
+that rocks off the floor for a few tens of ms after a landing has not stepped)."""
+PLANTED = 1e-6
+"""[m]: a sole target at most this above its height at the start is planted (planned support)."""
+
+
+def support_margin(p: np.ndarray, left: np.ndarray, right: np.ndarray, left_on: np.ndarray,
+                   right_on: np.ndarray, length: float, width: float) -> np.ndarray:
+    """Signed distance of the points ``p`` (N, 2) inside the hull of the soles that are on
+    (``left_on``, ``right_on``: per row), ``length`` x ``width`` rectangles centred at
+    ``left``/``right`` (N, 2, axis-aligned) [m]: ``min_k (h_k - n_k . p)`` over the hull's edges
+    (negative outside); NaN where no sole is on."""
+    out = np.full(len(p), np.nan)
+    half = np.array([0.5 * length, 0.5 * width])
+    for pos, on, other in ((left, left_on, right_on), (right, right_on, left_on)):
+        single = on & ~other
+        out[single] = np.min(half - np.abs(p[single] - pos[single]), axis=1)
+    both = left_on & right_on
+    out[both] = double_support_margin(left[both], right[both], p[both], length, width)
+    return out
 
 
 def loaded_support_margin(log: RunLog | Mapping[str, np.ndarray], length: float, width: float,
-                          loaded: float = LOADED, settle: float = SETTLE) -> np.ndarray:
-    """Signed distance of the measured ZMP to the hull of the loaded soles, per row [m].
+                          loaded: float = CONTACT, settle: float = SETTLE) -> np.ndarray:
+    """Signed distance of the measured ZMP to the hull of the soles in contact, per row [m]
+    (:func:`support_margin`: the soles at the measured sole frames carrying more than ``loaded``
+    [N], the floor reaction the ZMP is computed from); NaN before ``settle`` [s] and where no
+    sole carries ``loaded``."""
+    t = log["t"]
+    on = [(log[f"{s}_force_z"] > loaded) & (t >= settle) for s in SIDES]
+    return support_margin(log["zmp"], log["left_foot"][:, :2], log["right_foot"][:, :2], *on,
+                          length, width)
 
-    The soles are ``length`` x ``width`` rectangles at the measured sole frames (axis-aligned:
-    the walks do not turn). NaN before ``settle`` [s] and where no sole carries ``loaded`` [N].
-    """
-    t, zmp = log["t"], log["zmp"]
-    feet = {s: (log[f"{s}_foot"][:, :2], log[f"{s}_force_z"] > loaded) for s in ("left", "right")}
-    out = np.full(len(t), np.nan)
-    half = np.array([0.5 * length, 0.5 * width])
-    for side, (pos, on) in feet.items():
-        other = feet["right" if side == "left" else "left"][1]
-        single = on & ~other & (t >= settle)
-        out[single] = np.min(half - np.abs(zmp[single] - pos[single]), axis=1)
-    both = feet["left"][1] & feet["right"][1] & (t >= settle)
-    out[both] = double_support_margin(feet["left"][0][both], feet["right"][0][both], zmp[both],
-                                      length, width)
+
+def planned_support_margin(arrays: Mapping[str, np.ndarray], zmp: np.ndarray, length: float,
+                           width: float) -> np.ndarray:
+    """Signed distance of ``zmp`` (N, 2) inside the hull of the planted sole targets (the plan's
+    support: a target at most :data:`PLANTED` above its start height), per row [m]."""
+    on = [a[:, 2] <= a[0, 2] + PLANTED for a in (arrays["left_target"], arrays["right_target"])]
+    return support_margin(zmp, arrays["left_target"][:, :2], arrays["right_target"][:, :2], *on,
+                          length, width)
+
+
+def _nanmin(values: np.ndarray) -> float:
+    return float(np.nanmin(values)) if np.any(np.isfinite(values)) else math.nan
+
+
+def sole_slip(arrays: Mapping[str, np.ndarray]) -> float:
+    """``sole_slip_max_m``: the largest horizontal distance of a sole from where it was at the
+    start of its loaded interval, over every loaded interval of both soles [m]."""
+    worst = 0.0
+    for side in SIDES:
+        pos = arrays[f"{side}_sole_pose"][:, :2]
+        for a, b in runs(loaded(arrays, side)):
+            worst = max(worst, float(np.linalg.norm(pos[a:b] - pos[a], axis=1).max()))
+    return worst
+
+
+def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
+    """``footsteps``: every measured touchdown (:func:`~mpcpush.jobs.contacts.touchdowns`
+    after ``SETTLE``, following at least ``MIN_SWING`` unloaded) with the sole pose there, its
+    step length (the landed sole's position minus the other sole's, along the soles' mean
+    heading), and beside it the planned footstep of that foot whose planned touchdown is the
+    nearest in time (``footsteps_planned``), with the landing error (horizontal distance)."""
+    t = arrays["t"]
+    planned = arrays.get("footsteps_planned", np.zeros((0, 5)))
+    out = []
+    for row, side in touchdowns(arrays):
+        before = runs(~loaded(arrays, side))
+        gap = next((b - a for a, b in before if b == row), 0)
+        if t[row] < SETTLE or gap * (t[1] - t[0]) < MIN_SWING - 1e-9:
+            continue
+        other = SIDES[1 - SIDES.index(side)]
+        pose, other_pose = arrays[f"{side}_sole_pose"][row], arrays[f"{other}_sole_pose"][row]
+        heading = yaw(np.stack([pose[3:], other_pose[3:]]))
+        mean = math.atan2(float(np.sin(heading).sum()), float(np.cos(heading).sum()))
+        ahead = np.array([math.cos(mean), math.sin(mean)])
+        step = {"t": float(t[row]), "foot": side, "x": float(pose[0]), "y": float(pose[1]),
+                "yaw": float(heading[0]), "step_length_m": float((pose[:2] - other_pose[:2]) @ ahead),
+                "planned": None, "landing_error_m": None}
+        mine = planned[planned[:, 1] == SIDES.index(side)]
+        if len(mine):
+            p = mine[int(np.argmin(np.abs(mine[:, 0] - t[row])))]
+            step["planned"] = {"t": float(p[0]), "x": float(p[2]), "y": float(p[3]), "yaw": float(p[4])}
+            step["landing_error_m"] = float(np.hypot(pose[0] - p[2], pose[1] - p[3]))
+        out.append(step)
     return out
+
+
+def stepping_figures(arrays: Mapping[str, np.ndarray], length: float, width: float) -> dict[str, Any]:
+    """The figures of every run (walk and push): ZMP margins, sole slip, touchdowns and steps
+    (keys and definitions in ``docs/metrics.md``)."""
+    steps = footsteps(arrays)
+    errors = [s["landing_error_m"] for s in steps if s["landing_error_m"] is not None]
+    plan = arrays["zmp_expected"] if "zmp_expected" in arrays else arrays["zmp_plan"]
+    return {
+        "zmp_margin_measured_min_m": _nanmin(arrays["zmp_margin"]),
+        "zmp_margin_planned_min_m": _nanmin(planned_support_margin(arrays, plan, length, width)),
+        "sole_slip_max_m": sole_slip(arrays),
+        "landing_error_max_m": max(errors) if errors else None,
+        "step_lengths_measured_m": [s["step_length_m"] for s in steps],
+        "footsteps": steps,
+    }
+
+
+def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: float,
+                    hand_height: float, robot_mass: float) -> dict[str, Any]:
+    """The figures of a push beyond :func:`stepping_figures`: the hand force (palm-object
+    contact force) in single support, its tracking of ``f_xd`` and its peak, the wrist sensors'
+    figure in single support, the object's motion in single support and the plan's ZMP shifted
+    by eq (1) for the measured hand force, with eq (1)'s ``hand_height`` [m] and
+    ``robot_mass`` [kg] (``docs/metrics.md``)."""
+    t = arrays["t"]
+    one = single_support(arrays) & (t >= SETTLE)
+    palm = arrays["left_palm_force"] + arrays["right_palm_force"]
+    magnitude = np.linalg.norm(palm, axis=1)
+    wrist = np.linalg.norm(arrays["hand_force"], axis=1)
+    pushing = arrays["pushing"] > 0.5
+    error = palm[pushing, 0] - arrays["desired_force"][pushing]
+    peak = int(np.argmax(magnitude))
+    shifted = arrays["zmp_plan"] + hand_force_zmp_shift(palm[:, :2], hand_height, robot_mass)
+    motion = None
+    if "object_pose" in arrays:
+        obj = arrays["object_pose"][:, :2]
+        motion = max((float(np.linalg.norm(obj[a:b] - obj[a], axis=1).max()) for a, b in runs(one)),
+                     default=0.0)
+    return {
+        "hand_force_single_support_max_n": float(magnitude[one].max()) if one.any() else 0.0,
+        "wrist_force_single_support_max_n": float(wrist[one].max()) if one.any() else 0.0,
+        "object_motion_single_support_max_m": motion,
+        "hand_force_tracking_rms_n": float(np.sqrt(np.mean(error**2))) if error.size else None,
+        "hand_force_peak_n": float(magnitude[peak]),
+        "hand_force_peak_t_s": float(t[peak]) if magnitude[peak] > 0.0 else None,
+        "zmp_margin_planned_measured_force_min_m": _nanmin(
+            planned_support_margin(arrays, shifted, length, width)),
+    }
 
 
 @dataclass(frozen=True)
 class WalkSummary:
-    """Outcome of a walk (``summary.json``).
+    """Outcome of a walk (``summary.json``; every figure defined in ``docs/metrics.md``).
 
     Attributes:
         planner: registry name of the COG planner.
@@ -52,16 +175,23 @@ class WalkSummary:
         max_tilt_deg: largest angle of the base z axis to the vertical [deg].
         com_tracking_error_max, com_tracking_error_rms: horizontal |measured - planned COG|
             [m]. com_tracking_error_relative_max: the same relative to the measured soles [m].
-        min_zmp_margin: smallest distance of the measured ZMP inside the loaded soles [m]
-            (negative: outside). planned_zmp_margin_min: the plan's own ZMP margin [m].
+        zmp_margin_measured_min_m: smallest distance of the measured ZMP inside the soles in
+            contact [m] (negative: outside). zmp_margin_planned_min_m: of the plan's ZMP inside
+            the planted sole targets [m].
+        sole_slip_max_m: largest horizontal travel of a sole within one loaded interval [m].
+        landing_error_max_m: largest distance of a measured touchdown from its planned
+            footstep [m] (``None`` without a touchdown).
+        step_lengths_measured_m: at each measured touchdown, the landed sole ahead of the other
+            [m]. footsteps: the measured touchdowns beside the planned footsteps.
         distance: horizontal travel of the measured COG [m]; planned_distance: of the plan.
-        steps: footsteps taken. sim_time, wall_time [s]; real_time_factor: their ratio [-].
+        steps: footsteps planned. sim_time, wall_time [s]; real_time_factor: their ratio [-].
         plan_solve_s: time the planner spent solving [s].
         outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s].
         tracking_ok: the largest and the final COG error are within ``tracking_bound_m``
             [m] (:func:`tracking_ok`); final_com_error [m].
         options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the
-            scenario walked: the run is reproducible from them.
+            scenario walked: the run is reproducible from them. effective_options: the options
+            as run (the robot's defaults filled in).
         robot: the robot walked (:meth:`~mpcpush.jobs.robot.JobRobot.describe`: name, mass,
             soles, COM height).
         versions: Python and package versions.
@@ -75,8 +205,12 @@ class WalkSummary:
     com_tracking_error_max: float
     com_tracking_error_rms: float
     com_tracking_error_relative_max: float
-    min_zmp_margin: float
-    planned_zmp_margin_min: float
+    zmp_margin_measured_min_m: float
+    zmp_margin_planned_min_m: float
+    sole_slip_max_m: float
+    landing_error_max_m: float | None
+    step_lengths_measured_m: list[float]
+    footsteps: list[dict[str, Any]]
     distance: float
     planned_distance: float
     steps: int
@@ -90,6 +224,7 @@ class WalkSummary:
     tracking_bound_m: float = float("nan")
     final_com_error: float = float("nan")
     options: Mapping[str, Any] = field(default_factory=dict)
+    effective_options: Mapping[str, Any] = field(default_factory=dict)
     robot: Mapping[str, Any] = field(default_factory=dict)
     versions: Mapping[str, Any] = field(default_factory=dict)
 
@@ -99,15 +234,15 @@ class WalkSummary:
                 for k, v in asdict(self).items()}
 
 
-def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.ndarray,
-              planned_margin: float, steps: int, plan_solve_s: float,
+def summarize(planner: str, log: RunLog, arrays: Mapping[str, np.ndarray], sole: tuple[float, float],
+              planned_com: np.ndarray, steps: int, plan_solve_s: float,
               tracking_bound: float) -> WalkSummary:
-    """The :class:`WalkSummary` of a run, its loaded-sole ZMP ``margins``, its plan and the COG
-    tracking bound [m] of a success."""
+    """The :class:`WalkSummary` of a run: its ``log``, every array of its ``log.npz`` (the log,
+    ``zmp_margin``, the contact channels and ``footsteps_planned``), the sole's length and width
+    [m], its plan and the COG tracking bound [m] of a success."""
     error = log.com_error()
     final = final_com_error(log)
     com = log["com"][:, :2]
-    finite = margins[np.isfinite(margins)]
     return WalkSummary(
         planner=planner,
         fell=log.fell,
@@ -117,8 +252,7 @@ def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.nd
         com_tracking_error_max=float(error.max()),
         com_tracking_error_rms=float(np.sqrt(np.mean(error**2))),
         com_tracking_error_relative_max=float(log.com_error(relative=True).max()),
-        min_zmp_margin=float(finite.min()) if finite.size else float("nan"),
-        planned_zmp_margin_min=float(planned_margin),
+        **stepping_figures(arrays, *sole),
         distance=float(np.linalg.norm(com[-1] - com[0])),
         planned_distance=float(np.linalg.norm(planned_com[-1] - planned_com[0])),
         steps=steps,
@@ -132,51 +266,6 @@ def summarize(planner: str, log: RunLog, margins: np.ndarray, planned_com: np.nd
         tracking_bound_m=tracking_bound,
         final_com_error=final,
     )
-
-
-CARRYING = 50.0
-"""[N]: a planted sole carrying more than this holds the robot (its slip is measured)."""
-
-
-def sole_slip(arrays: Mapping[str, np.ndarray], carrying: float = CARRYING) -> float:
-    """The largest horizontal distance of a planted, loaded sole from its planned target [m].
-
-    Planted: the sole's target is on the floor; loaded: it carries more than ``carrying`` [N].
-    A foot that lands off its target, or slides once down, counts; a swinging foot does not.
-    """
-    worst = 0.0
-    for side in ("left", "right"):
-        foot, target = arrays[f"{side}_foot"], arrays[f"{side}_target"]
-        planted = (target[:, 2] < 1e-9) & (arrays[f"{side}_force_z"] > carrying)
-        if planted.any():
-            error = np.linalg.norm(foot[planted, :2] - target[planted, :2], axis=1)
-            worst = max(worst, float(error.max()))
-    return worst
-
-
-def single_support_hand_force(arrays: Mapping[str, np.ndarray], loaded: float = LOADED,
-                              settle: float = SETTLE) -> float:
-    """The largest hand force magnitude (wrist sensors) while one sole carries less than
-    ``loaded`` [N]: the paper's robot steps without pushing [N]."""
-    one = (arrays["left_force_z"] < loaded) | (arrays["right_force_z"] < loaded)
-    one &= arrays["t"] >= settle
-    force = np.linalg.norm(arrays["hand_force"], axis=1)
-    return float(force[one].max()) if one.any() else 0.0
-
-
-def stepping_object_motion(arrays: Mapping[str, np.ndarray]) -> float:
-    """The largest motion of the object along x within one stretch without pushing (a
-    stepping phase, or a release and transfer), after the first push [m]."""
-    pushing = arrays["pushing"] > 0.5
-    x = arrays["object_pos"][:, 0]
-    started = np.flatnonzero(pushing)
-    if not started.size:
-        return 0.0
-    off = ~pushing
-    off[: started[0]] = False
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(np.int8), [0]])))
-    return max((float(np.ptp(x[a:b])) for a, b in zip(edges[::2], edges[1::2], strict=True)),
-               default=0.0)
 
 
 def final_com_error(arrays: RunLog | Mapping[str, np.ndarray]) -> float:

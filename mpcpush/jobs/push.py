@@ -13,7 +13,7 @@ if one was asked: :class:`~mpcpush.jobs.video.Video`); :func:`write_outputs` wri
 from __future__ import annotations
 
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +23,12 @@ from mpcpush.control.continuous import ContinuousGait, ContinuousPushingControll
 from mpcpush.control.pushing import PushingController, StartPose
 from mpcpush.jobs.harness import ClosedLoop, Hook
 from mpcpush.jobs.log import RunLog
+from mpcpush.jobs.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
 from mpcpush.jobs.metrics import (
     final_com_error,
     loaded_support_margin,
-    single_support_hand_force,
-    sole_slip,
-    stepping_object_motion,
+    pushing_figures,
+    stepping_figures,
     tracking_ok,
 )
 from mpcpush.jobs.outcome import TRACKING_BOUND
@@ -74,17 +74,14 @@ class PushResult:
 
 
 def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingController,
-             arrays: dict[str, np.ndarray],
-             log: RunLog) -> dict[str, Any]:
+             arrays: dict[str, np.ndarray], log: RunLog, effective: dict[str, Any]) -> dict[str, Any]:
     sim_time = float(log.sim_time)
-    taken = ctl.steps_taken(sim_time)
     feet = 0.5 * (arrays["left_foot"][:, 0] + arrays["right_foot"][:, 0])
-    margin = arrays["zmp_margin"]
     replans = ctl.replans
     error = log.com_error()
     final = final_com_error(arrays)
-    has_object = "object_pos" in arrays
-    obj = arrays["object_pos"] if has_object else None
+    obj = arrays.get("object_pos")
+    setup, sole = ctl.setup, options.body.sole
     return {
         "outcome": log.outcome, "fell": log.fell, "fall_reason": log.fall_reason,
         "fell_at": log.fell_at, "diverged_at": log.diverged_at,
@@ -97,15 +94,11 @@ def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingCon
         "desired_force": options.desired_force,
         "object_displacement": float(obj[-1, 0] - obj[0, 0]) if obj is not None else 0.0,
         "push_amounts": [float(a) for a in ctl.push_amounts],
-        "step_lengths": [float(s) for s in taken],
         "walking_distance": float(feet[-1] - feet[0]),
         "mean_walking_speed": float((feet[-1] - feet[0]) / sim_time) if sim_time > 0 else 0.0,
         "max_tilt_deg": float(np.degrees(np.max(arrays["base_tilt"]))),
-        "min_zmp_margin": float(np.nanmin(margin)) if np.any(np.isfinite(margin)) else float("nan"),
-        "planned_zmp_margin_min": ctl.planned_margin(sim_time),
-        "max_hand_force_single_support": single_support_hand_force(arrays),
-        "object_motion_while_stepping": stepping_object_motion(arrays) if has_object else 0.0,
-        "max_sole_slip": sole_slip(arrays),
+        **stepping_figures(arrays, *sole),
+        **pushing_figures(arrays, *sole, setup.hand_height, setup.robot_mass),
         "replan_times": [r.t for r in replans],
         "replan_times_us": [1e6 * r.solve_time for r in replans],
         "max_replan_jump": {k: max((getattr(r, k) for r in replans), default=0.0)
@@ -116,9 +109,20 @@ def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingCon
         "real_time_factor": float(log.real_time_factor),
         **ctl.gait_summary(sim_time),
         "options": options.to_dict(),
+        "effective_options": effective,
         "robot": options.body.describe(),
         "versions": versions(),
     }
+
+
+def _effective_options(options: PushOptions, ctl: PushingController | ContinuousPushingController,
+                       loop: ClosedLoop) -> dict[str, Any]:
+    """Every option as the controllers ran it: the impedance the arms ran (the continuous gait
+    runs its own damping), the loop with the robot's values filled in, and the controller's
+    :class:`~mpcpush.control.pushing.PushingSetup`."""
+    impedance = ctl.impedance.params
+    ran = replace(options, impedance=impedance, loop=options.loop.for_robot(options.body.profile))
+    return {**ran.to_dict(), "setup": options_to_dict(replace(ctl.setup, impedance=impedance))}
 
 
 def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
@@ -160,12 +164,18 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
            if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
     label = f"{options.object_mass:g} kg" if obj is not None else "no object"
+    contacts = ContactRecorder(scene, capacity=round(options.duration / dt))
     log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
-                                  video, viewer, progress, hooks)
+                                  video, viewer, progress, (*hooks, contacts))
     arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, *body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])
-    return PushResult(_summary(options, ctl, arrays, log), arrays, recording.arrays(), recording.path)
+    arrays |= contacts.arrays()
+    plans = list(zip(ctl.starts, ctl.timelines, strict=True))
+    arrays["footsteps_planned"] = planned_footsteps(timeline_footsteps(plans, log.sim_time))
+    arrays["phase_schedule"] = phase_schedule(plans, log.sim_time)
+    summary = _summary(options, ctl, arrays, log, _effective_options(options, ctl, loop))
+    return PushResult(summary, arrays, recording.arrays(), recording.path)
 
 
 def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool = True) -> list[Path]:

@@ -31,6 +31,7 @@ from mpcpush.control.walking import WalkingController
 from mpcpush.errors import ScenarioError
 from mpcpush.gait import FootstepTimeline
 from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions
+from mpcpush.jobs.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.outcome import TRACKING_BOUND
@@ -148,6 +149,8 @@ class WalkResult:
         log: the run's log (one row per control step).
         zmp_margin: distance of the measured ZMP inside the loaded soles per row [m].
         summary: figures of merit.
+        contacts: the contact channels (:class:`~mpcpush.jobs.contacts.ContactRecorder`),
+            ``footsteps_planned`` and ``phase_schedule``.
         video_log: ``t_video``, ``qpos_video``, ``scene_sha256`` (the qpos at the video rate,
             :class:`~mpcpush.jobs.video.Recording`).
         files: written files by kind (``summary``, ``log``, ``plot``, ``scenario``, ``video``).
@@ -159,6 +162,7 @@ class WalkResult:
     log: RunLog
     zmp_margin: np.ndarray
     summary: WalkSummary
+    contacts: dict[str, np.ndarray] = field(default_factory=dict)
     video_log: dict[str, np.ndarray] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
 
@@ -246,16 +250,20 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     feet = SwitchedFeet([(t, TimelineFeet(tl, height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
+    recorder = ContactRecorder(scene, capacity=round(duration / loop.plant.dt_control))
     log, recording = run_recorded(loop, controller, duration, f"walk [{plan.planner}]", video,
-                                  options.viewer, options.progress, hooks)
+                                  options.viewer, options.progress, (*hooks, recorder))
     margins = loaded_support_margin(log, *body.sole)
-    planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
-    summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
-                        len(timeline.footsteps), plan.timings.get("solve_s", math.nan),
-                        TRACKING_BOUND)
+    contacts = {**recorder.arrays(),
+                "footsteps_planned": planned_footsteps(timeline_footsteps(timelines, log.sim_time)),
+                "phase_schedule": phase_schedule(timelines, log.sim_time)}
+    summary = summarize(plan.planner, log, {**log.arrays(), "zmp_margin": margins, **contacts},
+                        body.sole, plan.com, len(timeline.footsteps),
+                        plan.timings.get("solve_s", math.nan), TRACKING_BOUND)
+    ran = replace(options, loop=options.loop.for_robot(body.profile))
     summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
-                      robot=body.describe(), versions=versions())
-    result = WalkResult(sc, plan, timeline, log, margins, summary, recording.arrays())
+                      effective_options=ran.to_dict(), robot=body.describe(), versions=versions())
+    result = WalkResult(sc, plan, timeline, log, margins, summary, contacts, recording.arrays())
     if recording.path is not None:
         result.files["video"] = recording.path
     return result
@@ -271,7 +279,7 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
     files["log"] = out.write_npz("log.npz", {
-        **arrays, **result.video_log, "joint_names": np.array(log.joint_names),
+        **arrays, **result.contacts, **result.video_log, "joint_names": np.array(log.joint_names),
         "plan_t": plan.t, "plan_com": plan.com, "plan_com_vel": plan.com_vel,
         "plan_zmp": plan.zmp, "plan_zmp_ref": plan.zmp_ref, "knots": result.timeline.knots,
         "footsteps": np.array([[s.x, s.y] for s in steps]),

@@ -1,0 +1,172 @@
+"""Measured contact states: what the contact solver reports on the soles and the palms.
+
+:class:`ContactRecorder` is a hook of the closed loop (:data:`~mpcpush.jobs.harness.Hook`):
+after every control step it reads the MuJoCo data, never writes it, and records one row of
+:data:`CONTACT_CHANNELS` (described in :data:`~mpcpush.jobs.log.CHANNELS`): the floor's force
+on each sole, the force of each palm on the object (``mj_contactForce`` over the contacts of
+the foot bodies with the floor and of the palm geoms with the object, rotated to the world by
+``contact.frame``; the normal points from geom1 to geom2), the pose of each sole frame and of
+the object. After ``mj_step2`` the contacts, their forces and the kinematics are all those of
+the state the physics step started from: with one MuJoCo step per control step (500 Hz, the
+default) that is the state of the log row itself, at ``t``; with ``control_every`` = k steps,
+of the control step's last physics step, at ``t + (k - 1) 2 ms``.
+
+The contact states the metrics read (:mod:`mpcpush.jobs.metrics`, ``docs/metrics.md``):
+
+- a sole is **loaded** when the floor's normal (vertical) force on it is at least
+  :data:`LOADED` [N]; **single support** is every row in which a sole is not loaded;
+- a **touchdown** is the first row of a loaded interval that follows an unloaded row;
+- a hand is **in contact** when the contact solver reports a palm-object force (non-zero).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import mujoco
+import numpy as np
+
+from mpcpush.gait import PhaseTimeline
+from mpcpush.jobs.log import Channels
+from mpcpush.models.profile import FOOT_FRAMES
+from mpcpush.scenario import Side
+from mpcpush.sim.objects import OBJECT_BODY
+from mpcpush.sim.plant import foot_bodies
+from mpcpush.sim.scene import Scene
+from mpcpush.sim.sensors import PALM_GEOMS
+
+LOADED = 20.0
+"""[N]: a sole whose normal floor force is at least this is loaded (carries the robot)."""
+SIDES: tuple[Side, Side] = ("left", "right")
+CONTACT_CHANNELS: dict[str, tuple[int, ...]] = {
+    "left_sole_force": (3,), "right_sole_force": (3,), "left_sole_pose": (7,),
+    "right_sole_pose": (7,), "left_palm_force": (3,), "right_palm_force": (3,),
+    "object_pose": (7,)}
+"""The channels of :class:`ContactRecorder`, in row order (the palms' and the object's only in
+scenes that have them)."""
+PHASE_KINDS = ("double", "single", "stop", "push")
+"""Codes of the planned phase kinds in the ``phase_schedule`` array (:func:`phase_schedule`)."""
+
+
+class ContactRecorder:
+    """A hook recording :data:`CONTACT_CHANNELS` after every control step (module docstring)."""
+
+    def __init__(self, scene: Scene, capacity: int = 1024) -> None:
+        model = scene.model
+        self.model = model
+        self.floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in foot_bodies(scene)]
+        palms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in PALM_GEOMS]
+        self.object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+        self.hands = self.object_body >= 0 and min(palms) >= 0
+        # per geom: the slot it reports to (0, 1 the soles, 2, 3 the palms), -1 for none
+        self._foot_slot = [feet.index(int(b)) if int(b) in feet else -1 for b in model.geom_bodyid]
+        self._palm_slot = {g: 2 + k for k, g in enumerate(palms)} if self.hands else {}
+        self._object_geom = {g for g in range(model.ngeom)
+                             if int(model.geom_bodyid[g]) == self.object_body} if self.hands else set()
+        self._sites = [scene.site_id(f) for f in FOOT_FRAMES]
+        shapes = {k: v for k, v in CONTACT_CHANNELS.items()
+                  if self.hands or not (k.endswith("palm_force") or k == "object_pose")}
+        if self.object_body >= 0:
+            shapes["object_pose"] = CONTACT_CHANNELS["object_pose"]
+        self.rows = Channels(shapes, capacity)
+        self._f6 = np.zeros(6)
+        self._quat = np.zeros(4)
+
+    def _pose(self, pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
+        mujoco.mju_mat2Quat(self._quat, mat)
+        return np.concatenate([pos, self._quat])
+
+    def __call__(self, t: float, data: mujoco.MjData) -> None:
+        """Record the row of the control step that has just ended."""
+        model, f6, floor = self.model, self._f6, self.floor
+        forces = np.zeros((4, 3))
+        contact = data.contact
+        for i, (g1, g2) in enumerate(zip(contact.geom1.tolist(), contact.geom2.tolist(), strict=True)):
+            if g1 == floor or g2 == floor:  # the force on the robot: +f on geom2
+                slot, sign = (self._foot_slot[g2], 1.0) if g1 == floor else (self._foot_slot[g1], -1.0)
+            elif g1 in self._palm_slot and g2 in self._object_geom:  # the force on the object
+                slot, sign = self._palm_slot[g1], 1.0
+            elif g2 in self._palm_slot and g1 in self._object_geom:
+                slot, sign = self._palm_slot[g2], -1.0
+            else:
+                continue
+            if slot < 0:
+                continue
+            mujoco.mj_contactForce(model, data, i, f6)
+            forces[slot] += sign * (contact.frame[i].reshape(3, 3).T @ f6[:3])
+        row = [forces[0], forces[1],
+               *(self._pose(data.site_xpos[s], data.site_xmat[s]) for s in self._sites)]
+        if self.hands:
+            row += [forces[2], forces[3]]
+        if self.object_body >= 0:
+            b = self.object_body
+            row.append(np.concatenate([data.xpos[b], data.xquat[b]]))
+        self.rows.add(*row)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorded channels, one row per control step."""
+        return self.rows.arrays()
+
+
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """The maximal runs of true rows of ``mask`` as ``[begin, end)`` row ranges."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8), [0]])))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def loaded(arrays: Mapping[str, np.ndarray], side: Side, threshold: float = LOADED) -> np.ndarray:
+    """Per row: the ``side`` sole's normal floor force is at least ``threshold`` [N]."""
+    return np.asarray(arrays[f"{side}_sole_force"][:, 2] >= threshold)
+
+
+def single_support(arrays: Mapping[str, np.ndarray], threshold: float = LOADED) -> np.ndarray:
+    """Per row: a sole is not loaded (measured single support, or no support at all)."""
+    return ~loaded(arrays, "left", threshold) | ~loaded(arrays, "right", threshold)
+
+
+def yaw(quat: np.ndarray) -> np.ndarray:
+    """Rotation about the vertical of unit quaternions (w, x, y, z) (N, 4) [rad]."""
+    w, x, y, z = (quat[:, k] for k in range(4))
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def touchdowns(arrays: Mapping[str, np.ndarray]) -> list[tuple[int, Side]]:
+    """The touchdown rows of both soles, in time order (ties: left first)."""
+    out = [(a, side) for side in SIDES for a, _ in runs(loaded(arrays, side)) if a > 0]
+    return sorted(out)
+
+
+def planned_footsteps(steps: Sequence[tuple[float, Side, tuple[float, float]]]) -> np.ndarray:
+    """The ``footsteps_planned`` array (N, 5) of planned ``(touchdown time, side, (x, y))``:
+    rows ``t, side code (0 left, 1 right), x, y, yaw`` [s, -, m, m, rad] (the plans do not turn:
+    yaw 0)."""
+    rows = [(t, float(SIDES.index(side)), xy[0], xy[1], 0.0) for t, side, xy in steps]
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+def timeline_footsteps(timelines: Sequence[tuple[float, PhaseTimeline]],
+                       t_end: float) -> list[tuple[float, Side, tuple[float, float]]]:
+    """The planned footsteps of ``timelines``, each ``(t_from, timeline)`` in force from
+    ``t_from`` to the next one's (the last to ``t_end``): the single supports that end, so
+    that the foot lands, while their timeline is in force."""
+    out = []
+    for (a, tl), (b, _) in zip(timelines, [*timelines[1:], (t_end, None)], strict=True):
+        for p in tl.phases:
+            if p.kind == "single" and p.swing is not None and p.landing is not None \
+                    and a < p.t_end <= max(b, a):
+                out.append((p.t_end, p.swing, p.landing))
+    return out
+
+
+def phase_schedule(timelines: Sequence[tuple[float, PhaseTimeline]], t_end: float) -> np.ndarray:
+    """The ``phase_schedule`` array (N, 3): the planned phases in force, each timeline from its
+    ``t_from`` to the next one's (the last to ``t_end``), rows ``t_begin, t_end, kind code``
+    (:data:`PHASE_KINDS`) [s, s, -]."""
+    rows = []
+    for (a, tl), (b, _) in zip(timelines, [*timelines[1:], (t_end, None)], strict=True):
+        for p in tl.phases:
+            lo, hi = max(p.t_begin, a), min(p.t_end, b)
+            if hi > lo:
+                rows.append((lo, hi, float(PHASE_KINDS.index(p.kind))))
+    return np.array(rows, dtype=float).reshape(-1, 3)
