@@ -464,7 +464,6 @@ def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int | None,
     at each of ``rates``, uninstrumented: outcome, COM tracking error, minimum ZMP margin, sole
     slip, hand force in single support, object displacement, real-time factor (wall, and CPU
     of the whole run)."""
-    from mpcpush.jobs.metrics import sole_slip
     from mpcpush.jobs.push import PushOptions, run_push
     from mpcpush.jobs.walk import WalkOptions, walk
 
@@ -478,9 +477,10 @@ def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int | None,
             s = p.summary
             rows.append({"run": f"push {mass:g} kg", "rate": rate, "outcome": s["outcome"],
                          "tracking_ok": s["tracking_ok"], "err_max": 1e3 * s["com_tracking_error_max"],
-                         "zmp_margin": 1e3 * s["min_zmp_margin"], "slip": 1e3 * s["max_sole_slip"],
-                         "hand_single": s["max_hand_force_single_support"],
-                         "object": s["object_displacement"], "steps": len(s["step_lengths"]),
+                         "zmp_margin": 1e3 * s["zmp_margin_measured_min_m"],
+                         "slip": 1e3 * s["sole_slip_max_m"],
+                         "hand_single": s["hand_force_single_support_max_n"],
+                         "object": s["object_displacement"], "steps": len(s["step_lengths_measured_m"]),
                          "rtf": s["real_time_factor"], "rtf_cpu": s["sim_time"] / cpu})
         if walk_steps is None:
             continue
@@ -490,7 +490,7 @@ def rate_rows(masses: Sequence[float], push_s: float, walk_steps: int | None,
         ws = w.summary
         rows.append({"run": f"walk, {plural(walk_steps)}", "rate": rate, "outcome": w.log.outcome,
                      "tracking_ok": ws.tracking_ok, "err_max": 1e3 * ws.com_tracking_error_max,
-                     "zmp_margin": 1e3 * ws.min_zmp_margin, "slip": 1e3 * sole_slip(w.log.arrays()),
+                     "zmp_margin": 1e3 * ws.zmp_margin_measured_min_m, "slip": 1e3 * ws.sole_slip_max_m,
                      "hand_single": None,
                      "object": None, "steps": None, "rtf": ws.real_time_factor,
                      "rtf_cpu": ws.sim_time / cpu})

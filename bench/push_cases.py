@@ -64,18 +64,21 @@ def run_case(case: Case) -> dict[str, Any]:
     """Run one case and reduce its summary to the table's columns."""
     s = run_push(PushOptions(**case.options)).summary
     replan = np.asarray(s["replan_times_us"], dtype=float)
-    steps = s["step_lengths"]
+    steps = s["step_lengths_measured_m"]
+    moved = s["object_motion_single_support_max_m"]
     return {
         "case": case.label,
         "fell": f"**yes, {s['fell_at']:.1f} s**" if s["fell"] else "no",
         "object_moved": s["object_displacement"],
         "steps": ", ".join(f"{x:.3f}" for x in steps) if steps else "none",
         "speed": s["mean_walking_speed"],
-        "margin_mm": 1e3 * s["min_zmp_margin"],
-        "planned_mm": 1e3 * s["planned_zmp_margin_min"],
-        "hand_one_foot": s["max_hand_force_single_support"],
-        "object_stepping_mm": 1e3 * s["object_motion_while_stepping"],
-        "slip_mm": 1e3 * s["max_sole_slip"],
+        "margin_mm": 1e3 * s["zmp_margin_measured_min_m"],
+        "planned_mm": 1e3 * s["zmp_margin_planned_min_m"],
+        "planned_force_mm": 1e3 * s["zmp_margin_planned_measured_force_min_m"],
+        "hand_one_foot": s["hand_force_single_support_max_n"],
+        "object_stepping_mm": None if moved is None else 1e3 * moved,
+        "slip_mm": 1e3 * s["sole_slip_max_m"],
+        "landing_mm": None if s["landing_error_max_m"] is None else 1e3 * s["landing_error_max_m"],
         "tracking": f"{1e3 * s['com_tracking_error_max']:.0f} ({'ok' if s['tracking_ok'] else 'NOT ok'})",
         "tilt": s["max_tilt_deg"],
         "replan": (f"{np.median(replan):.0f} / {replan.max():.0f}" if replan.size else "–"),
@@ -86,12 +89,14 @@ def run_case(case: Case) -> dict[str, Any]:
 
 COLUMNS = [
     Column("case", "case"), Column("fell", "fell"), Column("object_moved", "object moved [m]", "{:.3f}"),
-    Column("steps", "steps [m]"), Column("speed", "walking speed [m/s]", "{:.3f}"),
-    Column("hand_one_foot", "hand force on one foot [N]", "{:.1f}"),
-    Column("object_stepping_mm", "object while stepping [mm]", "{:.1f}"),
+    Column("steps", "measured steps [m]"), Column("speed", "walking speed [m/s]", "{:.3f}"),
+    Column("hand_one_foot", "palm force in single support [N]", "{:.1f}"),
+    Column("object_stepping_mm", "object in single support [mm]", "{:.1f}"),
     Column("planned_mm", "planned ZMP margin [mm]", "{:.1f}"),
+    Column("planned_force_mm", "planned ZMP margin, measured force [mm]", "{:.1f}"),
     Column("margin_mm", "measured ZMP margin [mm]", "{:.1f}"),
-    Column("slip_mm", "sole slip [mm]", "{:.1f}"), Column("tracking", "COG error [mm]"),
+    Column("slip_mm", "sole slip [mm]", "{:.1f}"), Column("landing_mm", "landing error [mm]", "{:.1f}"),
+    Column("tracking", "COG error [mm]"),
     Column("tilt", "max tilt [deg]", "{:.1f}"),
     Column("replan", "replan [µs]"), Column("rtf", "RTF", "{:.1f}"),
 ]

@@ -40,7 +40,7 @@ def walk_row(robot: str, steps: int) -> dict[str, Any]:
             "step_length": s["options"]["step_length"], "com_height": result.scenario.com_height,
             "object": "–",
             "steps": len(result.timeline.footsteps), "error_mm": 1e3 * s["com_tracking_error_max"],
-            "margin_mm": 1e3 * s["min_zmp_margin"], "fell": fell(s),
+            "margin_mm": 1e3 * s["zmp_margin_measured_min_m"], "fell": fell(s),
             "tracking": "yes" if s["tracking_ok"] else "**no**", "rtf": s["real_time_factor"],
             "summary": s}
 
@@ -48,13 +48,13 @@ def walk_row(robot: str, steps: int) -> dict[str, Any]:
 def push_row(robot: str, duration: float) -> dict[str, Any]:
     """One push of ``robot`` (its own object) reduced to the table's columns."""
     s = run_push(PushOptions(duration=duration, robot=robot)).summary
-    steps = s["step_lengths"]
+    steps = s["step_lengths_measured_m"]
     return {"robot": robot, "job": f"push, {duration:g} s",
             "step_length": ", ".join(f"{x:.3f}" for x in steps) if steps else "none",
             "com_height": s["robot"]["com_height"],
             "object": f"{s['object_mass']:g} kg, moved {s['object_displacement']:.3f} m",
             "steps": len(steps), "error_mm": 1e3 * s["com_tracking_error_max"],
-            "margin_mm": 1e3 * s["min_zmp_margin"],
+            "margin_mm": 1e3 * s["zmp_margin_measured_min_m"],
             "fell": fell(s), "tracking": "yes" if s["tracking_ok"] else "**no**",
             "rtf": s["real_time_factor"], "summary": s}
 

@@ -16,11 +16,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-RULES = (("max_hand_force_single_support", "hand force on one foot [N]", 1.0, "max"),
-         ("object_motion_while_stepping", "object while stepping [mm]", 1e3, "max"),
-         ("planned_zmp_margin_min", "planned ZMP margin [mm]", 1e3, "min"),
-         ("min_zmp_margin", "measured ZMP margin [mm]", 1e3, "min"),
-         ("max_sole_slip", "sole slip [mm]", 1e3, "max"),
+RULES = (("hand_force_single_support_max_n", "palm force in single support [N]", 1.0, "max"),
+         ("object_motion_single_support_max_m", "object in single support [mm]", 1e3, "max"),
+         ("zmp_margin_planned_min_m", "planned ZMP margin [mm]", 1e3, "min"),
+         ("zmp_margin_planned_measured_force_min_m", "planned ZMP, measured force [mm]", 1e3, "min"),
+         ("zmp_margin_measured_min_m", "measured ZMP margin [mm]", 1e3, "min"),
+         ("sole_slip_max_m", "sole slip [mm]", 1e3, "max"),
+         ("landing_error_max_m", "landing error [mm]", 1e3, "max"),
          ("com_tracking_error_max", "COG error [mm]", 1e3, "max"))
 """Summary figure, column title, scale to the title's unit, and which extreme is the worst."""
 

@@ -45,15 +45,16 @@ def row_of(label: str, options: PushOptions, result: PushResult, wall: float) ->
     """The table's columns of one run (and its summary)."""
     s = result.summary
     replan = np.asarray(s["replan_times_us"], dtype=float)
-    steps = s["step_lengths"]
+    steps = s["step_lengths_measured_m"]
     return {
         "case": label, "gait": options.gait, "planner": options.planner, "mass": options.mass,
         "fell": f"**yes, {s['fell_at']:.1f} s**" if s["fell"] else "no",
         "speed": s["mean_walking_speed"], "object_moved": s["object_displacement"],
         "steps": len(steps), "longest": max(steps) if steps else 0.0,
-        "margin_mm": 1e3 * s["min_zmp_margin"], "planned_mm": 1e3 * s["planned_zmp_margin_min"],
-        "slip_mm": 1e3 * s["max_sole_slip"], "error_mm": 1e3 * s["com_tracking_error_max"],
-        "force_one_foot": s["max_hand_force_single_support"],
+        "margin_mm": 1e3 * s["zmp_margin_measured_min_m"],
+        "planned_mm": 1e3 * s["zmp_margin_planned_min_m"],
+        "slip_mm": 1e3 * s["sole_slip_max_m"], "error_mm": 1e3 * s["com_tracking_error_max"],
+        "force_one_foot": s["hand_force_single_support_max_n"],
         "adapted": len(s.get("adapted_steps", [])),
         "replan": f"{np.median(replan):.0f} / {replan.max():.0f}" if replan.size else "–",
         "replan_median_us": float(np.median(replan)) if replan.size else None,
@@ -111,7 +112,7 @@ def hold_rows(quick: bool) -> tuple[list[dict[str, Any]], PushResult | None]:
         for gait, planner in variants[:1] if quick else variants:
             row, result = run(label, PushOptions(duration=duration, gait=gait, planner=planner,
                                                  hold=hold))
-            row["step_list"] = ", ".join(f"{x:.2f}" for x in row["summary"]["step_lengths"])
+            row["step_list"] = ", ".join(f"{x:.2f}" for x in row["summary"]["step_lengths_measured_m"])
             rows.append(row)
             if figure is None and gait == "continuous" and planner == "analytic":
                 figure = result
@@ -217,11 +218,12 @@ def hold_figure(result: PushResult, path: Path) -> None:
     ax.legend(loc="upper left", fontsize=7, frameon=False)
     ax.set_title(f"hold {hold['t0']:g}-{hold['t1']:g} s (up to {hold['max_force']:g} N), "
                  f"{s['object_mass']:g} kg, continuous gait", fontsize=9)
-    lengths = np.array(s["step_lengths"])
-    sx.plot(land[:, 0], lengths, "k^-", ms=4, lw=0.8, label="step length landed")
-    feet = {x[0]: x[2][0] - lengths[i] for i, x in enumerate(s["landings"])}  # the other foot's x
+    steps = [f for f in s["footsteps"] if f["planned"] is not None]
+    sx.plot([f["t"] for f in steps], [f["step_length_m"] for f in steps], "k^-", ms=4, lw=0.8,
+            label="step length measured at touchdown")
+    feet = {f["planned"]["t"]: f["x"] - f["step_length_m"] for f in steps}  # the other foot's x
     for ad in s["adapted_steps"]:
-        other = feet.get(ad["touchdown"], None)
+        other = min(feet.items(), key=lambda kv: abs(kv[0] - ad["touchdown"]))[1] if feet else None
         if other is None:
             continue
         sx.plot([ad["touchdown"]] * 2, [ad["nominal"][0] - other, ad["landing"][0] - other],

@@ -207,7 +207,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     walk.png, and with --video an MP4 (exit 1 if it falls, 3 if it does not track its plan, 4 if
     the simulation diverges)."""
     video = video_of(args)
-    from .jobs.outcome import describe, exit_code
+    from .jobs.outcome import describe, exit_code, mm
     from .jobs.push import parse_pelvis_push
     from .jobs.walk import WalkOptions, walk
 
@@ -227,7 +227,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
     print(f"planner {s.planner}: {describe(summary)}, walked {s.distance:.3f} m (planned "
           f"{s.planned_distance:.3f} m) in {s.sim_time:.2f} s")
     print(f"COG error max {1e3 * s.com_tracking_error_max:.1f} mm, rms "
-          f"{1e3 * s.com_tracking_error_rms:.1f} mm; min ZMP margin {1e3 * s.min_zmp_margin:.1f} mm; "
+          f"{1e3 * s.com_tracking_error_rms:.1f} mm; ZMP margin min {mm(s.zmp_margin_measured_min_m)} "
+          f"measured, {mm(s.zmp_margin_planned_min_m)} planned; sole slip max {mm(s.sole_slip_max_m)}, "
+          f"landing error max {mm(s.landing_error_max_m)}; "
           f"max tilt {s.max_tilt_deg:.1f} deg; real-time factor {s.real_time_factor:.2f} "
           f"(the simulation; planning took {s.plan_solve_s:.2f} s)")
     for path in result.files.values():
@@ -241,7 +243,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     summary.json, log.npz and plots of Figs 7-10, and with --video an MP4 (exit 1 if the robot
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
-    from .jobs.outcome import describe, exit_code
+    from .jobs.outcome import describe, exit_code, mm, newtons
     from .jobs.push import (
         PushOptions,
         parse_disturbance,
@@ -270,13 +272,20 @@ def cmd_push(args: argparse.Namespace) -> int:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
     s = result.summary
-    steps = ", ".join(f"{x:.3f}" for x in s["step_lengths"]) or "none"
+    steps = ", ".join(f"{x:.3f}" for x in s["step_lengths_measured_m"]) or "none"
     what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
     print(f"{s['mode']} mode, {what}, planner {s['planner']}: "
-          f"{describe(s)}; object moved {s['object_displacement']:.3f} m, steps [{steps}] m, "
-          f"walking {s['mean_walking_speed']:.3f} m/s")
-    print(f"min ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt {s['max_tilt_deg']:.1f} deg, "
-          f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
+          f"{describe(s)}; object moved {s['object_displacement']:.3f} m, measured steps "
+          f"[{steps}] m, walking {s['mean_walking_speed']:.3f} m/s")
+    print(f"ZMP margin min {mm(s['zmp_margin_measured_min_m'])} measured, "
+          f"{mm(s['zmp_margin_planned_min_m'])} planned, "
+          f"{mm(s['zmp_margin_planned_measured_force_min_m'])} planned with the measured hand force; "
+          f"sole slip max {mm(s['sole_slip_max_m'])}, landing error max {mm(s['landing_error_max_m'])}")
+    print(f"in single support: hand force max {s['hand_force_single_support_max_n']:.1f} N, object "
+          f"moved max {mm(s['object_motion_single_support_max_m'])}; hand force peak "
+          f"{s['hand_force_peak_n']:.1f} N, tracking rms {newtons(s['hand_force_tracking_rms_n'])}")
+    print(f"max tilt {s['max_tilt_deg']:.1f} deg, replans {len(s['replan_times_us'])}, "
+          f"real-time factor {s['real_time_factor']:.2f}")
     for path in written:
         print(f"wrote {path}")
     if result.video is not None:

@@ -11,7 +11,7 @@ replan (push end), the disturbance window and the fall; every quantity is named 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -23,11 +23,13 @@ from scipy.ndimage import uniform_filter1d
 from mpcpush.control.pushing import PHASES
 from mpcpush.figures import NAMES, new_figure
 from mpcpush.figures.marks import COLORS, events, fall, finish, shade, sole, spans, window
-from mpcpush.jobs.metrics import LOADED
+from mpcpush.jobs.contacts import loaded
+from mpcpush.jobs.metrics import CONTACT, measured_single_support
 from mpcpush.models import humanoid
+from mpcpush.scenario import Side
 from mpcpush.support import double_support_polygon
 
-PUSHING, SINGLE = PHASES.index("pushing"), PHASES.index("stepping, single support")
+PUSHING = PHASES.index("pushing")
 FORCE_WINDOW = 0.05
 """Width of the centred moving average of the hand force [s]."""
 MIN_CONTACT = 0.1
@@ -55,9 +57,10 @@ def phase_runs(arrays: Arrays, code: int) -> list[tuple[float, float]]:
 
 
 def time_marks(ax: Axes, arrays: Arrays, summary: Mapping[str, Any]) -> None:
-    """Pushing phases and single supports shaded, replans, disturbance window, fall."""
+    """Pushing phases and the measured single supports shaded (a sole below
+    :data:`~mpcpush.jobs.contacts.LOADED`), replans, disturbance window, fall."""
     shade(ax, phase_runs(arrays, PUSHING), "pushing")
-    shade(ax, phase_runs(arrays, SINGLE), "single_support")
+    shade(ax, spans(arrays["t"], measured_single_support(arrays)), "single_support")
     events(ax, [float(t) for t in arrays["replan_t"]], "replan", " (push end)")
     held = summary.get("disturbance")
     if held:
@@ -128,13 +131,14 @@ def support_extent(arrays: Arrays, axis: int,
                    sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH),
                    ) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper extent along ``axis`` (0: x, 1: y) of the soles (``sole``: length,
-    width [m]) carrying more than ``LOADED`` [N], per row [m]; NaN where none does."""
+    width [m]) in contact (carrying more than ``CONTACT`` [N], the measured ZMP's support), per
+    row [m]; NaN where none does."""
     half = 0.5 * sole[axis]
     feet = np.stack([arrays["left_foot"][:, axis], arrays["right_foot"][:, axis]])
-    loaded = np.stack([arrays["left_force_z"], arrays["right_force_z"]]) > LOADED
-    lo = np.where(loaded, feet - half, np.inf).min(axis=0)
-    hi = np.where(loaded, feet + half, -np.inf).max(axis=0)
-    none = ~loaded.any(axis=0)
+    on = np.stack([arrays["left_force_z"], arrays["right_force_z"]]) > CONTACT
+    lo = np.where(on, feet - half, np.inf).min(axis=0)
+    hi = np.where(on, feet + half, -np.inf).max(axis=0)
+    none = ~on.any(axis=0)
     return np.where(none, np.nan, lo), np.where(none, np.nan, hi)
 
 
@@ -175,10 +179,11 @@ def cog_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
 
 def footprints(arrays: Arrays, side: str) -> list[tuple[float, float]]:
     """Where the ``side`` sole stood: its median (x, y) over each time it carried more than
-    ``LOADED`` [N] for at least ``MIN_CONTACT`` [s], in order [m]."""
+    ``LOADED`` [N] (loaded, :mod:`mpcpush.jobs.contacts`) for at least ``MIN_CONTACT`` [s], in
+    order [m]."""
     t, foot = arrays["t"], arrays[f"{side}_foot"]
     prints = []
-    for t0, t1 in spans(t, arrays[f"{side}_force_z"] > LOADED):
+    for t0, t1 in spans(t, loaded(arrays, cast(Side, side))):
         rows = (t >= t0) & (t < t1)
         if t1 - t0 >= MIN_CONTACT:
             x, y = np.median(foot[rows, :2], axis=0)

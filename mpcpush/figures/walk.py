@@ -53,8 +53,8 @@ def walk_figure(result: WalkResult, arrays: Mapping[str, np.ndarray]) -> Figure:
         finish(ax, f"{name} [m]", legend=k == 0, ncol=2)
     axes[1].set_xlabel("t [s]")
     axes[0].set_title(f"planner {s.planner}: COG error max {1e3 * s.com_tracking_error_max:.1f} mm, "
-                      f"rms {1e3 * s.com_tracking_error_rms:.1f} mm, min ZMP margin "
-                      f"{1e3 * s.min_zmp_margin:.1f} mm{', FELL' if s.fell else ''}", fontsize=9)
+                      f"rms {1e3 * s.com_tracking_error_rms:.1f} mm, measured ZMP margin min "
+                      f"{1e3 * s.zmp_margin_measured_min_m:.1f} mm{', FELL' if s.fell else ''}", fontsize=9)
     top = fig.add_subplot(grid[2])
     length, width = result.scenario.foot_length, result.scenario.foot_width
     first = result.timeline.phases[0]

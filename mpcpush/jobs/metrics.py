@@ -55,18 +55,18 @@ def loaded_support_margin(log: RunLog | Mapping[str, np.ndarray], length: float,
     [N], the floor reaction the ZMP is computed from); NaN before ``settle`` [s] and where no
     sole carries ``loaded``."""
     t = log["t"]
-    on = [(log[f"{s}_force_z"] > loaded) & (t >= settle) for s in SIDES]
-    return support_margin(log["zmp"], log["left_foot"][:, :2], log["right_foot"][:, :2], *on,
-                          length, width)
+    left, right = ((log[f"{s}_force_z"] > loaded) & (t >= settle) for s in SIDES)
+    return support_margin(log["zmp"], log["left_foot"][:, :2], log["right_foot"][:, :2], left,
+                          right, length, width)
 
 
 def planned_support_margin(arrays: Mapping[str, np.ndarray], zmp: np.ndarray, length: float,
                            width: float) -> np.ndarray:
     """Signed distance of ``zmp`` (N, 2) inside the hull of the planted sole targets (the plan's
     support: a target at most :data:`PLANTED` above its start height), per row [m]."""
-    on = [a[:, 2] <= a[0, 2] + PLANTED for a in (arrays["left_target"], arrays["right_target"])]
-    return support_margin(zmp, arrays["left_target"][:, :2], arrays["right_target"][:, :2], *on,
-                          length, width)
+    left, right = arrays["left_target"], arrays["right_target"]
+    return support_margin(zmp, left[:, :2], right[:, :2], left[:, 2] <= left[0, 2] + PLANTED,
+                          right[:, 2] <= right[0, 2] + PLANTED, length, width)
 
 
 def _nanmin(values: np.ndarray) -> float:
@@ -103,7 +103,7 @@ def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
         heading = yaw(np.stack([pose[3:], other_pose[3:]]))
         mean = math.atan2(float(np.sin(heading).sum()), float(np.cos(heading).sum()))
         ahead = np.array([math.cos(mean), math.sin(mean)])
-        step = {"t": float(t[row]), "foot": side, "x": float(pose[0]), "y": float(pose[1]),
+        step: dict[str, Any] = {"t": float(t[row]), "foot": side, "x": float(pose[0]), "y": float(pose[1]),
                 "yaw": float(heading[0]), "step_length_m": float((pose[:2] - other_pose[:2]) @ ahead),
                 "planned": None, "landing_error_m": None}
         mine = planned[planned[:, 1] == SIDES.index(side)]
@@ -131,6 +131,12 @@ def stepping_figures(arrays: Mapping[str, np.ndarray], length: float, width: flo
     }
 
 
+def measured_single_support(arrays: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Per row: measured single support after ``SETTLE`` (a sole below
+    :data:`~mpcpush.jobs.contacts.LOADED`, :func:`~mpcpush.jobs.contacts.single_support`)."""
+    return single_support(arrays) & (arrays["t"] >= SETTLE)
+
+
 def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: float,
                     hand_height: float, robot_mass: float) -> dict[str, Any]:
     """The figures of a push beyond :func:`stepping_figures`: the hand force (palm-object
@@ -139,7 +145,7 @@ def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: floa
     by eq (1) for the measured hand force, with eq (1)'s ``hand_height`` [m] and
     ``robot_mass`` [kg] (``docs/metrics.md``)."""
     t = arrays["t"]
-    one = single_support(arrays) & (t >= SETTLE)
+    one = measured_single_support(arrays)
     palm = arrays["left_palm_force"] + arrays["right_palm_force"]
     magnitude = np.linalg.norm(palm, axis=1)
     wrist = np.linalg.norm(arrays["hand_force"], axis=1)

@@ -52,3 +52,13 @@ def describe(summary: Mapping[str, Any]) -> str:
                 f"{1e3 * summary['com_tracking_error_max']:.1f} mm, final "
                 f"{1e3 * summary['final_com_error']:.1f} mm; bound {bound:.0f} mm)")
     return "no fall"
+
+
+def mm(value: float | None) -> str:
+    """A length [m] as printed in the outcome: ``12.3 mm``, or ``none`` when not measured."""
+    return "none" if value is None else f"{1e3 * value:.1f} mm"
+
+
+def newtons(value: float | None) -> str:
+    """A force [N] as printed in the outcome: ``12.3 N``, or ``none`` when not measured."""
+    return "none" if value is None else f"{value:.1f} N"

@@ -21,9 +21,9 @@ import numpy as np
 
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
+from mpcpush.jobs.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
 from mpcpush.jobs.harness import ClosedLoop, Hook
 from mpcpush.jobs.log import RunLog
-from mpcpush.jobs.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
 from mpcpush.jobs.metrics import (
     final_com_error,
     loaded_support_margin,

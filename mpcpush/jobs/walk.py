@@ -30,8 +30,8 @@ from mpcpush.control.reference import PlanReference
 from mpcpush.control.walking import WalkingController
 from mpcpush.errors import ScenarioError
 from mpcpush.gait import FootstepTimeline
-from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions
 from mpcpush.jobs.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
+from mpcpush.jobs.harness import ClosedLoop, Hook, LoopOptions
 from mpcpush.jobs.log import RunLog
 from mpcpush.jobs.metrics import WalkSummary, loaded_support_margin, summarize
 from mpcpush.jobs.outcome import TRACKING_BOUND

@@ -15,7 +15,11 @@ the floor plane read from MuJoCo's contact sensors and added those sensors to th
 ``scene_sha256``, ``zmp``, ``zmp_margin`` (and the summary's ``min_zmp_margin``, by 45 µm in the
 push, 22 µm in the walk) differed from e899dd4's; every state, command and force array kept
 its bits. The push summary gained ``"gait": "stop-and-push"`` with the continuous gait (the
-log's arrays unchanged).
+log's arrays unchanged). Rewritten for issue 22 (figures measured from the physics): the logs
+gained the contact solver's channels (``{left,right}_sole_force``, ``{left,right}_sole_pose``,
+``{left,right}_palm_force``, ``object_pose``) and ``footsteps_planned``, ``phase_schedule``;
+the summaries' misleading keys were replaced (``docs/metrics.md``). Every array logged before
+kept its bits (checked against the former reference with its builds).
 """
 
 from __future__ import annotations
@@ -79,7 +83,8 @@ def walk_run(**robot: str) -> tuple[dict[str, str], dict[str, Any]]:
     from mpcpush.jobs.walk import WalkOptions, walk
 
     result = walk(None, WalkOptions(steps=WALK_STEPS, progress=False, plots=False, **robot))
-    arrays = {**result.log.arrays(), **result.video_log, "zmp_margin": result.zmp_margin,
+    arrays = {**result.log.arrays(), **result.contacts, **result.video_log,
+              "zmp_margin": result.zmp_margin,
               "plan_com": result.plan.com, "plan_zmp": result.plan.zmp}
     return digests(arrays), kept(result.summary.to_dict())
 

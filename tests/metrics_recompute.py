@@ -1,0 +1,247 @@
+"""Every figure of a run's ``summary.json`` recomputed from its ``log.npz`` by this file's own
+code, from the definitions of ``docs/metrics.md`` (not importing ``mpcpush.jobs.metrics`` or
+``mpcpush.jobs.contacts``): row loops, support hulls from ``scipy.spatial.ConvexHull``.
+
+:func:`recompute` returns the figures by summary key; :func:`disagreement` compares one with
+the summary's value (0 when they agree exactly); ``python tests/metrics_recompute.py DIR...``
+prints the worst disagreement of each figure over output directories.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+LOADED_N = 20.0  # a sole is loaded from this normal force on
+CONTACT_N = 1.0  # a sole belongs to the measured ZMP's support above this
+SETTLE_S = 0.01  # contact states count from this time on
+MIN_SWING_S = 0.1  # a touchdown follows at least this long unloaded
+PLANTED_M = 1e-6  # a sole target this close to its start height is planned support
+G = 9.81  # [m/s^2]
+TOLERANCE = {"m": 1e-3, "n": 1.0, "s": 1e-3, "rad": 1e-3}
+"""Agreement asked of a figure by unit: 1 mm, 1 N, 1 ms, 1 mrad, or 1e-3 of its value."""
+UNITS = {
+    "com_tracking_error_max": "m", "final_com_error": "m", "object_displacement": "m",
+    "walking_distance": "m", "mean_walking_speed": "m", "max_tilt_deg": "rad",
+    "zmp_margin_measured_min_m": "m", "zmp_margin_planned_min_m": "m",
+    "zmp_margin_planned_measured_force_min_m": "m", "sole_slip_max_m": "m",
+    "landing_error_max_m": "m", "hand_force_single_support_max_n": "n",
+    "wrist_force_single_support_max_n": "n", "object_motion_single_support_max_m": "m",
+    "hand_force_tracking_rms_n": "n", "hand_force_peak_n": "n", "hand_force_peak_t_s": "s",
+    "distance": "m", "com_tracking_error_rms": "m"}
+"""The scalar figures recomputed, by unit (``footsteps`` and the step lengths: element-wise)."""
+
+
+def load(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """``summary.json`` and ``log.npz`` of an output directory."""
+    summary = json.loads((directory / "summary.json").read_text())
+    with np.load(directory / "log.npz") as npz:
+        return summary, {k: npz[k] for k in npz.files}
+
+
+def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``[start, stop)`` of each run of true rows, by a loop over the rows."""
+    out, start = [], None
+    for i, v in enumerate(mask.tolist()):
+        if v and start is None:
+            start = i
+        elif not v and start is not None:
+            out.append((start, i))
+            start = None
+    if start is not None:
+        out.append((start, len(mask)))
+    return out
+
+
+def rectangle(centre: np.ndarray, length: float, width: float) -> np.ndarray:
+    x, y = float(centre[0]), float(centre[1])
+    hl, hw = 0.5 * length, 0.5 * width
+    return np.array([[x - hl, y - hw], [x + hl, y - hw], [x + hl, y + hw], [x - hl, y + hw]])
+
+
+def hull_margin(p: np.ndarray, soles: list[np.ndarray], length: float, width: float) -> float:
+    """min over the facets of the soles' hull of the distance of ``p`` inside (negative out)."""
+    corners = np.concatenate([rectangle(c, length, width) for c in soles])
+    eq = ConvexHull(corners).equations  # n . x + b <= 0 inside, |n| = 1
+    return float(np.min(-(eq[:, :2] @ p + eq[:, 2])))
+
+
+def margins(points: np.ndarray, left: np.ndarray, right: np.ndarray, left_on: np.ndarray,
+            right_on: np.ndarray, length: float, width: float) -> np.ndarray:
+    out = np.full(len(points), np.nan)
+    for i in range(len(points)):
+        soles = [s[i, :2] for s, on in ((left, left_on), (right, right_on)) if on[i]]
+        if soles and np.all(np.isfinite(points[i])):
+            out[i] = hull_margin(points[i], soles, length, width)
+    return out
+
+
+def heading(quat: np.ndarray) -> float:
+    """Yaw of a unit quaternion (w, x, y, z) from its rotation matrix [rad]."""
+    w, x, y, z = (float(v) for v in quat)
+    r00 = 1.0 - 2.0 * (y * y + z * z)
+    r10 = 2.0 * (x * y + w * z)
+    return math.atan2(r10, r00)
+
+
+def touchdowns(a: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
+    """The measured touchdowns beside their planned footsteps."""
+    t = a["t"]
+    dt = float(t[1] - t[0])
+    found = []
+    for code, side in enumerate(("left", "right")):
+        on = a[f"{side}_sole_force"][:, 2] >= LOADED_N
+        off = intervals(~on)
+        for start, _ in intervals(on):
+            swing = [b - c for c, b in off if b == start]
+            if start == 0 or t[start] < SETTLE_S or not swing or swing[0] * dt < MIN_SWING_S - 1e-9:
+                continue
+            found.append((start, code, side))
+    steps = []
+    plan = a["footsteps_planned"]
+    for start, code, side in sorted(found):
+        other = "right" if side == "left" else "left"
+        mine, theirs = a[f"{side}_sole_pose"][start], a[f"{other}_sole_pose"][start]
+        yaws = [heading(mine[3:]), heading(theirs[3:])]
+        mean = math.atan2(math.sin(yaws[0]) + math.sin(yaws[1]), math.cos(yaws[0]) + math.cos(yaws[1]))
+        length = (mine[0] - theirs[0]) * math.cos(mean) + (mine[1] - theirs[1]) * math.sin(mean)
+        step: dict[str, Any] = {"t": float(t[start]), "foot": side, "x": float(mine[0]),
+                                "y": float(mine[1]), "yaw": yaws[0], "step_length_m": float(length),
+                                "planned": None, "landing_error_m": None}
+        same = [row for row in plan if int(row[1]) == code]
+        if same:
+            best = min(same, key=lambda row: abs(row[0] - t[start]))
+            step["planned"] = {"t": float(best[0]), "x": float(best[2]), "y": float(best[3]),
+                               "yaw": float(best[4])}
+            step["landing_error_m"] = math.hypot(mine[0] - best[2], mine[1] - best[3])
+        steps.append(step)
+    return steps
+
+
+def recompute(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """Every figure of ``summary`` recomputed from the arrays ``a`` of its ``log.npz`` (the
+    summary gives only inputs: the sole size, the eq (1) parameters as run, the run's period)."""
+    length, width = summary["robot"]["sole"]
+    t = a["t"]
+    out: dict[str, Any] = {}
+    error = np.hypot(*(a["com"][:, :2] - a["com_ref"]).T)
+    out["com_tracking_error_max"] = float(error.max())
+    out["final_com_error"] = float(error[-1])
+    out["max_tilt_deg"] = math.degrees(float(a["base_tilt"].max()))
+    settled = t >= SETTLE_S
+    contact = [(a[f"{s}_force_z"] > CONTACT_N) & settled for s in ("left", "right")]
+    zmp_margin = margins(a["zmp"], a["left_foot"], a["right_foot"], *contact, length, width)
+    out["zmp_margin_measured_min_m"] = float(np.nanmin(zmp_margin))
+    planted = [a[k][:, 2] <= a[k][0, 2] + PLANTED_M for k in ("left_target", "right_target")]
+    plan = a["zmp_expected"] if "zmp_expected" in a else a["zmp_plan"]
+    out["zmp_margin_planned_min_m"] = float(np.nanmin(
+        margins(plan, a["left_target"], a["right_target"], *planted, length, width)))
+    slip = 0.0
+    for side in ("left", "right"):
+        xy = a[f"{side}_sole_pose"][:, :2]
+        for start, stop in intervals(a[f"{side}_sole_force"][:, 2] >= LOADED_N):
+            for i in range(start, stop):
+                slip = max(slip, math.hypot(*(xy[i] - xy[start])))
+    out["sole_slip_max_m"] = slip
+    steps = touchdowns(a)
+    out["footsteps"] = steps
+    out["step_lengths_measured_m"] = [s["step_length_m"] for s in steps]
+    errors = [s["landing_error_m"] for s in steps if s["landing_error_m"] is not None]
+    out["landing_error_max_m"] = max(errors) if errors else None
+    if "options" in summary and "scenario" in summary["options"]:  # a walk
+        out["distance"] = float(np.hypot(*(a["com"][-1, :2] - a["com"][0, :2])))
+        out["com_tracking_error_rms"] = float(np.sqrt(np.mean(error**2)))
+        return out
+    feet_x = 0.5 * (a["left_foot"][:, 0] + a["right_foot"][:, 0])
+    out["walking_distance"] = float(feet_x[-1] - feet_x[0])
+    out["mean_walking_speed"] = out["walking_distance"] / (len(t) * summary["control_period"])
+    out["object_displacement"] = float(a["object_pos"][-1, 0] - a["object_pos"][0, 0]) \
+        if "object_pos" in a else 0.0
+    single = settled & ((a["left_sole_force"][:, 2] < LOADED_N) | (a["right_sole_force"][:, 2] < LOADED_N))
+    palms = a["left_palm_force"] + a["right_palm_force"]
+    palm = np.sqrt((palms**2).sum(axis=1))
+    wrist = np.sqrt((a["hand_force"] ** 2).sum(axis=1))
+    out["hand_force_single_support_max_n"] = float(palm[single].max()) if single.any() else 0.0
+    out["wrist_force_single_support_max_n"] = float(wrist[single].max()) if single.any() else 0.0
+    if "object_pose" in a:
+        moved = 0.0
+        for start, stop in intervals(single):
+            d = a["object_pose"][start:stop, :2] - a["object_pose"][start, :2]
+            moved = max(moved, float(np.sqrt((d**2).sum(axis=1)).max()))
+        out["object_motion_single_support_max_m"] = moved
+    else:
+        out["object_motion_single_support_max_m"] = None
+    pushing = a["pushing"] > 0.5
+    diff = palms[pushing, 0] - a["desired_force"][pushing]
+    out["hand_force_tracking_rms_n"] = float(np.sqrt(np.mean(diff**2))) if diff.size else None
+    k = int(np.argmax(palm))
+    out["hand_force_peak_n"] = float(palm[k])
+    out["hand_force_peak_t_s"] = float(t[k]) if palm[k] > 0 else None
+    setup = summary["effective_options"]["setup"]
+    lean = setup["hand_height"] / (setup["robot_mass"] * G)  # eq (1): -z_H f / (M g)
+    shifted = a["zmp_plan"] - lean * palms[:, :2]
+    out["zmp_margin_planned_measured_force_min_m"] = float(np.nanmin(
+        margins(shifted, a["left_target"], a["right_target"], *planted, length, width)))
+    return out
+
+
+def disagreement(key: str, mine: Any, reported: Any) -> float:
+    """How far ``reported`` is from ``mine`` in units of the figure's tolerance (<= 1: agree);
+    inf when one is missing and the other is not."""
+    if key == "footsteps":
+        if len(mine) != len(reported):
+            return math.inf
+        worst = 0.0
+        for m, r in zip(mine, reported, strict=True):
+            if m["foot"] != r["foot"] or (m["planned"] is None) != (r["planned"] is None):
+                return math.inf
+            pairs = [(m[k], r[k], TOLERANCE[u]) for k, u in
+                     (("t", "s"), ("x", "m"), ("y", "m"), ("yaw", "rad"), ("step_length_m", "m"))]
+            if m["planned"] is not None:
+                pairs += [(m["planned"][k], r["planned"][k], TOLERANCE["m"]) for k in ("t", "x", "y")]
+                pairs.append((m["landing_error_m"], r["landing_error_m"], TOLERANCE["m"]))
+            worst = max([worst, *(abs(x - y) / max(tol, 1e-3 * abs(y)) for x, y, tol in pairs)])
+        return worst
+    if key == "step_lengths_measured_m":
+        if len(mine) != len(reported):
+            return math.inf
+        return max((abs(x - y) / max(TOLERANCE["m"], 1e-3 * abs(y)) for x, y in zip(mine, reported,
+                                                                                  strict=True)),
+                   default=0.0)
+    if mine is None or reported is None:
+        return 0.0 if mine is None and reported is None else math.inf
+    tol = TOLERANCE[UNITS[key]]
+    if key == "max_tilt_deg":
+        tol = math.degrees(tol)
+    return abs(mine - reported) / max(tol, 1e-3 * abs(reported))
+
+
+def abs_disagreement(key: str, mine: Any, reported: Any) -> float:
+    """The absolute difference of a scalar figure (0 for lists and missing values)."""
+    if isinstance(mine, (int, float)) and isinstance(reported, (int, float)):
+        return abs(mine - reported)
+    return 0.0
+
+
+def main(directories: list[str]) -> None:
+    worst: dict[str, tuple[float, float, str]] = {}
+    for d in directories:
+        summary, arrays = load(Path(d))
+        for key, value in recompute(summary, arrays).items():
+            ratio = disagreement(key, value, summary[key])
+            diff = abs_disagreement(key, value, summary[key])
+            if key not in worst or ratio > worst[key][0]:
+                worst[key] = (ratio, diff, d)
+    for key, (ratio, diff, d) in sorted(worst.items()):
+        print(f"{key:45s} worst {ratio:.3g} of the tolerance (|diff| {diff:.3g}) in {d}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,165 @@
+"""Every figure of ``summary.json`` agrees with its recomputation from ``log.npz`` by the test's
+own code (``tests/metrics_recompute.py``, from ``docs/metrics.md``'s definitions) within 1 mm,
+1 N, 1 ms, 1 mrad or 1e-3 of its value: a 10 s push and a 2-step walk in the default suite; a
+disturbed push, a side push and a continuous-gait push with ``-m slow``. Also: the figures are
+what their names say (measured contact states, not the schedule)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from metrics_recompute import UNITS, disagreement, load, recompute
+
+from mpcpush.jobs.push import PushOptions, parse_disturbance, parse_pelvis_push, run_push, write_outputs
+from mpcpush.jobs.walk import WalkOptions, walk
+
+FIGURES = (*UNITS, "footsteps", "step_lengths_measured_m")
+WALK_FIGURES = ("com_tracking_error_max", "com_tracking_error_rms", "final_com_error",
+                "max_tilt_deg", "distance", "zmp_margin_measured_min_m", "zmp_margin_planned_min_m",
+                "sole_slip_max_m", "landing_error_max_m", "footsteps", "step_lengths_measured_m")
+PUSH_FIGURES = tuple(f for f in FIGURES if f not in ("distance", "com_tracking_error_rms"))
+SLOW_PUSHES = {
+    "disturbed": PushOptions(mass=10.0, duration=14.0, disturbance=parse_disturbance("8:12:40")),
+    "side": PushOptions(mass=5.0, duration=8.0, push_robot=parse_pelvis_push("4.3:0.1:0,-250")),
+    "continuous": PushOptions(mass=16.0, duration=10.0, gait="continuous"),
+}
+"""The slow cases: 40 N on the object toward the robot from 8 to 12 s; a 25 N s push on the
+pelvis toward the right while the right foot swings; the continuous gait on 16 kg."""
+
+
+def _written(result, tmp_path_factory, name):
+    """The run's ``summary.json`` and ``log.npz`` read back, and the figures recomputed."""
+    folder = tmp_path_factory.mktemp(name)
+    write_outputs(result, folder, figures=False)
+    summary, arrays = load(folder)
+    return summary, arrays, recompute(summary, arrays)
+
+
+@pytest.fixture(scope="session")
+def light_files(light, tmp_path_factory):
+    """The session's 10.1 s push of 5 kg (conftest ``light``) written and read back."""
+    return _written(light, tmp_path_factory, "light")
+
+
+@pytest.fixture(scope="session")
+def walk_files(tmp_path_factory):
+    """A generated 2-step walk written and read back."""
+    folder = tmp_path_factory.mktemp("walk")
+    walk(None, WalkOptions(steps=2, progress=False, plots=False), out=folder)
+    summary, arrays = load(folder)
+    return summary, arrays, recompute(summary, arrays)
+
+
+@pytest.fixture(scope="session")
+def slow_files(tmp_path_factory):
+    """The :data:`SLOW_PUSHES`, each written and read back (run on first use)."""
+    cache: dict[str, tuple] = {}
+
+    def get(name: str):
+        if name not in cache:
+            cache[name] = _written(run_push(SLOW_PUSHES[name]), tmp_path_factory, name)
+        return cache[name]
+    return get
+
+
+def _agrees(files, figure):
+    summary, _, mine_all = files
+    mine = mine_all[figure]
+    assert disagreement(figure, mine, summary[figure]) <= 1.0, (figure, mine, summary[figure])
+
+
+@pytest.mark.parametrize("figure", PUSH_FIGURES)
+def test_push_figure_recomputed(light_files, figure):
+    """The 10 s push's figure agrees with its recomputation from log.npz."""
+    _agrees(light_files, figure)
+
+
+@pytest.mark.parametrize("figure", WALK_FIGURES)
+def test_walk_figure_recomputed(walk_files, figure):
+    """The 2-step walk's figure agrees with its recomputation from log.npz."""
+    _agrees(walk_files, figure)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("figure", PUSH_FIGURES)
+@pytest.mark.parametrize("case", SLOW_PUSHES)
+def test_slow_push_figure_recomputed(slow_files, case, figure):
+    """The disturbed, side and continuous pushes' figure agrees with its recomputation."""
+    _agrees(slow_files(case), figure)
+
+
+def test_push_steps_are_measured_touchdowns(light_files):
+    """Four measured touchdowns (two cycles of two steps), each within 0.15 s and 15 mm of its
+    planned footstep, the first of each cycle 0.15-0.19 m ahead of the other sole."""
+    summary, _, _ = light_files
+    steps = summary["footsteps"]
+    assert [s["foot"] for s in steps] == ["right", "left", "right", "left"]
+    for s in steps:
+        assert abs(s["t"] - s["planned"]["t"]) < 0.15 and s["landing_error_m"] < 0.015, s
+    assert all(0.15 < s["step_length_m"] < 0.19 for s in steps[::2])
+
+
+def test_sole_slip_is_not_the_landing_error(light_files):
+    """A loaded sole slides less than 3 mm, while the feet land up to 15 mm off their targets:
+    the two figures are apart."""
+    summary, _, _ = light_files
+    assert summary["sole_slip_max_m"] < 0.003
+    assert summary["landing_error_max_m"] > summary["sole_slip_max_m"]
+
+
+def test_single_support_hand_force_is_the_palm_contact_force(light_files):
+    """While a sole is unloaded the palms touch nothing (contact solver: 0 N), while the wrist
+    sensors read the hands' own motion (a few N)."""
+    summary, _, _ = light_files
+    assert summary["hand_force_single_support_max_n"] < 1.0
+    assert summary["wrist_force_single_support_max_n"] > 1.0
+
+
+def test_palm_force_is_the_wrist_force_while_pushing(light_files):
+    """In the pushing phases the palm-object contact force and the wrist sensors' force agree
+    within 6 N in 99 % of the rows (the hands' inertia and the sensors' one-step delay)."""
+    _, a, _ = light_files
+    pushing = a["pushing"] > 0.5
+    palm = (a["left_palm_force"] + a["right_palm_force"])[pushing, 0]
+    assert np.percentile(np.abs(palm[:-1] - a["hand_force"][pushing, 0][1:]), 99) < 6.0
+
+
+def test_sole_force_is_the_logged_floor_force(light_files):
+    """The contact channels' vertical sole force is the floor reaction channel of the next row
+    (the same contact solve: to 1e-9 N)."""
+    _, a, _ = light_files
+    for side in ("left", "right"):
+        np.testing.assert_allclose(a[f"{side}_sole_force"][:-1, 2], a[f"{side}_force_z"][1:],
+                                   rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_continuous_effective_damping_is_the_one_run(slow_files):
+    """The continuous gait's effective options give its damping, 260 N s/m, and eq (4) with it
+    reproduces the logged hand target (median residual < 1e-9 m where the reach does not clip)."""
+    summary, a, _ = slow_files("continuous")
+    imp = summary["effective_options"]["setup"]["impedance"]
+    assert imp["damping"] == 260.0 and summary["effective_options"]["impedance"]["damping"] == 260.0
+    dt = summary["control_period"]
+    x, f, fd = a["hand_target_x"], a["hand_force"][:, 0], a["desired_force"]
+    on = (a["pushing"][2:] > 0.5) & (a["pushing"][1:-1] > 0.5) & (a["pushing"][:-2] > 0.5)
+    predicted = (dt**2 / imp["mass"] * (fd[2:] - f[2:] - imp["damping"] * (x[1:-1] - x[:-2]) / dt)
+                 + 2 * x[1:-1] - x[:-2])
+    assert np.median(np.abs(predicted - x[2:])[on]) < 1e-9
+
+
+@pytest.mark.slow
+def test_side_push_object_motion_counts_unscheduled_single_support(slow_files):
+    """After the side push the object's motion in measured single support is not smaller than
+    the motion within the scheduled single supports (phase 2)."""
+    summary, a, _ = slow_files("side")
+    scheduled = 0.0
+    x = a["object_pose"][:, :2]
+    phase = a["phase"] == 2
+    for start in np.flatnonzero(np.diff(np.concatenate([[0], phase.astype(int)])) == 1):
+        stop = start + int(np.argmin(phase[start:])) if not phase[start:].all() else len(phase)
+        scheduled = max(scheduled, float(np.hypot(*(x[start:stop] - x[start]).T).max()))
+    assert summary["object_motion_single_support_max_m"] >= scheduled - 1e-12
+    assert math.isfinite(summary["zmp_margin_planned_measured_force_min_m"])
