@@ -23,6 +23,7 @@ LOADED_N = 20.0  # a sole is loaded from this normal force on
 CONTACT_N = 1.0  # a sole belongs to the measured ZMP's support above this
 SETTLE_S = 0.01  # contact states count from this time on
 MIN_SWING_S = 0.1  # a touchdown follows at least this long unloaded
+MATCH_S = 0.4  # a touchdown is beside the nearest planned footstep of its foot within this
 PLANTED_M = 1e-6  # a sole target this close to its start height is planned support
 G = 9.81  # [m/s^2]
 TOLERANCE = {"m": 1e-3, "n": 1.0, "s": 1e-3, "rad": 1e-3}
@@ -115,7 +116,7 @@ def touchdowns(a: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
         step: dict[str, Any] = {"t": float(t[start]), "foot": side, "x": float(mine[0]),
                                 "y": float(mine[1]), "yaw": yaws[0], "step_length_m": float(length),
                                 "planned": None, "landing_error_m": None}
-        same = [row for row in plan if int(row[1]) == code]
+        same = [row for row in plan if int(row[1]) == code and abs(row[0] - t[start]) <= MATCH_S]
         if same:
             best = min(same, key=lambda row: abs(row[0] - t[start]))
             step["planned"] = {"t": float(best[0]), "x": float(best[2]), "y": float(best[3]),

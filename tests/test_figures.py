@@ -22,7 +22,6 @@ from matplotlib.figure import Figure
 import mpcpush
 from mpcpush.figures import NAMES
 from mpcpush.figures.push import push_figures
-from mpcpush.jobs.metrics import LOADED
 from mpcpush.jobs.push import PushOptions, run_push, write_outputs
 from mpcpush.lipm import GRAVITY
 from mpcpush.sim.perturbations import ObjectForce
@@ -168,16 +167,18 @@ def test_pushing_phases_shaded_where_the_log_says(push, figures):
         assert np.allclose(got, expected, atol=1e-9)
 
 
-def test_single_supports_shaded_where_one_sole_is_off_the_floor(push, figures):
-    """Each shaded single support (2 in the 6 s run) has one sole below 1 N of floor force,
-    50 ms after its start to 50 ms before its end."""
+def test_single_supports_shaded_where_one_sole_is_unloaded(push, figures):
+    """The shaded single supports are exactly the runs of rows in which a sole carries less
+    than 20 N of normal force (the contact solver's), after 10 ms (to 1e-9 s): at least the two
+    steps of the 6 s run."""
     arrays = push[0]
-    t, lifted = arrays["t"], np.minimum(arrays["left_force_z"], arrays["right_force_z"]) < LOADED
-    spans = [(p.get_x(), p.get_x() + p.get_width()) for p in marked(figures["zmp"].axes[0],
-                                                                    "single_support")]
-    assert len(spans) == 2
-    for t0, t1 in spans:
-        assert lifted[(t > t0 + 0.05) & (t < t1 - 0.05)].all(), (t0, t1)
+    t = arrays["t"]
+    unloaded = np.minimum(arrays["left_sole_force"][:, 2], arrays["right_sole_force"][:, 2]) < 20.0
+    spans = sorted((p.get_x(), p.get_x() + p.get_width())
+                   for p in marked(figures["zmp"].axes[0], "single_support"))
+    expected = runs(t, unloaded & (t >= 0.01))
+    assert len(expected) >= 2
+    assert np.allclose(spans, expected, atol=1e-9)
 
 
 def test_replans_named_in_the_legend(push, figures):

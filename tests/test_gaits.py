@@ -31,13 +31,13 @@ def walking():
 
 
 def test_continuous_gait_walks_while_pushing(walking) -> None:
-    """No fall; at least three steps; the hands push (> 20 N) while one sole carries < 1 N,
-    where the paper's gait pushes with at most 10 N."""
+    """No fall; at least three measured steps; the palms push (> 20 N of contact force) while a
+    sole is unloaded (< 20 N), where the paper's gait does not touch the object."""
     s, a = walking.summary, walking.arrays
     assert not s["fell"] and s["gait"] == "continuous"
-    assert len(s["step_lengths"]) >= 3
-    one = (a["left_force_z"] < 1.0) | (a["right_force_z"] < 1.0)
-    assert np.abs(a["hand_force"][one, 0]).max() > 20.0
+    assert len(s["step_lengths_measured_m"]) >= 3
+    one = (a["left_sole_force"][:, 2] < 20.0) | (a["right_sole_force"][:, 2] < 20.0)
+    assert np.linalg.norm(a["left_palm_force"] + a["right_palm_force"], axis=1)[one].max() > 20.0
 
 
 def test_continuous_gait_keeps_the_zmp_in_the_support(walking) -> None:

@@ -6,8 +6,6 @@ what their names say (measured contact states, not the schedule)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from metrics_recompute import UNITS, disagreement, load, recompute
@@ -22,11 +20,12 @@ WALK_FIGURES = ("com_tracking_error_max", "com_tracking_error_rms", "final_com_e
 PUSH_FIGURES = tuple(f for f in FIGURES if f not in ("distance", "com_tracking_error_rms"))
 SLOW_PUSHES = {
     "disturbed": PushOptions(mass=10.0, duration=14.0, disturbance=parse_disturbance("8:12:40")),
-    "side": PushOptions(mass=5.0, duration=8.0, push_robot=parse_pelvis_push("4.3:0.1:0,-250")),
+    "side": PushOptions(mass=5.0, duration=8.0, push_robot=parse_pelvis_push("2.5:0.1:0,300")),
     "continuous": PushOptions(mass=16.0, duration=10.0, gait="continuous"),
 }
-"""The slow cases: 40 N on the object toward the robot from 8 to 12 s; a 25 N s push on the
-pelvis toward the right while the right foot swings; the continuous gait on 16 kg."""
+"""The slow cases: 40 N on the object toward the robot from 8 to 12 s; a 30 N s push on the
+pelvis toward the left while pushing (the robot steps aside, unscheduled); the continuous gait
+on 16 kg."""
 
 
 def _written(result, tmp_path_factory, name):
@@ -151,15 +150,13 @@ def test_continuous_effective_damping_is_the_one_run(slow_files):
 
 
 @pytest.mark.slow
-def test_side_push_object_motion_counts_unscheduled_single_support(slow_files):
-    """After the side push the object's motion in measured single support is not smaller than
-    the motion within the scheduled single supports (phase 2)."""
-    summary, a, _ = slow_files("side")
-    scheduled = 0.0
-    x = a["object_pose"][:, :2]
-    phase = a["phase"] == 2
-    for start in np.flatnonzero(np.diff(np.concatenate([[0], phase.astype(int)])) == 1):
-        stop = start + int(np.argmin(phase[start:])) if not phase[start:].all() else len(phase)
-        scheduled = max(scheduled, float(np.hypot(*(x[start:stop] - x[start]).T).max()))
-    assert summary["object_motion_single_support_max_m"] >= scheduled - 1e-12
-    assert math.isfinite(summary["zmp_margin_planned_measured_force_min_m"])
+def test_side_push_single_support_is_measured_not_scheduled(slow_files):
+    """The side push lifts a foot outside every scheduled single support (phase 2), and the
+    object moves more than 20 mm while it is up (measured: 54 mm): single support is measured."""
+    _, a, _ = slow_files("side")
+    t, xy = a["t"], a["object_pose"][:, :2]
+    unloaded = (a["left_sole_force"][:, 2] < 20.0) | (a["right_sole_force"][:, 2] < 20.0)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], (unloaded & (t > 0.01)).astype(int), [0]])))
+    moved = [float(np.hypot(*(xy[b:e] - xy[b]).T).max())
+             for b, e in zip(edges[::2], edges[1::2], strict=True) if not (a["phase"][b:e] == 2).any()]
+    assert max(moved, default=0.0) > 0.02

@@ -19,7 +19,7 @@ from mpcpush.errors import PlannerNotFound, ScenarioError
 from mpcpush.jobs.push import PushOptions, parse_disturbance, push_scene, write_outputs
 
 ZMP_TOLERANCE = 5e-4
-"""[m]: the support polygon holds the soles carrying more than ``mpcpush.jobs.metrics.LOADED``
+"""[m]: the support polygon holds the soles carrying more than ``mpcpush.jobs.metrics.CONTACT``
 (1 N); a lifting sole just under it is left out while its force still enters the measured ZMP,
 which moves that ZMP by at most 1 N / 570 N x 0.2 m = 0.35 mm (measured: -0.1 mm once, at a
 lift-off with 0.998 N left on the sole)."""
@@ -34,25 +34,27 @@ def test_light_object_pushed_without_fall(light):
 
 
 def test_steps_equal_the_preceding_push(light):
-    """Each step is the push amount of the pushing phase before it, and at most 0.17 m."""
+    """The first measured step of each cycle is the push amount of the pushing phase before it
+    (at most 0.17 m) to 15 mm (measured: the foot lands 8-10 mm farther)."""
     s = light.summary
-    assert len(s["step_lengths"]) == 2
-    assert s["step_lengths"] == s["push_amounts"][: len(s["step_lengths"])]
-    assert max(s["step_lengths"]) <= 0.17 + 1e-12
-    assert min(s["step_lengths"]) > 0.1  # the light object slides: nearly the cap (0.170)
+    first = s["step_lengths_measured_m"][::2]
+    assert len(first) == 2 == len(s["push_amounts"])
+    assert max(s["push_amounts"]) <= 0.17 + 1e-12
+    assert min(s["push_amounts"]) > 0.1  # the light object slides: nearly the cap (0.170)
+    np.testing.assert_allclose(first, s["push_amounts"], rtol=0, atol=0.015)
 
 
 def test_feet_moved_by_the_steps(light):
     """Both measured soles end ahead of their start by the sum of the steps (to 3 cm: the soles
     land up to ~1 cm off their targets, measured 1.5 cm over two steps)."""
-    a, steps = light.arrays, sum(light.summary["step_lengths"])
+    a, steps = light.arrays, sum(light.summary["push_amounts"])
     for side in ("left", "right"):
         assert a[f"{side}_foot"][-1, 0] - a[f"{side}_foot"][0, 0] == pytest.approx(steps, abs=0.03)
 
 
 def test_measured_zmp_inside_support(light):
     """The measured ZMP stays inside the loaded soles (to ZMP_TOLERANCE) the whole run."""
-    assert light.summary["min_zmp_margin"] > -ZMP_TOLERANCE
+    assert light.summary["zmp_margin_measured_min_m"] > -ZMP_TOLERANCE
 
 
 def test_commands_continuous_across_replans(light):
@@ -70,7 +72,7 @@ def test_too_heavy_object_takes_no_step(heavy):
     s = heavy.summary
     assert not s["fell"], s["fall_reason"]
     assert s["object_displacement"] < 0.01
-    assert s["step_lengths"] == []
+    assert s["footsteps"] == []
     assert len(s["push_amounts"]) == 1 and s["push_amounts"][0] < 0.02
 
 
@@ -99,12 +101,13 @@ def test_outputs_written(light, tmp_path):
     """summary.json holds the named fields, log.npz the channels, and the four figures exist."""
     paths = write_outputs(light, tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())
-    for key in ("fell", "object_displacement", "step_lengths", "mean_walking_speed", "max_tilt_deg",
-                "min_zmp_margin", "planner", "mode", "replan_times_us"):
+    for key in ("fell", "object_displacement", "step_lengths_measured_m", "mean_walking_speed",
+                "max_tilt_deg", "zmp_margin_measured_min_m", "planner", "mode", "replan_times_us"):
         assert key in summary
     log = np.load(tmp_path / "log.npz")
     for key in ("com_ref", "com", "zmp_plan", "zmp", "hand_force", "left_hand", "object_pos",
-                "left_foot", "right_foot", "phase"):
+                "left_foot", "right_foot", "phase", "left_sole_force", "right_palm_force",
+                "object_pose"):
         assert len(log[key]) == len(log["t"])
     nq = push_scene(PushOptions.from_dict(light.summary["options"])).model.nq
     assert log["qpos_video"].shape == (len(log["t_video"]), nq) and log["t_video"].size > 0

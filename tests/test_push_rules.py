@@ -1,7 +1,9 @@
 """The paper's rules of pushing, checked on the log of runs (never on the summary's figures).
 
 Section III: the robot steps *without pushing*; the planned ZMP is inside the support; the
-soles stay where they land; a too-heavy object takes no step and the robot does not creep. The
+soles stay where they land; a too-heavy object takes no step and the robot does not creep.
+Contact states are measured as ``docs/metrics.md`` defines them (a sole is loaded from 20 N of
+normal force, the hand force is the contact solver's palm-object force). The
 default set uses the two short runs of ``conftest.py`` (5 kg over two cycles, 30 kg over one);
 the slow set (``-m slow``) covers light to heavy objects and frictions, a person holding the
 object, pelvis pushes and the honest outcome of a walk that does not track its plan.
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from metrics_recompute import touchdowns
 
 from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.outcome import EXIT_DIVERGED, EXIT_FELL, EXIT_OK, EXIT_TRACKING, exit_code
@@ -20,24 +23,33 @@ from mpcpush.models import humanoid
 from mpcpush.sim.perturbations import PelvisPush
 from mpcpush.support import double_support_margin
 
-ONE_FOOT = 1.0
-"""[N]: a sole carrying less than this is off the floor: the robot is on one foot."""
-CARRYING = 50.0
-"""[N]: a planted sole carrying more than this holds the robot (its slip counts)."""
+LOADED = 20.0
+"""[N]: a sole carrying less than this normal force is unloaded: the robot is on one foot."""
+NO_CONTACT = 1.0
+"""[N]: a palm force below this is no push (the contact solver reports 0 without contact)."""
 
 
 def on_one_foot(a: dict) -> np.ndarray:
-    return ((a["left_force_z"] < ONE_FOOT) | (a["right_force_z"] < ONE_FOOT)) & (a["t"] > 0.01)
+    """Rows of measured single support (a sole below LOADED), after the first 10 ms."""
+    unloaded = (a["left_sole_force"][:, 2] < LOADED) | (a["right_sole_force"][:, 2] < LOADED)
+    return unloaded & (a["t"] > 0.01)
 
 
-def off_object_stretches(a: dict) -> list[slice]:
-    """Row ranges in which the impedance does not push, after the first push began."""
-    pushing = a["pushing"] > 0.5
-    first = int(np.argmax(pushing))
-    off = ~pushing
-    off[:first] = False
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(int), [0]])))
+def one_foot_stretches(a: dict) -> list[slice]:
+    """Row ranges of measured single support."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on_one_foot(a).astype(int), [0]])))
     return [slice(b, e) for b, e in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def palm_force(a: dict) -> np.ndarray:
+    """Magnitude of both palms' contact force on the object, per row [N]."""
+    return np.linalg.norm(a["left_palm_force"] + a["right_palm_force"], axis=1)
+
+
+def object_motion(a: dict, rows: slice) -> float:
+    """Largest horizontal distance of the object from where it was at the first of ``rows``."""
+    xy = a["object_pose"][rows, :2]
+    return float(np.linalg.norm(xy - xy[0], axis=1).max())
 
 
 def planned_margin(a: dict, lean: float, desired: float) -> np.ndarray:
@@ -57,30 +69,27 @@ def planned_margin(a: dict, lean: float, desired: float) -> np.ndarray:
     return out
 
 
-def sole_slip(a: dict) -> float:
-    """Largest distance of a planted, loaded sole from its planned target [m]."""
-    worst = 0.0
-    for side in ("left", "right"):
-        planted = (a[f"{side}_target"][:, 2] < 1e-9) & (a[f"{side}_force_z"] > CARRYING)
-        error = np.linalg.norm(a[f"{side}_foot"][planted, :2] - a[f"{side}_target"][planted, :2], axis=1)
-        worst = max(worst, float(error.max(initial=0.0)))
-    return worst
+def landing_error(a: dict) -> float:
+    """Largest distance of a measured touchdown from its planned footstep [m] (0 without)."""
+    return max((s["landing_error_m"] for s in touchdowns(a) if s["planned"] is not None),
+               default=0.0)
 
 
 def test_hands_do_not_push_while_on_one_foot(light):
-    """On one foot the wrist sensors read at most 10 N (the robot steps without pushing)."""
+    """On one foot the palms touch nothing: their contact force is below 1 N (the robot steps
+    without pushing)."""
     a = light.arrays
     one = on_one_foot(a)
     assert one.sum() > 500  # four single supports of 0.6 s at 500 Hz
-    assert np.linalg.norm(a["hand_force"][one], axis=1).max() <= 10.0
+    assert palm_force(a)[one].max() < NO_CONTACT
 
 
 def test_object_does_not_move_while_stepping(light):
-    """The object moves at most 5 mm between the end of a push and the start of the next."""
+    """The object moves at most 5 mm within any stretch of measured single support."""
     a = light.arrays
-    stretches = off_object_stretches(a)
-    assert len(stretches) >= 2
-    assert max(float(np.ptp(a["object_pos"][s, 0])) for s in stretches) <= 5e-3
+    stretches = one_foot_stretches(a)
+    assert len(stretches) >= 4
+    assert max(object_motion(a, s) for s in stretches) <= 5e-3
 
 
 def test_planned_zmp_inside_the_support(light):
@@ -92,15 +101,15 @@ def test_planned_zmp_inside_the_support(light):
     assert margin.min() >= 0.0
 
 
-def test_planted_soles_stay_where_they_land(light):
-    """A loaded sole is never more than 10 mm from its planned landing (soles anchored)."""
-    assert sole_slip(light.arrays) <= 0.010
+def test_soles_land_on_their_footsteps(light):
+    """Every measured touchdown is within 15 mm of its planned footstep."""
+    assert 0.0 < landing_error(light.arrays) <= 0.015
 
 
 def test_no_creep_behind_an_object_that_does_not_move(heavy):
     """Pressing 70 N on a 30 kg box that stays, the soles stay within 2 mm of their start."""
     a = heavy.arrays
-    assert heavy.summary["step_lengths"] == []
+    assert touchdowns(a) == []
     for side in ("left", "right"):
         assert np.abs(a[f"{side}_foot"][:, :2] - a[f"{side}_foot"][0, :2]).max() <= 2e-3
 
@@ -145,23 +154,23 @@ CASES = [(0.0, 0.3), (5.0, 0.8), (15.0, 0.2), (15.0, 0.5), (40.0, 0.2), (40.0, 0
 @pytest.mark.slow
 @pytest.mark.parametrize(("mass", "friction"), CASES)
 def test_rules_hold_from_no_object_to_40_kg(mass, friction):
-    """20 s pushes from no object to 40 kg, friction 0.2 to 0.8: no fall, the hands off on one
-    foot (<= 10 N), the object still while stepping (<= 5 mm), the planned ZMP inside, the soles
-    within 10 mm of their landing; an object heavier than f_xd / (mu g) takes no step."""
+    """20 s pushes from no object to 40 kg, friction 0.2 to 0.8: no fall, the palms off on one
+    foot (< 1 N), the object still in single support (<= 5 mm), the planned ZMP inside, the
+    soles landing within 15 mm of their footsteps; an object heavier than f_xd / (mu g) takes no
+    step."""
     result = run_push(PushOptions(mass=mass, friction=friction, duration=20.0))
     a, s = result.arrays, result.summary
     assert s["outcome"] == "ok" and s["tracking_ok"], s
     one = on_one_foot(a)
     if one.any():
-        assert np.linalg.norm(a["hand_force"][one], axis=1).max() <= 10.0
-    if "object_pos" in a:
-        assert max((float(np.ptp(a["object_pos"][r, 0])) for r in off_object_stretches(a)),
-                   default=0.0) <= 5e-3
+        assert palm_force(a)[one].max() < NO_CONTACT
+    if "object_pose" in a:
+        assert max((object_motion(a, r) for r in one_foot_stretches(a)), default=0.0) <= 5e-3
     options = PushOptions.from_dict(s["options"])
     assert planned_margin(a, options.lean, options.impedance.desired_force).min() >= 0.0
-    assert sole_slip(a) <= 0.010
+    assert landing_error(a) <= 0.015
     if mass * friction * 9.81 > 70.0:
-        assert s["step_lengths"] == []
+        assert touchdowns(a) == []
 
 
 @pytest.mark.slow

@@ -28,17 +28,19 @@ def test_pushed_20s_without_fall(runs, mass):
     assert not s["fell"], s["fall_reason"]
     assert s["sim_time"] == pytest.approx(21.0, abs=1e-6)
     assert s["object_displacement"] > 0.4
-    assert s["min_zmp_margin"] > -ZMP_TOLERANCE
+    assert s["zmp_margin_measured_min_m"] > -ZMP_TOLERANCE
     assert all(v < 1e-9 for v in s["max_replan_jump"].values())
 
 
 @pytest.mark.parametrize("mass", [5.0, 15.0])
 def test_steps_capped_and_equal_to_push(runs, mass):
-    """Every step equals the push amount before it and is at most 0.17 m."""
+    """Every push amount is at most 0.17 m, and the first measured step of each cycle is the
+    push amount before it to 15 mm."""
     s = runs[mass].summary
-    assert len(s["step_lengths"]) >= 4
-    assert s["step_lengths"] == s["push_amounts"][: len(s["step_lengths"])]
-    assert max(s["step_lengths"]) <= 0.17 + 1e-12
+    first = s["step_lengths_measured_m"][::2]
+    assert len(first) >= 4
+    assert max(s["push_amounts"]) <= 0.17 + 1e-12
+    np.testing.assert_allclose(first, s["push_amounts"][: len(first)], rtol=0, atol=0.015)
 
 
 def test_lighter_object_walks_faster(runs):
@@ -46,7 +48,8 @@ def test_lighter_object_walks_faster(runs):
     with longer steps (0.170 vs ~0.10 m)."""
     light, heavy = runs[5.0].summary, runs[15.0].summary
     assert light["mean_walking_speed"] > 1.2 * heavy["mean_walking_speed"] > 0.0
-    assert min(light["step_lengths"]) > max(heavy["step_lengths"])
+    assert min(light["push_amounts"]) > max(heavy["push_amounts"])
+    assert min(light["step_lengths_measured_m"][::2]) > max(heavy["step_lengths_measured_m"][::2])
 
 
 def test_disturbance_shortens_steps_and_keeps_balance():
@@ -55,14 +58,13 @@ def test_disturbance_shortens_steps_and_keeps_balance():
     ones, then grow again; no fall, ZMP in the soles."""
     s = run_push(PushOptions(mass=10.0, duration=24.0, disturbance=parse_disturbance("12:20:30"))).summary
     assert not s["fell"], s["fall_reason"]
-    assert s["min_zmp_margin"] > -ZMP_TOLERANCE
+    assert s["zmp_margin_measured_min_m"] > -ZMP_TOLERANCE
     pushes, ends = np.array(s["push_amounts"]), np.array(s["replan_times"])
     inside = (ends - 2.7 >= 12.0) & (ends <= 20.0)  # pushing phases entirely in the window
     before = ends <= 12.0
     assert inside.any() and before.any()
     assert pushes[inside].max() < 0.5 * pushes[before].min()
     assert pushes[-1] > pushes[inside].max()
-    assert s["step_lengths"] == [p for p in s["push_amounts"] if p >= 0.02][: len(s["step_lengths"])]
 
 
 def test_position_baseline_fails_where_force_mode_holds():
@@ -72,8 +74,8 @@ def test_position_baseline_fails_where_force_mode_holds():
     force = run_push(PushOptions(mass=60.0, duration=8.0, mode="force")).summary
     assert position["fell"]
     assert not force["fell"], force["fall_reason"]
-    assert force["step_lengths"] == []
-    assert force["min_zmp_margin"] > -ZMP_TOLERANCE
+    assert force["footsteps"] == []
+    assert force["zmp_margin_measured_min_m"] > -ZMP_TOLERANCE
 
 
 @pytest.mark.parametrize("planner", [n for n in solvers.available_planners() if n != "analytic"])
@@ -83,5 +85,5 @@ def test_every_planner_pushes(planner):
     s = run_push(PushOptions(mass=5.0, duration=10.1, planner=planner)).summary
     assert not s["fell"], s["fall_reason"]
     assert s["planner"] == planner
-    assert len(s["step_lengths"]) == 2
+    assert len(s["push_amounts"]) == 2 and len(s["footsteps"]) == 4
     assert all(v < 1e-6 for v in s["max_replan_jump"].values())

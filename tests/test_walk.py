@@ -81,7 +81,7 @@ def test_six_steps_zmp_inside_loaded_soles(six_steps) -> None:
     """The measured ZMP stays at least 1 cm inside the loaded soles (measured 28 mm)."""
     t = six_steps.log["t"]
     assert not np.isnan(six_steps.zmp_margin[t >= SETTLE]).any()
-    assert six_steps.summary.min_zmp_margin > 0.01
+    assert six_steps.summary.zmp_margin_measured_min_m > 0.01
 
 
 def test_six_steps_track_the_plan(six_steps) -> None:
@@ -130,13 +130,13 @@ def test_every_planner_walks_six_steps() -> None:
     for s in rows:
         print(f"{s.planner:<11} {s.fell!s:>5} {1e3 * s.com_tracking_error_max:>8.2f} "
               f"{1e3 * s.com_tracking_error_rms:>6.2f} {1e3 * s.com_tracking_error_relative_max:>8.2f} "
-              f"{1e3 * s.min_zmp_margin:>7.1f} {s.max_tilt_deg:>5.2f} {s.distance:>6.3f} "
+              f"{1e3 * s.zmp_margin_measured_min_m:>7.1f} {s.max_tilt_deg:>5.2f} {s.distance:>6.3f} "
               f"{s.real_time_factor:>5.2f}")
     print("lengths in mm (distance in m), tilt in deg")
     for s in rows:
         assert not s.fell, (s.planner, s.fall_reason)
         assert s.com_tracking_error_max < 0.02, s.planner
-        assert s.min_zmp_margin > 0.01, s.planner
+        assert s.zmp_margin_measured_min_m > 0.01, s.planner
 
 
 def generated(steps: int = 6, step_length: float = 0.17) -> dict:
@@ -158,7 +158,7 @@ def test_walks_a_mid_swing_replan_to_shorter_steps() -> None:
     result = walk(dict(raw, replans=[{"t": 3.6, "footsteps": new}]), WalkOptions(**QUIET))
     s = result.summary
     assert not s.fell, s.fall_reason
-    assert s.min_zmp_margin > 0.01 and s.com_tracking_error_max < 0.02
+    assert s.zmp_margin_measured_min_m > 0.01 and s.com_tracking_error_max < 0.02
     for f in new[-2:]:
         assert np.linalg.norm(result.log[f"{f['side']}_foot"][-1, :2] - [f["x"], f["y"]]) < 0.02
 
@@ -175,7 +175,7 @@ def test_disturbance_kicks_the_robot_and_it_walks_on() -> None:
     i = int(np.searchsorted(t, 1.5))
     assert np.allclose(vel[i + 1] - vel[i - 1], kick, atol=5e-3)
     assert not result.summary.fell, result.summary.fall_reason
-    assert result.summary.min_zmp_margin > 0.0
+    assert result.summary.zmp_margin_measured_min_m > 0.0
 
 
 def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -214,7 +214,7 @@ def test_walk_cli_writes_summary_log_and_plot(tmp_path: Path) -> None:
     out = tmp_path / "out"
     summary = json.loads((out / "summary.json").read_text())
     for key in ("fell", "max_tilt_deg", "com_tracking_error_max", "com_tracking_error_rms",
-                "min_zmp_margin", "distance", "planner", "real_time_factor"):
+                "zmp_margin_measured_min_m", "distance", "planner", "real_time_factor"):
         assert key in summary
     assert summary["planner"] == "analytic" and summary["fell"] is False
     log = np.load(out / "log.npz")

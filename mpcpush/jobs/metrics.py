@@ -28,6 +28,10 @@ SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact for
 MIN_SWING = 0.1
 """[s]: a loaded interval is a touchdown only after the sole was unloaded this long (a sole
 that rocks off the floor for a few tens of ms after a landing has not stepped)."""
+MATCH = 0.4
+"""[s]: a touchdown is beside the planned footstep of its foot whose planned touchdown is the
+nearest in time, if within this (the measured ones come 0.05-0.15 s after the planned ones);
+farther from every one it is an unplanned step (a push made the robot step)."""
 PLANTED = 1e-6
 """[m]: a sole target at most this above its height at the start is planted (planned support)."""
 
@@ -89,7 +93,8 @@ def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
     after ``SETTLE``, following at least ``MIN_SWING`` unloaded) with the sole pose there, its
     step length (the landed sole's position minus the other sole's, along the soles' mean
     heading), and beside it the planned footstep of that foot whose planned touchdown is the
-    nearest in time (``footsteps_planned``), with the landing error (horizontal distance)."""
+    nearest in time, within ``MATCH`` (``footsteps_planned``), with the landing error
+    (horizontal distance); ``planned`` is ``None`` for an unplanned step."""
     t = arrays["t"]
     planned = arrays.get("footsteps_planned", np.zeros((0, 5)))
     out = []
@@ -107,8 +112,9 @@ def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
                 "yaw": float(heading[0]), "step_length_m": float((pose[:2] - other_pose[:2]) @ ahead),
                 "planned": None, "landing_error_m": None}
         mine = planned[planned[:, 1] == SIDES.index(side)]
-        if len(mine):
-            p = mine[int(np.argmin(np.abs(mine[:, 0] - t[row])))]
+        nearest = int(np.argmin(np.abs(mine[:, 0] - t[row]))) if len(mine) else -1
+        if nearest >= 0 and abs(mine[nearest, 0] - t[row]) <= MATCH:
+            p = mine[nearest]
             step["planned"] = {"t": float(p[0]), "x": float(p[2]), "y": float(p[3]), "yaw": float(p[4])}
             step["landing_error_m"] = float(np.hypot(pose[0] - p[2], pose[1] - p[3]))
         out.append(step)
