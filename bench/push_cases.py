@@ -2,10 +2,11 @@
 
 Each case is one :func:`mpcpush.jobs.push.run_push` (the main job, ``mpcpush push``) with the
 options of the row: object mass, friction, mode, hold or disturbance, planner, duration.
-Printed per case: fall, object displacement, step lengths, mean walking speed, the paper's
-rules (largest hand force on one foot, object motion while stepping, planned and measured ZMP
-margins, sole slip), max tilt, COG tracking, the planner's replan times (median / max) and the
-real-time factor. Light and heavy objects, the too-heavy one, a person holding the object from
+Printed per case (docs/metrics.md): fall, object displacement, the measured step lengths, mean
+walking speed, the paper's rules (largest palm force and object motion in measured single
+support, planned ZMP margins with the desired and with the measured hand force, measured ZMP
+margin, sole slip, landing error), max tilt, COG tracking, the planner's replan times (median /
+max) and the real-time factor. Light and heavy objects, the too-heavy one, a person holding the object from
 12 to 20 s (the paper's experiment window) and a constant force instead, the position-control
 baseline against force control on a 40 kg object, and every registered planner on the 5 kg
 object. Cases run side by side in a process pool (``--workers``).

@@ -4,14 +4,16 @@ Run the bundled sweep (``mpcpush sweep push_map --out DIR``: mass 0-40 kg x fric
 {analytic, lmpc} x {force, position}, 12 s pushes), then ``python bench/sweep_tables.py
 DIR/results.csv``. It prints, per planner and mode, the outcome map (P pushed with the mean
 walking speed [mm/s], S stuck, F fell at [s]) and, per run of force mode, the paper's rules
-computed by the push job from each run's log: the largest hand force while on one foot, the
-object's motion while stepping, the planned and measured ZMP margins, the sole slip, the COG
-tracking error; then the worst of each over the whole map.
+computed by the push job from each run's log (docs/metrics.md): the largest palm force in
+measured single support, the object's motion in single support, the planned ZMP margins (with
+the desired and with the measured hand force) and the measured one, the sole slip, the landing
+error, the COG tracking error; then the worst of each over the whole map.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,11 @@ RULES = (("hand_force_single_support_max_n", "palm force in single support [N]",
          ("landing_error_max_m", "landing error [mm]", 1e3, "max"),
          ("com_tracking_error_max", "COG error [mm]", 1e3, "max"))
 """Summary figure, column title, scale to the title's unit, and which extreme is the worst."""
+
+
+def number(value: Any) -> float:
+    """A cell of results.csv as a float, NaN where the summary had none (an empty cell)."""
+    return math.nan if value in ("", None) else float(value)
 
 
 def cell(row: dict[str, Any]) -> str:
@@ -60,14 +67,16 @@ def rules(rows: list[dict[str, Any]], planner: str, mode: str = "force") -> str:
            "|" + "---|" * (4 + len(RULES))]
     for r in sel:
         speed = abs(1e3 * float(r["mean_walking_speed"]))
-        values = " | ".join(f"{scale * float(r[k]):.1f}" for k, _, scale, _ in RULES)
+        values = " | ".join("–" if math.isnan(v := scale * number(r[k])) else f"{v:.1f}"
+                            for k, _, scale, _ in RULES)
         out.append(f"| {float(r['mass']):g} | {float(r['friction']):g} | {r['outcome']} | "
                    f"{speed:.0f} | {values} |")
     ok = [r for r in sel if r["outcome"] == "ok"]
     worst = []
     for k, title, scale, extreme in RULES:
-        values = [scale * float(r[k]) for r in ok]
-        worst.append(f"{title} {max(values) if extreme == 'max' else min(values):.1f}")
+        values = [v for r in ok if not math.isnan(v := scale * number(r[k]))]
+        if values:
+            worst.append(f"{title} {max(values) if extreme == 'max' else min(values):.1f}")
     out.append(f"\nworst over {len(ok)} runs without a fall: " + ", ".join(worst))
     return "\n".join(out)
 

@@ -43,7 +43,7 @@ CONTACT_CHANNELS: dict[str, tuple[int, ...]] = {
     "right_sole_pose": (7,), "left_palm_force": (3,), "right_palm_force": (3,),
     "object_pose": (7,)}
 """The channels of :class:`ContactRecorder`, in row order (the palms' and the object's only in
-scenes that have them)."""
+scenes that have them; a scene without an object logs the palms' forces, zero)."""
 PHASE_KINDS = ("double", "single", "stop", "push")
 """Codes of the planned phase kinds in the ``phase_schedule`` array (:func:`phase_schedule`)."""
 
@@ -58,17 +58,17 @@ class ContactRecorder:
         feet = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in foot_bodies(scene)]
         palms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in PALM_GEOMS]
         self.object_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
-        self.hands = self.object_body >= 0 and min(palms) >= 0
+        self.hands = min(palms) >= 0  # no object: the palms' forces are zero
         # per geom: the slot it reports to (0, 1 the soles, 2, 3 the palms), -1 for none
         self._foot_slot = [feet.index(int(b)) if int(b) in feet else -1 for b in model.geom_bodyid]
         self._palm_slot = {g: 2 + k for k, g in enumerate(palms)} if self.hands else {}
         self._object_geom = {g for g in range(model.ngeom)
-                             if int(model.geom_bodyid[g]) == self.object_body} if self.hands else set()
+                             if int(model.geom_bodyid[g]) == self.object_body} \
+            if self.hands and self.object_body >= 0 else set()
         self._sites = [scene.site_id(f) for f in FOOT_FRAMES]
         shapes = {k: v for k, v in CONTACT_CHANNELS.items()
-                  if self.hands or not (k.endswith("palm_force") or k == "object_pose")}
-        if self.object_body >= 0:
-            shapes["object_pose"] = CONTACT_CHANNELS["object_pose"]
+                  if (self.hands or not k.endswith("palm_force"))
+                  and (self.object_body >= 0 or k != "object_pose")}
         self.rows = Channels(shapes, capacity)
         self._f6 = np.zeros(6)
         self._quat = np.zeros(4)
