@@ -61,21 +61,21 @@ CHANNELS = {
                        "of its floor contacts), world (x, y, z) [N]; z >= 20 N: loaded",
     "right_sole_force": "floor force on the right foot from the contact solver, world (x, y, z) "
                         "[N]; z >= 20 N: loaded",
-    "left_sole_pose": "left sole frame: position (x, y, z) [m] and orientation quaternion "
-                      "(w, x, y, z) [-]",
-    "right_sole_pose": "right sole frame: position (x, y, z) [m] and orientation quaternion "
-                       "(w, x, y, z) [-]",
+    "left_sole_pose": "left sole frame: position (x, y, z) and orientation quaternion "
+                      "(w, x, y, z) [m, quaternion]",
+    "right_sole_pose": "right sole frame: position (x, y, z) and orientation quaternion "
+                       "(w, x, y, z) [m, quaternion]",
     "left_palm_force": "force of the left palm on the object from the contact solver "
                        "(palm-object contacts), world (x, y, z) [N]; zero without contact",
     "right_palm_force": "force of the right palm on the object from the contact solver, world "
                         "(x, y, z) [N]; zero without contact",
-    "object_pose": "the pushed object: position of its centre (x, y, z) [m] and orientation "
-                   "quaternion (w, x, y, z) [-]",
+    "object_pose": "the pushed object: position of its centre (x, y, z) and orientation "
+                   "quaternion (w, x, y, z) [m, quaternion]",
     # computed after the run
     "zmp_margin": "distance of the measured ZMP inside the hull of the soles carrying > 1 N "
                   "[m], NaN without support",
+    "replan_t": "time of each replan of a pushing controller, one row per replan [s]",
     # one row per event, not per control step (in log.npz)
-    "replan_t": "time of each replan of a push [s]",
     "footsteps_planned": "the planned footsteps, each as planned when it landed (the plan in "
                          "force at its touchdown): rows t, side (0 left, 1 right), x, y, yaw "
                          "[s, -, m, m, rad]",
@@ -164,6 +164,8 @@ class RunLog:
         fell_at: time of the fall [s], ``None`` if the robot stood.
         fall_reason: why the fall detector fired.
         diverged_at: time the simulation diverged [s] (MuJoCo's bad-acceleration warning).
+        mujoco_warnings: MuJoCo's warnings during the run (scene compilation included), in the
+            order it issued them.
         wall_time: wall-clock duration of the loop [s].
         sim_time: simulated duration [s].
         dt: control period, the time between two rows [s].
@@ -173,6 +175,7 @@ class RunLog:
     fell_at: float | None = None
     fall_reason: str | None = None
     diverged_at: float | None = None
+    mujoco_warnings: list[str] = field(default_factory=list)
     wall_time: float = 0.0
     sim_time: float = 0.0
     dt: float = 0.0
