@@ -15,7 +15,8 @@ The contact states the metrics read (:mod:`mpcpush.jobs.metrics`, ``docs/metrics
 
 - a sole is **loaded** when the floor's normal (vertical) force on it is at least
   :data:`LOADED` [N]; **single support** is every row in which a sole is not loaded;
-- a **touchdown** is the first row of a loaded interval that follows an unloaded row;
+- a **touchdown** is the first row of a loaded interval, from :data:`SETTLE` on, that follows at
+  least :data:`MIN_SWING` of unloaded rows;
 - a hand is **in contact** when the contact solver reports a palm-object force (non-zero).
 """
 
@@ -37,6 +38,10 @@ from mpcpush.sim.sensors import PALM_GEOMS
 
 LOADED = 20.0
 """[N]: a sole whose normal floor force is at least this is loaded (carries the robot)."""
+SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact forces still zero
+MIN_SWING = 0.1
+"""[s]: a loaded interval is a touchdown only after the sole was unloaded this long (a sole
+that rocks off the floor for a few tens of ms after a landing has not stepped)."""
 SIDES: tuple[Side, Side] = ("left", "right")
 CONTACT_CHANNELS: dict[str, tuple[int, ...]] = {
     "left_sole_force": (3,), "right_sole_force": (3,), "left_sole_pose": (7,),
@@ -132,8 +137,14 @@ def yaw(quat: np.ndarray) -> np.ndarray:
 
 
 def touchdowns(arrays: Mapping[str, np.ndarray]) -> list[tuple[int, Side]]:
-    """The touchdown rows of both soles, in time order (ties: left first)."""
-    out = [(a, side) for side in SIDES for a, _ in runs(loaded(arrays, side)) if a > 0]
+    """The touchdown rows of both soles (module docstring), in time order (ties: left first)."""
+    t = arrays["t"]
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    out = []
+    for side in SIDES:
+        swings = {b: b - a for a, b in runs(~loaded(arrays, side))}  # unloaded runs by their end
+        out += [(a, side) for a, _ in runs(loaded(arrays, side))
+                if a > 0 and t[a] >= SETTLE and swings.get(a, 0) * dt >= MIN_SWING - 1e-9]
     return sorted(out)
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from mpcpush.jobs.contacts import SIDES, loaded, runs, single_support, touchdowns, yaw
+from mpcpush.jobs.contacts import SETTLE, SIDES, loaded, runs, single_support, touchdowns, yaw
 from mpcpush.jobs.log import RunLog
 from mpcpush.lipm import hand_force_zmp_shift
 from mpcpush.support import double_support_margin
@@ -24,10 +24,6 @@ polygon of the measured ZMP (a noise floor: the measured ZMP, a weighted mean ov
 contacts, includes a lifting sole's last newtons, so a higher threshold would put it outside a
 polygon that lacks that sole). Not :data:`~mpcpush.jobs.contacts.LOADED` (20 N), the threshold
 of the single-support figures."""
-SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact forces still zero
-MIN_SWING = 0.1
-"""[s]: a loaded interval is a touchdown only after the sole was unloaded this long (a sole
-that rocks off the floor for a few tens of ms after a landing has not stepped)."""
 MATCH = 0.4
 """[s]: a touchdown is beside the planned footstep of its foot whose planned touchdown is the
 nearest in time, if within this (the measured ones come 0.05-0.15 s after the planned ones);
@@ -89,8 +85,8 @@ def sole_slip(arrays: Mapping[str, np.ndarray]) -> float:
 
 
 def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
-    """``footsteps``: every measured touchdown (:func:`~mpcpush.jobs.contacts.touchdowns`
-    after ``SETTLE``, following at least ``MIN_SWING`` unloaded) with the sole pose there, its
+    """``footsteps``: every measured touchdown (:func:`~mpcpush.jobs.contacts.touchdowns`) with
+    the sole pose there, its
     step length (the landed sole's position minus the other sole's, along the soles' mean
     heading), and beside it the planned footstep of that foot whose planned touchdown is the
     nearest in time, within ``MATCH`` (``footsteps_planned``), with the landing error
@@ -99,18 +95,15 @@ def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
     planned = arrays.get("footsteps_planned", np.zeros((0, 5)))
     out = []
     for row, side in touchdowns(arrays):
-        before = runs(~loaded(arrays, side))
-        gap = next((b - a for a, b in before if b == row), 0)
-        if t[row] < SETTLE or gap * (t[1] - t[0]) < MIN_SWING - 1e-9:
-            continue
         other = SIDES[1 - SIDES.index(side)]
         pose, other_pose = arrays[f"{side}_sole_pose"][row], arrays[f"{other}_sole_pose"][row]
         heading = yaw(np.stack([pose[3:], other_pose[3:]]))
         mean = math.atan2(float(np.sin(heading).sum()), float(np.cos(heading).sum()))
         ahead = np.array([math.cos(mean), math.sin(mean)])
-        step: dict[str, Any] = {"t": float(t[row]), "foot": side, "x": float(pose[0]), "y": float(pose[1]),
-                "yaw": float(heading[0]), "step_length_m": float((pose[:2] - other_pose[:2]) @ ahead),
-                "planned": None, "landing_error_m": None}
+        step: dict[str, Any] = {
+            "t": float(t[row]), "foot": side, "x": float(pose[0]), "y": float(pose[1]),
+            "yaw": float(heading[0]), "step_length_m": float((pose[:2] - other_pose[:2]) @ ahead),
+            "planned": None, "landing_error_m": None}
         mine = planned[planned[:, 1] == SIDES.index(side)]
         nearest = int(np.argmin(np.abs(mine[:, 0] - t[row]))) if len(mine) else -1
         if nearest >= 0 and abs(mine[nearest, 0] - t[row]) <= MATCH:
