@@ -1,6 +1,6 @@
 """Every figure of a run's ``summary.json`` recomputed from its ``log.npz`` by this file's own
 code, from the definitions of ``docs/metrics.md`` (not importing ``mpcpush.jobs.metrics`` or
-``mpcpush.jobs.contacts``): row loops, support hulls from ``scipy.spatial.ConvexHull``.
+``mpcpush.loop.contacts``): row loops, support hulls from ``scipy.spatial.ConvexHull``.
 
 :func:`recompute` returns the figures by summary key; :func:`disagreement` compares one with
 the summary's value (0 when they agree exactly); ``python tests/metrics_recompute.py DIR...``

@@ -2,7 +2,7 @@
 COG tracking, ZMP margins (measured, planned, planned with the measured hand force), sole slip,
 landings and measured steps, the object's motion and the hand force in single support, the
 hand force's tracking and peak. ``docs/metrics.md`` gives each figure's formula, threshold and
-channels; the contact states come from :mod:`mpcpush.jobs.contacts`."""
+channels; the contact states come from :mod:`mpcpush.loop.contacts`."""
 
 from __future__ import annotations
 
@@ -13,17 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from mpcpush.jobs.contacts import SETTLE, SIDES, loaded, runs, single_support, touchdowns, yaw
-from mpcpush.jobs.log import RunLog
-from mpcpush.lipm import hand_force_zmp_shift
-from mpcpush.support import double_support_margin
+from mpcpush.lipm.model import hand_force_zmp_shift
+from mpcpush.lipm.support import double_support_margin
+from mpcpush.loop.contacts import SETTLE, SIDES, loaded, runs, single_support, touchdowns, yaw
+from mpcpush.loop.log import RunLog
+from mpcpush.sim.measurement import LOADED as CONTACT
 
-CONTACT = 1.0
-"""[N]: a sole carrying more than this vertical force is in contact and belongs to the support
-polygon of the measured ZMP (a noise floor: the measured ZMP, a weighted mean over all
-contacts, includes a lifting sole's last newtons, so a higher threshold would put it outside a
-polygon that lacks that sole). Not :data:`~mpcpush.jobs.contacts.LOADED` (20 N), the threshold
-of the single-support figures."""
+# CONTACT (1 N, :data:`mpcpush.sim.measurement.LOADED`): a sole carrying more than this is in
+# contact and belongs to the support polygon of the measured ZMP; not
+# :data:`~mpcpush.loop.contacts.LOADED` (20 N), the threshold of the single-support figures.
 MATCH = 0.4
 """[s]: a touchdown is beside the planned footstep of its foot whose planned touchdown is the
 nearest in time, if within this (the measured ones come 0.05-0.15 s after the planned ones);
@@ -85,7 +83,7 @@ def sole_slip(arrays: Mapping[str, np.ndarray]) -> float:
 
 
 def footsteps(arrays: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
-    """``footsteps``: every measured touchdown (:func:`~mpcpush.jobs.contacts.touchdowns`) with
+    """``footsteps``: every measured touchdown (:func:`~mpcpush.loop.contacts.touchdowns`) with
     the sole pose there, its
     step length (the landed sole's position minus the other sole's, along the soles' mean
     heading), and beside it the planned footstep of that foot whose planned touchdown is the
@@ -130,12 +128,6 @@ def stepping_figures(arrays: Mapping[str, np.ndarray], length: float, width: flo
     }
 
 
-def measured_single_support(arrays: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Per row: measured single support after ``SETTLE`` (a sole below
-    :data:`~mpcpush.jobs.contacts.LOADED`, :func:`~mpcpush.jobs.contacts.single_support`)."""
-    return single_support(arrays) & (arrays["t"] >= SETTLE)
-
-
 def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: float,
                     hand_height: float, robot_mass: float) -> dict[str, Any]:
     """The figures of a push beyond :func:`stepping_figures`: the hand force (palm-object
@@ -144,7 +136,7 @@ def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: floa
     by eq (1) for the measured hand force, with eq (1)'s ``hand_height`` [m] and
     ``robot_mass`` [kg] (``docs/metrics.md``)."""
     t = arrays["t"]
-    one = measured_single_support(arrays)
+    one = single_support(arrays)
     palm = arrays["left_palm_force"] + arrays["right_palm_force"]
     magnitude = np.linalg.norm(palm, axis=1)
     wrist = np.linalg.norm(arrays["hand_force"], axis=1)
@@ -192,7 +184,7 @@ class WalkSummary:
         steps: footsteps planned. sim_time, wall_time [s]; real_time_factor: their ratio [-].
         plan_solve_s: time the planner spent solving [s].
         outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s]. mujoco_warnings:
-            MuJoCo's warnings during the run (:attr:`~mpcpush.jobs.log.RunLog.mujoco_warnings`).
+            MuJoCo's warnings during the run (:attr:`~mpcpush.loop.log.RunLog.mujoco_warnings`).
         tracking_ok: the largest and the final COG error are within ``tracking_bound_m``
             [m] (:func:`tracking_ok`); final_com_error [m].
         options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the
