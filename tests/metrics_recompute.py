@@ -36,8 +36,14 @@ UNITS = {
     "landing_error_max_m": "m", "hand_force_single_support_max_n": "n",
     "wrist_force_single_support_max_n": "n", "object_motion_single_support_max_m": "m",
     "hand_force_tracking_rms_n": "n", "hand_force_peak_n": "n", "hand_force_peak_t_s": "s",
-    "distance": "m", "com_tracking_error_rms": "m"}
-"""The scalar figures recomputed, by unit (``footsteps`` and the step lengths: element-wise)."""
+    "distance": "m", "com_tracking_error_rms": "m", "com_tracking_error_relative_max": "m",
+    "sim_time": "s", "fell_at": "s", "friction_force": "n", "replan_times": "s",
+    "tracking_ok": "bool", "fell": "bool", "outcome": "bool"}
+"""The figures recomputed, by unit (``footsteps``, the step lengths and ``replan_times``:
+element-wise; ``bool``: booleans and words, equal)."""
+DAMPING_KEY = "effective_options.setup.impedance.damping"
+"""The damping the arms ran with, fitted to eq (4) from the log (:func:`damping_run`)."""
+MIN_HAND_SPEED = 5e-3  # [m/s]: eq (4) rows whose hand target moves at least this fit the damping
 
 
 def load(directory: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -151,6 +157,9 @@ def recompute(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> dict[s
             for i in range(start, stop):
                 slip = max(slip, math.hypot(*(xy[i] - xy[start])))
     out["sole_slip_max_m"] = slip
+    bound = summary["tracking_bound_m"] if "tracking_bound_m" in summary else None
+    if bound is not None:
+        out["tracking_ok"] = bool(out["com_tracking_error_max"] <= bound and error[-1] <= bound)
     steps = touchdowns(a)
     out["footsteps"] = steps
     out["step_lengths_measured_m"] = [s["step_length_m"] for s in steps]
@@ -159,7 +168,21 @@ def recompute(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> dict[s
     if "options" in summary and "scenario" in summary["options"]:  # a walk
         out["distance"] = float(np.hypot(*(a["com"][-1, :2] - a["com"][0, :2])))
         out["com_tracking_error_rms"] = float(np.sqrt(np.mean(error**2)))
+        relative = a["com"][:, :2] - a["com_ref"] - a["support_drift"]
+        out["com_tracking_error_relative_max"] = float(np.hypot(*relative.T).max())
+        out["sim_time"] = len(t) * float(t[1] - t[0])  # one row per control period
         return out
+    period = summary["control_period"]
+    rows = round(summary["options"]["duration"] / period)  # the rows a run to the end logs
+    ended = len(t) < rows  # the loop stops at a fall (or a divergence)
+    diverged = summary.get("diverged_at") is not None
+    out["fell"] = bool(ended and not diverged)
+    out["fell_at"] = float(t[-1]) if out["fell"] else None
+    out["outcome"] = "diverged" if diverged else "fell" if out["fell"] else "ok"
+    out["sim_time"] = len(t) * period if not diverged else float(t[-1]) + period
+    out["replan_times"] = [float(x) for x in a["replan_t"]]
+    opts = summary["options"]
+    out["friction_force"] = opts["friction"] * opts["mass"] * G  # Coulomb: mu m g (0 kg: none)
     feet_x = 0.5 * (a["left_foot"][:, 0] + a["right_foot"][:, 0])
     out["walking_distance"] = float(feet_x[-1] - feet_x[0])
     out["mean_walking_speed"] = out["walking_distance"] / (len(t) * summary["control_period"])
@@ -193,6 +216,33 @@ def recompute(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> dict[s
     return out
 
 
+def damping_run(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> float | None:
+    """The arms' damping ``c`` [N s/m] solved from eq (4) on each logged row,
+    ``x_k = dt^2 / m (f_xd - f_x - c (x_{k-1} - x_{k-2}) / dt) + 2 x_{k-1} - x_{k-2}``, with the
+    wrist force ``hand_force`` and the impedance mass of ``effective_options``: the median over
+    the rows of three pushing steps in a row whose hand target moves at least
+    :data:`MIN_HAND_SPEED` (``None`` for a run without such rows)."""
+    if "pushing" not in a:
+        return None
+    dt, m = summary["control_period"], summary["effective_options"]["setup"]["impedance"]["mass"]
+    x, f, fd = a["hand_target_x"], a["hand_force"][:, 0], a["desired_force"]
+    on = (a["pushing"][2:] > 0.5) & (a["pushing"][1:-1] > 0.5) & (a["pushing"][:-2] > 0.5)
+    velocity = (x[1:-1] - x[:-2]) / dt
+    use = on & (np.abs(velocity) >= MIN_HAND_SPEED)
+    if not use.any():
+        return None
+    c = (fd[2:] - f[2:] - m * (x[2:] - 2 * x[1:-1] + x[:-2]) / dt**2)[use] / velocity[use]
+    return float(np.median(c))
+
+
+def reported(summary: Mapping[str, Any], key: str) -> Any:
+    """The summary's value of ``key`` (a dotted path into nested tables)."""
+    value: Any = summary
+    for part in key.split("."):
+        value = value[part]
+    return value
+
+
 def disagreement(key: str, mine: Any, reported: Any) -> float:
     """How far ``reported`` is from ``mine`` in units of the figure's tolerance (<= 1: agree);
     inf when one is missing and the other is not."""
@@ -210,11 +260,15 @@ def disagreement(key: str, mine: Any, reported: Any) -> float:
                 pairs.append((m["landing_error_m"], r["landing_error_m"], TOLERANCE["m"]))
             worst = max([worst, *(abs(x - y) / max(tol, 1e-3 * abs(y)) for x, y, tol in pairs)])
         return worst
-    if key == "step_lengths_measured_m":
+    if UNITS.get(key) == "bool":
+        return 0.0 if mine == reported else math.inf
+    if key == DAMPING_KEY:
+        return abs(mine - reported) / (1e-3 * abs(reported))
+    if key in ("step_lengths_measured_m", "replan_times"):
+        unit = TOLERANCE[UNITS.get(key, "m")]
         if len(mine) != len(reported):
             return math.inf
-        return max((abs(x - y) / max(TOLERANCE["m"], 1e-3 * abs(y)) for x, y in zip(mine, reported,
-                                                                                  strict=True)),
+        return max((abs(x - y) / max(unit, 1e-3 * abs(y)) for x, y in zip(mine, reported, strict=True)),
                    default=0.0)
     if mine is None or reported is None:
         return 0.0 if mine is None and reported is None else math.inf
@@ -226,7 +280,8 @@ def disagreement(key: str, mine: Any, reported: Any) -> float:
 
 def abs_disagreement(key: str, mine: Any, reported: Any) -> float:
     """The absolute difference of a scalar figure (0 for lists and missing values)."""
-    if isinstance(mine, (int, float)) and isinstance(reported, (int, float)):
+    if isinstance(mine, (int, float)) and isinstance(reported, (int, float)) \
+            and not isinstance(mine, bool):
         return abs(mine - reported)
     return 0.0
 
@@ -235,9 +290,13 @@ def main(directories: list[str]) -> None:
     worst: dict[str, tuple[float, float, str]] = {}
     for d in directories:
         summary, arrays = load(Path(d))
-        for key, value in recompute(summary, arrays).items():
-            ratio = disagreement(key, value, summary[key])
-            diff = abs_disagreement(key, value, summary[key])
+        figures = recompute(summary, arrays)
+        damping = damping_run(summary, arrays)
+        if damping is not None:
+            figures[DAMPING_KEY] = damping
+        for key, value in figures.items():
+            ratio = disagreement(key, value, reported(summary, key))
+            diff = abs_disagreement(key, value, reported(summary, key))
             if key not in worst or ratio > worst[key][0]:
                 worst[key] = (ratio, diff, d)
     for key, (ratio, diff, d) in sorted(worst.items()):

@@ -21,9 +21,11 @@ from matplotlib.figure import Figure
 
 import mpcpush
 from mpcpush.jobs.push import PushOptions, object_box, run_push, write_outputs
+from mpcpush.jobs.walk import WalkOptions, walk
 from mpcpush.lipm.model import GRAVITY
 from mpcpush.output.figures import NAMES
 from mpcpush.output.figures.push import push_figures
+from mpcpush.output.figures.walk import walk_figure
 from mpcpush.sim.perturbations import ObjectForce
 
 OPTIONS = PushOptions(mass=5.0, duration=6.0, disturbance=ObjectForce(2.0, 3.0, 10.0))
@@ -176,6 +178,21 @@ def test_single_supports_shaded_where_one_sole_is_unloaded(push, figures):
     unloaded = np.minimum(arrays["left_sole_force"][:, 2], arrays["right_sole_force"][:, 2]) < 20.0
     spans = sorted((p.get_x(), p.get_x() + p.get_width())
                    for p in marked(figures["zmp"].axes[0], "single_support"))
+    expected = runs(t, unloaded & (t >= 0.01))
+    assert len(expected) >= 2
+    assert np.allclose(spans, expected, atol=1e-9)
+
+
+def test_walk_single_supports_shaded_where_measured():
+    """A 1-step walk's figure shades the rows in which a sole carries less than 20 N (after
+    10 ms, to 1e-9 s), not the planned single supports: at least its two footsteps."""
+    one = walk(None, WalkOptions(steps=1, progress=False, plots=False))
+    arrays = {**one.log.arrays(), **one.contacts}
+    t = arrays["t"]
+    unloaded = np.minimum(arrays["left_sole_force"][:, 2], arrays["right_sole_force"][:, 2]) < 20.0
+    figure = walk_figure(one, arrays)
+    spans = sorted((p.get_x(), p.get_x() + p.get_width())
+                   for p in marked(figure.axes[0], "single_support"))
     expected = runs(t, unloaded & (t >= 0.01))
     assert len(expected) >= 2
     assert np.allclose(spans, expected, atol=1e-9)

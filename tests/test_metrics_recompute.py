@@ -8,16 +8,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from metrics_recompute import UNITS, disagreement, load, recompute
+from metrics_recompute import DAMPING_KEY, UNITS, damping_run, disagreement, load, recompute, reported
 
 from mpcpush.jobs.push import PushOptions, parse_disturbance, parse_pelvis_push, run_push, write_outputs
 from mpcpush.jobs.walk import WalkOptions, walk
 
 FIGURES = (*UNITS, "footsteps", "step_lengths_measured_m")
-WALK_FIGURES = ("com_tracking_error_max", "com_tracking_error_rms", "final_com_error",
-                "max_tilt_deg", "distance", "zmp_margin_measured_min_m", "zmp_margin_planned_min_m",
-                "sole_slip_max_m", "landing_error_max_m", "footsteps", "step_lengths_measured_m")
-PUSH_FIGURES = tuple(f for f in FIGURES if f not in ("distance", "com_tracking_error_rms"))
+WALK_ONLY = ("distance", "com_tracking_error_rms", "com_tracking_error_relative_max")
+WALK_FIGURES = (*WALK_ONLY, "com_tracking_error_max", "final_com_error", "max_tilt_deg",
+                "zmp_margin_measured_min_m", "zmp_margin_planned_min_m", "sole_slip_max_m",
+                "landing_error_max_m", "footsteps", "step_lengths_measured_m", "tracking_ok",
+                "sim_time")
+PUSH_FIGURES = tuple(f for f in FIGURES if f not in WALK_ONLY)
 SLOW_PUSHES = {
     "disturbed": PushOptions(mass=10.0, duration=14.0, disturbance=parse_disturbance("8:12:40")),
     "side": PushOptions(mass=5.0, duration=8.0, push_robot=parse_pelvis_push("2.5:0.1:0,300")),
@@ -134,6 +136,14 @@ def test_sole_force_is_the_logged_floor_force(light_files):
                                    rtol=0, atol=1e-9)
 
 
+def test_push_effective_damping_is_the_one_run(light_files):
+    """The stop-and-push gait's effective options give the damping eq (4) solved on the logged
+    rows gives (500 N s/m), to 1e-3 of it."""
+    summary, a, _ = light_files
+    assert disagreement(DAMPING_KEY, damping_run(summary, a), reported(summary, DAMPING_KEY)) <= 1.0
+    assert reported(summary, DAMPING_KEY) == 500.0
+
+
 @pytest.mark.slow
 def test_continuous_effective_damping_is_the_one_run(slow_files):
     """The continuous gait's effective options give its damping, 260 N s/m, and eq (4) with it
@@ -147,6 +157,7 @@ def test_continuous_effective_damping_is_the_one_run(slow_files):
     predicted = (dt**2 / imp["mass"] * (fd[2:] - f[2:] - imp["damping"] * (x[1:-1] - x[:-2]) / dt)
                  + 2 * x[1:-1] - x[:-2])
     assert np.median(np.abs(predicted - x[2:])[on]) < 1e-9
+    assert disagreement(DAMPING_KEY, damping_run(summary, a), imp["damping"]) <= 1.0
 
 
 @pytest.mark.slow

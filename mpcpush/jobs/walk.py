@@ -289,6 +289,7 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
         from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up
         from mpcpush.output.figures.walk import walk_figure
 
-        files["plot"] = out.write_figure("walk.png", walk_figure(result, arrays), save_figure)
+        files["plot"] = out.write_figure("walk.png", walk_figure(result, {**arrays, **result.contacts}),
+                                           save_figure)
     files["summary"] = out.write_summary(result.summary.to_dict())
     return files

@@ -37,6 +37,7 @@ NAMES = {
     "right_print": "right footprint",
     "pushing": "pushing phase",
     "single_support": "single support (measured: a sole below 20 N)",
+    "single_support_planned": "single support (planned)",
     "replan": "replan",
     "disturbance": "disturbance",
     "fall": "fall",

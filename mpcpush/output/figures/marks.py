@@ -18,7 +18,8 @@ from mpcpush.output.figures import NAMES
 
 Span = tuple[float, float]
 
-COLORS = {"pushing": "tab:orange", "single_support": "tab:blue", "replan": "0.45",
+COLORS = {"pushing": "tab:orange", "single_support": "tab:blue",
+          "single_support_planned": "tab:blue", "replan": "0.45",
           "disturbance": "tab:red", "fall": "red", "left": "C2", "right": "C3"}
 """Colours of the marks (and of the left and right soles)."""
 

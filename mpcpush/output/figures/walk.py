@@ -8,8 +8,9 @@ from typing import Protocol
 import numpy as np
 from matplotlib.figure import Figure
 
+from mpcpush.loop.contacts import single_support
 from mpcpush.output.figures import NAMES, new_figure
-from mpcpush.output.figures.marks import COLORS, events, fall, finish, shade, sole
+from mpcpush.output.figures.marks import COLORS, events, fall, finish, shade, sole, spans
 from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.scenario.model import Scenario
 
@@ -42,8 +43,8 @@ class WalkFigures(Protocol):
         """RMS horizontal COG error [m]."""
 
     @property
-    def min_zmp_margin(self) -> float:
-        """Smallest ZMP margin in the loaded soles [m]."""
+    def zmp_margin_measured_min_m(self) -> float:
+        """Smallest margin of the measured ZMP in the soles in contact [m]."""
 
 
 class WalkRun(Protocol):
@@ -76,21 +77,26 @@ def _support_band(result: WalkRun, axis: int) -> tuple[np.ndarray, np.ndarray, n
 
 def walk_figure(result: WalkRun, arrays: Mapping[str, np.ndarray]) -> Figure:
     """COG and ZMP against time (x, y) with the planned support extents, single supports
-    shaded, the scenario's replans and disturbances and the fall marked; the footprints and
-    paths from above.
+    shaded (measured, :func:`~mpcpush.loop.contacts.single_support`, where ``arrays`` carry the
+    contact channels; else the planned ones), the scenario's replans and disturbances and the
+    fall marked; the footprints and paths from above.
 
     ``arrays`` are the logged channels (``zmp_plan``: the plan's ZMP at the log times).
     """
     t = arrays["t"]
     s = result.summary
-    single = [(p.t_begin, p.t_end) for p in result.timeline.phases if p.kind == "single"]
+    if "left_sole_force" in arrays:
+        single, shaded = spans(t, single_support(arrays)), "single_support"
+    else:
+        single = [(p.t_begin, p.t_end) for p in result.timeline.phases if p.kind == "single"]
+        shaded = "single_support_planned"
     fig = new_figure(11, 11)
     grid = fig.add_gridspec(3, 1, height_ratios=(1.0, 1.0, 0.9))
     axes = [fig.add_subplot(grid[0]), fig.add_subplot(grid[1])]
     for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
         bt, lo, hi = _support_band(result, k)
         ax.fill_between(bt, lo, hi, color="0.85", label=NAMES["support_planned"])
-        shade(ax, single, "single_support")
+        shade(ax, single, shaded)
         ax.plot(t, arrays["zmp"][:, k], color="C1", lw=0.5, alpha=0.7, label=NAMES["zmp"])
         ax.plot(t, arrays["zmp_plan"][:, k], color="C1", lw=1.5, ls="--", label=NAMES["zmp_plan"])
         ax.plot(t, arrays["com"][:, k], color="C0", lw=1.2, label=NAMES["com"])
