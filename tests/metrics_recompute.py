@@ -2,9 +2,14 @@
 code, from the definitions of ``docs/metrics.md`` (not importing ``mpcpush.jobs.metrics`` or
 ``mpcpush.loop.contacts``): row loops, support hulls from ``scipy.spatial.ConvexHull``.
 
-:func:`recompute` returns the figures by summary key; :func:`disagreement` compares one with
+:func:`recompute` returns the figures by summary key, :func:`damping_run` the damping eq (4)
+solved on the log gives; :func:`disagreement` compares one with
 the summary's value (0 when they agree exactly); ``python tests/metrics_recompute.py DIR...``
-prints the worst disagreement of each figure over output directories.
+prints the worst disagreement of each figure over output directories. Not recomputed: the
+run's inputs (``options``, ``robot``, ``versions``, the constants such as ``tracking_bound_m``),
+the plans' own figures (``push_amounts``, ``max_replan_jump``, ``planned_distance``,
+``adapted_steps``, ``landings``: ``docs/metrics.md``) and the clocks (``wall_time``,
+``real_time_factor``, ``replan_times_us``, ``plan_solve_s``).
 """
 
 from __future__ import annotations
@@ -221,8 +226,9 @@ def damping_run(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> floa
     ``x_k = dt^2 / m (f_xd - f_x - c (x_{k-1} - x_{k-2}) / dt) + 2 x_{k-1} - x_{k-2}``, with the
     wrist force ``hand_force`` and the impedance mass of ``effective_options``: the median over
     the rows of three pushing steps in a row whose hand target moves at least
-    :data:`MIN_HAND_SPEED` (``None`` for a run without such rows)."""
-    if "pushing" not in a:
+    :data:`MIN_HAND_SPEED` (``None`` for a run without such rows, and in position mode, whose
+    hands follow a blend, not eq 4)."""
+    if "pushing" not in a or summary.get("mode") == "position":
         return None
     dt, m = summary["control_period"], summary["effective_options"]["setup"]["impedance"]["mass"]
     x, f, fd = a["hand_target_x"], a["hand_force"][:, 0], a["desired_force"]

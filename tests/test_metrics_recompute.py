@@ -1,7 +1,7 @@
 """Every figure of ``summary.json`` agrees with its recomputation from ``log.npz`` by the test's
 own code (``tests/metrics_recompute.py``, from ``docs/metrics.md``'s definitions) within 1 mm,
 1 N, 1 ms, 1 mrad or 1e-3 of its value: a 10 s push and a 2-step walk in the default suite; a
-disturbed push, a side push and a continuous-gait push with ``-m slow``. Also: the figures are
+disturbed push, a side push, a continuous-gait push and a fall with ``-m slow``. Also: the figures are
 what their names say (measured contact states, not the schedule)."""
 
 from __future__ import annotations
@@ -24,10 +24,11 @@ SLOW_PUSHES = {
     "disturbed": PushOptions(mass=10.0, duration=14.0, disturbance=parse_disturbance("8:12:40")),
     "side": PushOptions(mass=5.0, duration=8.0, push_robot=parse_pelvis_push("2.5:0.1:0,300")),
     "continuous": PushOptions(mass=16.0, duration=10.0, gait="continuous"),
+    "fall": PushOptions(mass=40.0, friction=0.5, mode="position", duration=8.0),
 }
 """The slow cases: 40 N on the object toward the robot from 8 to 12 s; a 30 N s push on the
 pelvis toward the left while pushing (the robot steps aside, unscheduled); the continuous gait
-on 16 kg."""
+on 16 kg; position mode against a 40 kg box at mu 0.5, which falls (at 7.09 s)."""
 
 
 def _written(result, tmp_path_factory, name):
@@ -87,7 +88,7 @@ def test_walk_figure_recomputed(walk_files, figure):
 @pytest.mark.parametrize("figure", PUSH_FIGURES)
 @pytest.mark.parametrize("case", SLOW_PUSHES)
 def test_slow_push_figure_recomputed(slow_files, case, figure):
-    """The disturbed, side and continuous pushes' figure agrees with its recomputation."""
+    """The disturbed, side, continuous and falling pushes' figure agrees with its recomputation."""
     _agrees(slow_files(case), figure)
 
 
@@ -158,6 +159,15 @@ def test_continuous_effective_damping_is_the_one_run(slow_files):
                  + 2 * x[1:-1] - x[:-2])
     assert np.median(np.abs(predicted - x[2:])[on]) < 1e-9
     assert disagreement(DAMPING_KEY, damping_run(summary, a), imp["damping"]) <= 1.0
+
+
+@pytest.mark.slow
+def test_fall_recomputed_from_the_log_end(slow_files):
+    """The fall is where the log ends before the duration asked, with the trunk tilt past its
+    0.7 rad limit on the last row: the summary's fall, its time and outcome are those."""
+    summary, a, mine = slow_files("fall")
+    assert mine["fell"] and summary["outcome"] == "fell" and summary["fell_at"] == float(a["t"][-1])
+    assert a["base_tilt"][-1] > summary["effective_options"]["loop"]["fall"]["max_tilt"]
 
 
 @pytest.mark.slow
