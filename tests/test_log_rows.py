@@ -21,6 +21,11 @@ PUSH_S = 2.0
 """Simulated push [s]: the palms reach the box (1 s) and the first push starts."""
 
 
+EVENT_TABLES = ("replan_t", "footsteps_planned", "phase_schedule")
+"""Arrays of a log with one row per event, not per control step: the replan times, the planned
+footsteps and the planned phases."""
+
+
 def check_rows(arrays: dict[str, np.ndarray], duration: float, every: int) -> None:
     period = DT * every
     t = arrays["t"]
@@ -29,7 +34,7 @@ def check_rows(arrays: dict[str, np.ndarray], duration: float, every: int) -> No
     np.testing.assert_allclose(np.diff(t), period, atol=1e-9)
     assert t[0] == 0.0 and t[-1] == pytest.approx(duration - period, abs=1e-9)
     for name, values in arrays.items():
-        if values.ndim and len(values) and name not in ("replan_t",):
+        if values.ndim and len(values) and name not in EVENT_TABLES:
             assert len(values) == steps, name
     for name in ("com", "com_ref", "q_target", "left_foot", "base_tilt", "floor_force"):
         assert np.isfinite(arrays[name]).all(), name
@@ -47,9 +52,10 @@ def test_push_log_covers_the_run(every: int) -> None:
 
 @pytest.mark.parametrize("every", [1, 2, 4])
 def test_walk_log_covers_the_run(every: int) -> None:
-    """The walk log (one step) has a row per control step over the whole run in every channel."""
+    """The walk log (one step) has a row per control step over the whole run in every channel,
+    the contact channels too."""
     result = walk(None, WalkOptions(steps=1, progress=False, plots=False,
                                     loop=LoopOptions(control_every=every)))
     assert result.log.outcome == "ok"
     duration = result.timeline.tf + WalkOptions().settle
-    check_rows(result.log.arrays(), duration, every)
+    check_rows({**result.log.arrays(), **result.contacts}, duration, every)
