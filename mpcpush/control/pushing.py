@@ -48,6 +48,7 @@ from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
+from mpcpush.scenario.gait import PhaseTimeline
 from mpcpush.scenario.model import positive_fields
 from mpcpush.sim.measurement import Measurement
 
@@ -205,6 +206,7 @@ class PushingController(Controller):
         self.dt = dt
         self.pieces: list[Trajectory] = []
         self.starts: list[float] = []  # connection time of each piece
+        self.timelines: list[PhaseTimeline] = []  # the phases of each piece (from its start)
         self.reference: PlanReference | None = None  # the last piece on the control grid
         self.cycles: list[PushingCycle] = []
         self.push_amounts: list[float] = []
@@ -229,6 +231,7 @@ class PushingController(Controller):
         solve = time.perf_counter() - wall
         self.pieces.append(piece)
         self.starts.append(state.t)
+        self.timelines.append(timeline)
         self.reference = PlanReference(piece, self.dt)
         self.cycles.append(cycle)
         self.feet_schedule = TimelineFeet(timeline, s.step_height)

@@ -36,6 +36,7 @@ from mpcpush.jobs.provenance import options_from_dict, options_to_dict, versions
 from mpcpush.jobs.reach import generated_walk, place_on_robot, robot_scenario
 from mpcpush.jobs.robot import JobRobot, job_robot
 from mpcpush.loop.closed_loop import ClosedLoop, Hook, LoopOptions
+from mpcpush.loop.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
 from mpcpush.loop.log import RunLog
 from mpcpush.output.recording import Video, run_recorded
 from mpcpush.planning.interface import Plan
@@ -148,6 +149,8 @@ class WalkResult:
         log: the run's log (one row per control step).
         zmp_margin: distance of the measured ZMP inside the loaded soles per row [m].
         summary: figures of merit.
+        contacts: the contact channels (:class:`~mpcpush.loop.contacts.ContactRecorder`),
+            ``footsteps_planned`` and ``phase_schedule``.
         video_log: ``t_video``, ``qpos_video``, ``scene_sha256`` (the qpos at the video rate,
             :class:`~mpcpush.output.recording.Recording`).
         files: written files by kind (``summary``, ``log``, ``plot``, ``scenario``, ``video``).
@@ -159,6 +162,7 @@ class WalkResult:
     log: RunLog
     zmp_margin: np.ndarray
     summary: WalkSummary
+    contacts: dict[str, np.ndarray] = field(default_factory=dict)
     video_log: dict[str, np.ndarray] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
 
@@ -229,32 +233,38 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     plan = plan_scenario(sc, options.planner, **options.planner_options)
     if options.progress:
         print(f"walk: planned in {time.perf_counter() - wall:.1f} s", file=sys.stderr, flush=True)
-    loop, controller, timeline = walk_loop(sc, robot, options, plan)
+    loop, controller, timelines = walk_loop(sc, robot, options, plan)
+    timeline = timelines[-1][1]
     body = options.body
+    recorder = ContactRecorder(loop.plant.scene,
+                               capacity=round(controller.duration / loop.plant.dt_control))
     log, recording = run_recorded(loop, controller, controller.duration, f"walk [{plan.planner}]",
-                                  video, options.viewer, options.progress, hooks)
+                                  video, options.viewer, options.progress, (*hooks, recorder))
     margins = loaded_support_margin(log, *body.sole)
-    planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
-    summary = summarize(plan.planner, log, margins, plan.com, planned_margin,
-                        len(timeline.footsteps), plan.timings.get("solve_s", math.nan),
-                        TRACKING_BOUND)
+    contacts = {**recorder.arrays(),
+                "footsteps_planned": planned_footsteps(timeline_footsteps(timelines, log.sim_time)),
+                "phase_schedule": phase_schedule(timelines, log.sim_time)}
+    summary = summarize(plan.planner, log, {**log.arrays(), "zmp_margin": margins, **contacts},
+                        body.sole, plan.com, len(timeline.footsteps),
+                        plan.timings.get("solve_s", math.nan), TRACKING_BOUND)
+    ran = replace(options, loop=options.loop.for_robot(body.profile))
     summary = replace(summary, options={**options.to_dict(), "scenario": sc.to_dict()},
-                      robot=body.describe(), versions=versions())
-    result = WalkResult(sc, plan, timeline, log, margins, summary, recording.arrays())
+                      effective_options=ran.to_dict(), robot=body.describe(), versions=versions())
+    result = WalkResult(sc, plan, timeline, log, margins, summary, contacts, recording.arrays())
     if recording.path is not None:
         result.files["video"] = recording.path
     return result
 
 
 def walk_loop(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
-              plan: Plan) -> tuple[ClosedLoop, WalkingController, FootstepTimeline]:
+              plan: Plan) -> tuple[ClosedLoop, WalkingController,
+                                   list[tuple[float, FootstepTimeline]]]:
     """The closed loop of a walk (the robot alone, the scenario's kicks and ``options``'
     pelvis push as perturbations), the :class:`WalkingController` on ``plan`` with the feet of
-    the scenario's timelines, and the footstep timeline after the last replan; ``sc`` and
-    ``robot`` from :func:`prepare`, ``options`` resolved."""
+    the scenario's timelines, and those timelines with the times they start (the first at
+    0, then one per replan); ``sc`` and ``robot`` from :func:`prepare`, ``options`` resolved."""
     timelines = [(0.0, FootstepTimeline.from_scenario(sc))]
     timelines += [(t, tl) for t, kind, _, tl in event_timelines(sc) if kind == "replan"]
-    timeline = timelines[-1][1]
     perturbations: list[Perturbation] = []
     if sc.disturbances:
         perturbations.append(VelocityKick([(d.t, d.com_vel_delta) for d in sc.disturbances]))
@@ -267,9 +277,9 @@ def walk_loop(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     z = float(robot.get_T_world_left()[2, 3])
     height = typing.cast(float, options.step_height)
     feet = SwitchedFeet([(t, TimelineFeet(tl, height, z)) for t, tl in timelines])
-    duration = timeline.tf + options.settle
+    duration = timelines[-1][1].tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
-    return loop, controller, timeline
+    return loop, controller, timelines
 
 
 def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, Path]:
@@ -282,7 +292,7 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
     files["log"] = out.write_npz("log.npz", {
-        **arrays, **result.video_log, "joint_names": np.array(log.joint_names),
+        **arrays, **result.contacts, **result.video_log, "joint_names": np.array(log.joint_names),
         "plan_t": plan.t, "plan_com": plan.com, "plan_com_vel": plan.com_vel,
         "plan_zmp": plan.zmp, "plan_zmp_ref": plan.zmp_ref, "knots": result.timeline.knots,
         "footsteps": np.array([[s.x, s.y] for s in steps]),
@@ -292,6 +302,7 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
         from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up
         from mpcpush.output.figures.walk import walk_figure
 
-        files["plot"] = out.write_figure("walk.png", walk_figure(result, arrays), save_figure)
+        files["plot"] = out.write_figure("walk.png", walk_figure(result, {**arrays, **result.contacts}),
+                                           save_figure)
     files["summary"] = out.write_summary(result.summary.to_dict())
     return files

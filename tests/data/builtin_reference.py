@@ -14,7 +14,12 @@ any CPU and any build: the bits of a simulation depend on the CPU, numpy's and O
 kernels and MuJoCo's version, its physics to far less than these tolerances.
 
 History: digests of every array (bit for bit) from e899dd4 to 659253b, a test that skipped on
-other builds; arrays within tolerances since then.
+other builds; arrays within tolerances since then. Rewritten for issue 22 (figures measured from
+the physics): the logs gained the contact solver's channels (``{left,right}_sole_force``,
+``{left,right}_sole_pose``, ``{left,right}_palm_force``, ``object_pose``), ``footsteps_planned``
+and ``phase_schedule``, the summaries the measured figures of ``docs/metrics.md`` in place of
+the misleading keys; every array stored before kept its values (bit for bit, against the
+former code on the same machine and builds).
 """
 
 from __future__ import annotations
@@ -112,7 +117,7 @@ def walk_run(**robot: str) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
 
     result = walk(None, WalkOptions(steps=WALK_STEPS, progress=False, plots=False, **robot))
     arrays = thinned({**result.log.arrays(), "zmp_margin": result.zmp_margin,
-                      **result.video_log})
+                      **result.contacts, **result.video_log})
     plan = {"plan_t": result.plan.t, "plan_com": result.plan.com, "plan_zmp": result.plan.zmp}
     return {**arrays, **plan}, kept(result.summary.to_dict())
 
