@@ -185,42 +185,17 @@ def video_of(args: argparse.Namespace) -> Video | None:
     return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
 
 
-def robot_arg(arg: str) -> str:
-    """The ``--robot`` of a command: a known name or a ``.toml`` profile path, checked (and the
-    profile read) before any work."""
-    from .models.robots import robot_profile
-
-    robot_profile(arg)  # RobotNotFound / ProfileError: one line, exit 2
-    return arg
-
-
-def loop_options(args: argparse.Namespace) -> Any:
-    """The closed-loop options of ``--control-rate`` (the defaults without it)."""
-    from .jobs.harness import LoopOptions
-
-    return LoopOptions() if args.control_rate is None else LoopOptions.at_rate(args.control_rate)
-
-
 @command("walk")
 def cmd_walk(args: argparse.Namespace) -> int:
     """Walk the humanoid in MuJoCo on a planner's COG plan; write summary.json, log.npz and
     walk.png, and with --video an MP4 (exit 1 if it falls, 3 if it does not track its plan, 4 if
     the simulation diverges)."""
     video = video_of(args)
+    from .cli_flags import walk_options
     from .jobs.outcome import describe, exit_code
-    from .jobs.push import parse_pelvis_push
-    from .jobs.walk import WalkOptions, walk
+    from .jobs.walk import walk
 
-    given = {k: v for k, v in (("steps", args.steps), ("step_length", args.step_length),
-                               ("dt", args.dt)) if v is not None}
-    robot = robot_arg(args.robot)
-    if args.scenario is not None and ({"steps", "step_length"} & set(given)):
-        raise ScenarioError("--steps/--step-length", args.scenario,
-                            "generate a walk only without a SCENARIO")
-    push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
-    options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
-                          push_robot=push, robot=robot, loop=loop_options(args), **given)
-    source = None if args.scenario is None else scenario_source(args.scenario)
+    options, source = walk_options(args)
     result = walk(source, options, args.out, video=video)
     s = result.summary
     summary = s.to_dict()
@@ -235,31 +210,22 @@ def cmd_walk(args: argparse.Namespace) -> int:
     return exit_code(summary)
 
 
+def fixed(value: float, digits: int = 3) -> str:
+    """``value`` with ``digits`` decimals, never ``-0.000`` (a value that rounds to zero)."""
+    return f"{round(value, digits) + 0.0:.{digits}f}"
+
+
 @command("push")
 def cmd_push(args: argparse.Namespace) -> int:
     """Push an object in MuJoCo, replanning the gait from the hand force (the main job); write
     summary.json, log.npz and plots of Figs 7-10, and with --video an MP4 (exit 1 if the robot
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
+    from .cli_flags import push_options
     from .jobs.outcome import describe, exit_code
-    from .jobs.push import (
-        PushOptions,
-        parse_disturbance,
-        parse_hold,
-        parse_pelvis_push,
-        run_push,
-        write_outputs,
-    )
-    from .models.robots import robot_profile
+    from .jobs.push import run_push, write_outputs
 
-    robot = robot_arg(args.robot)
-    hold = None if args.hold is None else parse_hold(args.hold, robot_profile(robot).push.desired_force)
-    options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
-                          planner=args.planner, mode=args.mode, distance=args.distance, gait=args.gait,
-                          disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
-                          hold=hold,
-                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot),
-                          robot=robot, loop=loop_options(args))
+    options = push_options(args)
     if args.viewer:
         from .sim.viewer import check_display
 
@@ -270,11 +236,12 @@ def cmd_push(args: argparse.Namespace) -> int:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
     s = result.summary
-    steps = ", ".join(f"{x:.3f}" for x in s["step_lengths"]) or "none"
+    steps = f"steps [{', '.join(fixed(x) for x in s['step_lengths'])}] m" if s["step_lengths"] \
+        else "no step"
     what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
     print(f"{s['mode']} mode, {what}, planner {s['planner']}: "
-          f"{describe(s)}; object moved {s['object_displacement']:.3f} m, steps [{steps}] m, "
-          f"walking {s['mean_walking_speed']:.3f} m/s")
+          f"{describe(s)}; object moved {fixed(s['object_displacement'])} m, {steps}, "
+          f"walking {fixed(s['mean_walking_speed'])} m/s")
     print(f"min ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt {s['max_tilt_deg']:.1f} deg, "
           f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
     for path in written:
@@ -303,6 +270,19 @@ class ArgumentParser(argparse.ArgumentParser):
         msg = " ".join(message.split())
         self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
 
+    def parse_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                   namespace: argparse.Namespace | None = None) -> argparse.Namespace:
+        """As argparse's, but an unknown flag is reported against its subcommand's help, with
+        the closest known flag (``--forse``: did you mean ``--force``?)."""
+        parsed, extra = self.parse_known_args(args, namespace)
+        if extra:
+            from .cli_flags import subparsers, suggestion
+
+            sub = subparsers(self).get(getattr(parsed, "command", None) or "", self)
+            unknown = next((a for a in extra if a.startswith("-")), extra[0])
+            sub.error(f"unrecognized arguments: {' '.join(extra)}{suggestion(unknown, sub)}")
+        return parsed
+
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """``--help`` shows each option's default, unless it has none or its help says it."""
@@ -315,9 +295,16 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def add_robot_flag(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--robot", default="builtin", metavar="NAME|PATH.toml",
-                    help="the robot: builtin, g1, talos (`mpcpush robots`) or a robot profile file; "
-                    "its profile sets the defaults of the robot-dependent options")
+    sp.add_argument("--robot", metavar="NAME|PATH.toml",
+                    help="the robot: builtin (default), g1, talos (`mpcpush robots`) or a robot "
+                    "profile file; its profile sets the defaults of the robot-dependent options")
+
+
+def control_rates() -> str:
+    """The control rates below 500 Hz, as ``--control-rate``'s help lists them."""
+    from .jobs.harness import control_rates as rates
+
+    return ", ".join(f"{r:.6g}" for r in rates()[1:])
 
 
 def add_run_flags(sp: argparse.ArgumentParser) -> None:
@@ -328,7 +315,10 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
                     "from T for DURATION [s]")
     sp.add_argument("--control-rate", type=float, metavar="HZ",
                     help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
-                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
+                    f"every 2 ms MuJoCo step; {control_rates()} Hz: every 2, 3, 4 or 5 steps)")
+    sp.add_argument("--config", type=Path, metavar="RUN.toml|RUN.json",
+                    help="a run file: the options as in a sweep's [base] table (or a run's own "
+                    "summary.json, to run it again); the flags given override it")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
@@ -371,6 +361,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0],
                        formatter_class=HelpFormatter)
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"mpcpush {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def add(name: str, fn: Command) -> argparse.ArgumentParser:
@@ -399,7 +392,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
                     "(default: a straight walk from the robot's soles)")
     add_robot_flag(sp)
-    sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
+    sp.add_argument("--planner", help="registry name (default analytic; see `mpcpush planners`)")
     sp.add_argument("--steps", type=int, help="steps of the generated walk (default 6)")
     sp.add_argument("--step-length", type=float, help="step length of the generated walk [m] "
                     "(default: the robot's, builtin 0.17; at most the legs' reach, builtin about 0.28)")
@@ -410,14 +403,18 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--mass", type=float,
                     help="object mass [kg] (default: the robot's, builtin 5; 0: no object, the hands "
                     "push air)")
-    sp.add_argument("--friction", type=float, default=0.3, help="object-floor friction (default 0.3)")
-    sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
-    sp.add_argument("--mode", default="force", help="force (impedance, replanned steps) or position "
+    sp.add_argument("--friction", type=float, help="object-floor friction (default 0.3)")
+    sp.add_argument("--force", type=float, metavar="N",
+                    help="desired pushing force f_xd of eq (3) [N] (impedance.desired_force; "
+                    "default: the robot's, builtin 70)")
+    sp.add_argument("--planner", help="registry name (default analytic; see `mpcpush planners`)")
+    sp.add_argument("--mode", help="force (default: impedance, replanned steps) or position "
                     "(fixed steps planned in advance, the paper's Fig. 1 baseline)")
-    sp.add_argument("--gait", default="stop-and-push",
-                    help="stop-and-push (the paper's: push in double support, then step without "
-                    "pushing) or continuous (push while walking, steps from the object's progress)")
-    sp.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
+    sp.add_argument("--gait",
+                    help="stop-and-push (default; the paper's: push in double support, then step "
+                    "without pushing) or continuous (push while walking, steps from the object's "
+                    "progress)")
+    sp.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
     sp.add_argument("--distance", type=float,
                     help="object's near face ahead of the soles [m] (default: the robot's, builtin "
                     "0.28; within the arms' reach)")

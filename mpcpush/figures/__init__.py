@@ -39,6 +39,7 @@ NAMES = {
     "single_support": "single support",
     "replan": "replan",
     "disturbance": "disturbance",
+    "hold": "held by a person",
     "fall": "fall",
 }
 """The legend name of each quantity, the same in every figure: ``zmp_virtual`` is the plan's

@@ -19,7 +19,7 @@ from mpcpush.figures import NAMES
 Span = tuple[float, float]
 
 COLORS = {"pushing": "tab:orange", "single_support": "tab:blue", "replan": "0.45",
-          "disturbance": "tab:red", "fall": "red", "left": "C2", "right": "C3"}
+          "disturbance": "tab:red", "hold": "tab:purple", "fall": "red", "left": "C2", "right": "C3"}
 """Colours of the marks (and of the left and right soles)."""
 
 

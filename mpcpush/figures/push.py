@@ -33,6 +33,8 @@ FORCE_WINDOW = 0.05
 MIN_CONTACT = 0.1
 """A sole loaded for less than this is not drawn as a footprint [s] (a touch while swinging)."""
 Arrays = Mapping[str, np.ndarray]
+VIRTUAL: dict[str, Any] = {"color": "C3", "ls": "-.", "lw": 1.0, "gid": "zmp_virtual"}
+"""The virtual ZMP's line: dash-dotted, unlike the replans' dotted grey verticals."""
 
 
 def push_figures(arrays: Arrays, summary: Mapping[str, Any]) -> dict[str, Figure]:
@@ -59,12 +61,15 @@ def time_marks(ax: Axes, arrays: Arrays, summary: Mapping[str, Any]) -> None:
     shade(ax, phase_runs(arrays, PUSHING), "pushing")
     shade(ax, phase_runs(arrays, SINGLE), "single_support")
     events(ax, [float(t) for t in arrays["replan_t"]], "replan", " (push end)")
-    held = summary.get("disturbance")
-    if held:
-        window(ax, held["t0"], min(held["t1"], float(arrays["t"][-1])), "disturbance",
-               f" (−{held['force']:g} N on the object)")
-    fall(ax, summary.get("fell_at"), summary.get("fall_reason"))
     end = float(arrays["t"][-1])
+    force = summary.get("disturbance")
+    if force:
+        window(ax, force["t0"], min(force["t1"], end), "disturbance",
+               f" (−{force['force']:g} N on the object)")
+    held = summary.get("hold")
+    if held:
+        window(ax, held["t0"], min(held["t1"], end), "hold", f" (up to {held['max_force']:g} N)")
+    fall(ax, summary.get("fell_at"), summary.get("fall_reason"))
     ax.set_xlim(0.0, end * (1.01 if summary.get("fell_at") is not None else 1.0))  # the fall line shows
 
 
@@ -101,14 +106,17 @@ def moving_average(values: np.ndarray, period: float, window: float = FORCE_WIND
 
 
 def force_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
-    """Hand force f_x raw and averaged over 50 ms, f_xd of eq (3) and the friction force."""
+    """Hand force f_x raw and averaged over 50 ms, f_xd of eq (3) (force mode only: the
+    position mode does not use it) and the friction force."""
     t = arrays["t"]
     fx = arrays["hand_force"][:, 0]
     fig, (ax,) = _time_axes(1, 4.5)
     ax.plot(t, fx, color="C0", lw=0.5, alpha=0.45, label=NAMES["hand_force"])
     ax.plot(t, moving_average(fx, float(t[1] - t[0])), color="C0", lw=1.3,
             label=NAMES["hand_force_mean"])
-    ax.plot(t, arrays["desired_force"], "k--", lw=1.0, label=NAMES["desired_force"])
+    if summary["mode"] == "force":
+        ax.plot(t, arrays["desired_force"], "k--", lw=1.0, gid="desired_force",
+                label=NAMES["desired_force"])
     ax.axhline(summary["friction_force"], color="C5", lw=1.0, ls="-.",
                label=f"{NAMES['friction_force']} = {summary['friction_force']:.1f} N")
     time_marks(ax, arrays, summary)
@@ -148,7 +156,7 @@ def zmp_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
         ax.fill_between(t, lo, hi, color="C2", alpha=0.2, lw=0, label=NAMES["support_loaded"])
         ax.plot(t, arrays["zmp"][:, k], color="C1", lw=0.6, label=NAMES["zmp"])
         ax.plot(t, arrays["zmp_expected"][:, k], "k--", lw=1.0, label=NAMES["zmp_expected"])
-        ax.plot(t, arrays["zmp_plan"][:, k], color="C3", ls=":", lw=1.0, label=NAMES["zmp_virtual"])
+        ax.plot(t, arrays["zmp_plan"][:, k], **VIRTUAL, label=NAMES["zmp_virtual"])
         time_marks(ax, arrays, summary)
         finish(ax, f"ZMP {name} [m]", legend=k == 0)
     axes[2].plot(t, arrays["zmp_margin"], color="C1", lw=0.7, label=NAMES["zmp_margin"])
@@ -166,7 +174,7 @@ def cog_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     for k, (ax, name) in enumerate(zip(axes, ("x", "y"), strict=True)):
         ax.plot(t, arrays["com_ref"][:, k], "k--", lw=1.0, label=NAMES["com_ref"])
         ax.plot(t, arrays["com"][:, k], color="C0", lw=0.9, label=NAMES["com"])
-        ax.plot(t, arrays["zmp_plan"][:, k], color="C3", ls=":", lw=1.0, label=NAMES["zmp_virtual"])
+        ax.plot(t, arrays["zmp_plan"][:, k], **VIRTUAL, label=NAMES["zmp_virtual"])
         time_marks(ax, arrays, summary)
         finish(ax, f"{name} [m]", legend=k == 0)
     axes[0].set_title(f"COG ({title(summary)})", fontsize=10)
@@ -238,8 +246,7 @@ def top_view(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     ax.plot(zmp[:, 0], zmp[:, 1], color="C1", lw=0.4, alpha=0.7, label=NAMES["zmp"])
     ax.plot(arrays["zmp_expected"][:, 0], arrays["zmp_expected"][:, 1], "k--", lw=0.9,
             label=NAMES["zmp_expected"])
-    ax.plot(arrays["zmp_plan"][:, 0], arrays["zmp_plan"][:, 1], color="C3", ls=":", lw=1.0,
-            label=NAMES["zmp_virtual"])
+    ax.plot(arrays["zmp_plan"][:, 0], arrays["zmp_plan"][:, 1], **VIRTUAL, label=NAMES["zmp_virtual"])
     ax.plot(arrays["com"][:, 0], arrays["com"][:, 1], color="C0", lw=1.0, label=NAMES["com"])
     fell = summary.get("fell_at")
     if fell is not None:

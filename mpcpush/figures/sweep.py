@@ -69,16 +69,16 @@ def outcome_map(rows: Sequence[Row]) -> Figure:
             ax.scatter([r["mass"] for r in sel], [r["friction"] for r in sel], c=colour, marker=marker,
                        s=110, edgecolors="red" if result == "fell" else "k", linewidths=0.8,
                        label=result, zorder=3)
-        f = next(iter(forces))
-        if m == "force" and len(forces) == 1 and np.isfinite(f):
-            mu = np.linspace(mus.min() * 0.9, mus.max() * 1.05, 100)
-            ax.plot(f / (mu * GRAVITY), mu, "k--", lw=0.8, label=f"μ m g = f_xd ({f:g} N)")
         ax.set_xlabel("object mass [kg]", fontsize=9)
         ax.set_ylabel("friction μ", fontsize=9)
-    span_m, span_mu = np.ptp(masses) or 1.0, np.ptp(mus) or 0.1
     first = next(iter(axes.values()))
-    first.set_xlim(masses.min() - 0.08 * span_m, masses.max() + 0.08 * span_m)
-    first.set_ylim(mus.min() - 0.1 * span_mu, mus.max() + 0.45 * span_mu)  # room for the legend
+    first.set_xlim(*_limits(masses, 0.08, 0.08, 1.0))
+    first.set_ylim(*_limits(mus, 0.1, 0.45, 0.5 * float(mus.max())))  # room for the legend
+    f = next(iter(forces))
+    if len(forces) == 1 and np.isfinite(f):
+        for (m, _), ax in axes.items():
+            if m == "force":
+                _friction_limit(ax, f, mus)
     handles: dict[str, Any] = {}
     for ax in axes.values():
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
@@ -88,6 +88,33 @@ def outcome_map(rows: Sequence[Row]) -> Figure:
     bar.set_label("mean walking speed [m/s]")
     fig.suptitle("Push sweep: outcome per planner and mode", fontsize=11)
     return fig
+
+
+def _limits(values: np.ndarray, below: float, above: float, single: float) -> tuple[float, float]:
+    """Axis limits around ``values``: ``below`` and ``above`` of their span beyond them; when
+    they are all one value, ``single`` below it and ``(1 + above) single`` above it (no zoom
+    onto that one value)."""
+    lo, hi = float(values.min()), float(values.max())
+    span = hi - lo
+    if span == 0.0:
+        return lo - single, hi + single * (1.0 + above)
+    return lo - below * span, hi + above * span
+
+
+def _friction_limit(ax: Any, force: float, mus: np.ndarray) -> None:
+    """Where Coulomb friction ``mu m g`` equals the desired force ``force`` [N]: the curve over
+    the panel's friction range, or, for one friction value, the vertical line at that mass."""
+    label = f"μ m g = f_xd ({force:g} N)"
+    if np.ptp(mus) == 0.0:
+        mass = force / (float(mus[0]) * GRAVITY)
+        low, high = ax.get_xlim()
+        if low <= mass <= high:  # else outside the masses swept: nothing to mark
+            ax.axvline(mass, color="k", ls="--", lw=0.8, gid="friction_limit",
+                       label=f"{label} at μ = {float(mus[0]):g}")
+        return
+    low, high = ax.get_ylim()
+    mu = np.linspace(max(low, 1e-3), high, 100)
+    ax.plot(force / (mu * GRAVITY), mu, "k--", lw=0.8, gid="friction_limit", label=label)
 
 
 def speed_vs_mass(rows: Sequence[Row]) -> Figure:
@@ -111,7 +138,7 @@ def speed_vs_mass(rows: Sequence[Row]) -> Figure:
         ax.set_ylabel("walking speed [m/s]", fontsize=9)
     first = next(iter(axes.values()))
     first.legend(fontsize=7)
-    fig.suptitle("Walking speed against object mass (red x: fell)", fontsize=11)
+    fig.suptitle("Walking speed against object mass\n(red x: fell)", fontsize=11)
     return fig
 
 

@@ -60,6 +60,15 @@ OBJECT_CHANNELS: dict[str, tuple[int, ...]] = {"object_pos": XYZ}
 """Measured in scenes with a pushed object."""
 
 
+def control_rates() -> list[float]:
+    """The control rates a run can have [Hz], fastest first: the MuJoCo rate divided by each
+    whole number of steps per control step within ``LIMITS.control_dt`` (500, 250, 166.667,
+    125, 100 Hz with the 2 ms step)."""
+    step = SceneOptions().timestep
+    lo, hi = LIMITS.control_dt
+    return [1.0 / (k * step) for k in range(1, int(hi / step + 1e-9) + 1) if k * step >= lo]
+
+
 @dataclass(frozen=True)
 class LoopOptions:
     """Options of the closed loop shared by the jobs: the plant's and the whole body's.
@@ -117,8 +126,7 @@ class LoopOptions:
         fields."""
         step = SceneOptions().timestep
         lo, hi = LIMITS.control_dt
-        rates = [1.0 / (k * step) for k in range(1, int(hi / step + 1e-9) + 1) if k * step >= lo]
-        listed = ", ".join(f"{r:g}" for r in rates)
+        listed = ", ".join(f"{r:.6g}" for r in control_rates())
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (
                 math.isfinite(rate) and rate > 0.0):
             raise ScenarioError("control_rate", rate, f"must be a rate in Hz: one of {listed}")

@@ -112,6 +112,7 @@ def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingCon
         "max_replan_jump": {k: max((getattr(r, k) for r in replans), default=0.0)
                             for k in ("jump_com", "jump_com_vel", "jump_zmp")},
         "disturbance": None if options.disturbance is None else options_to_dict(options.disturbance),
+        "hold": None if options.hold is None else options_to_dict(options.hold),
         "control_period": log.dt,
         "sim_time": sim_time, "wall_time": float(log.wall_time),
         "real_time_factor": float(log.real_time_factor),
