@@ -16,7 +16,7 @@ import argparse
 import contextlib
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -215,6 +215,20 @@ def fixed(value: float, digits: int = 3) -> str:
     return f"{round(value, digits) + 0.0:.{digits}f}"
 
 
+def push_report(s: Mapping[str, Any]) -> str:
+    """The two lines ``mpcpush push`` prints of a push's summary ``s``."""
+    from .jobs.outcome import describe
+
+    steps = f"steps [{', '.join(fixed(x) for x in s['step_lengths'])}] m" if s["step_lengths"] \
+        else "no step"
+    what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
+    return (f"{s['mode']} mode, {what}, planner {s['planner']}: {describe(s)}; object moved "
+            f"{fixed(s['object_displacement'])} m, {steps}, walking {fixed(s['mean_walking_speed'])} "
+            f"m/s\nmin ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt "
+            f"{s['max_tilt_deg']:.1f} deg, replans {len(s['replan_times_us'])}, real-time factor "
+            f"{s['real_time_factor']:.2f}")
+
+
 @command("push")
 def cmd_push(args: argparse.Namespace) -> int:
     """Push an object in MuJoCo, replanning the gait from the hand force (the main job); write
@@ -222,7 +236,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
     from .cli_flags import push_options
-    from .jobs.outcome import describe, exit_code
+    from .jobs.outcome import exit_code
     from .jobs.push import run_push, write_outputs
 
     options = push_options(args)
@@ -236,14 +250,7 @@ def cmd_push(args: argparse.Namespace) -> int:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
     s = result.summary
-    steps = f"steps [{', '.join(fixed(x) for x in s['step_lengths'])}] m" if s["step_lengths"] \
-        else "no step"
-    what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
-    print(f"{s['mode']} mode, {what}, planner {s['planner']}: "
-          f"{describe(s)}; object moved {fixed(s['object_displacement'])} m, {steps}, "
-          f"walking {fixed(s['mean_walking_speed'])} m/s")
-    print(f"min ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt {s['max_tilt_deg']:.1f} deg, "
-          f"replans {len(s['replan_times_us'])}, real-time factor {s['real_time_factor']:.2f}")
+    print(push_report(s))
     for path in written:
         print(f"wrote {path}")
     if result.video is not None:
@@ -348,8 +355,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         report = run_sweep(spec, args.out, engine, progress=not args.quiet,
                            retry_failed=args.retry_failed)
     except SweepInterrupted as exc:
-        print(f"mpcpush: sweep interrupted ({exc}); the finished runs are kept in {args.out}, the "
-              "same command resumes", file=sys.stderr)
+        print(f"mpcpush: sweep interrupted ({exc}); {exc.kept} of {exc.total} runs finished and "
+              f"kept in {args.out}, the same command resumes", file=sys.stderr)
         return 128 + exc.signum
     counts = ", ".join(f"{n} {k}" for k, n in sorted(report.outcomes.items()))
     print(f"{report.total} runs ({report.skipped} finished before, {report.ran} run now): {counts}")
@@ -408,8 +415,8 @@ def parser() -> argparse.ArgumentParser:
                     help="desired pushing force f_xd of eq (3) [N] (impedance.desired_force; "
                     "default: the robot's, builtin 70)")
     sp.add_argument("--planner", help="registry name (default analytic; see `mpcpush planners`)")
-    sp.add_argument("--mode", help="force (default: impedance, replanned steps) or position "
-                    "(fixed steps planned in advance, the paper's Fig. 1 baseline)")
+    sp.add_argument("--mode", help="force (impedance, replanned steps) or position (fixed steps "
+                    "planned in advance, the paper's Fig. 1 baseline) (default: force)")
     sp.add_argument("--gait",
                     help="stop-and-push (default; the paper's: push in double support, then step "
                     "without pushing) or continuous (push while walking, steps from the object's "

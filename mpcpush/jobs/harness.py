@@ -254,20 +254,74 @@ class ClosedLoop:
 
 
 class ProgressLine:
-    """A hook: the simulated time on one line, rewritten every ``every`` [s] of it."""
+    """A hook: the run's progress in simulated time on stderr, fitted to where stderr goes.
+
+    On a terminal, a tqdm bar rewritten in place every ``every`` [s] of simulated time, with
+    the simulated time, the wall-clock time so far and the ETA; elsewhere (a file, a pipe, a
+    CI log) one plain line every ``plain_every`` [s] of wall-clock time (and one at the end),
+    never carriage returns.
+    """
 
     def __init__(self, label: str, total: float, stream: TextIO | None = None,
-                 every: float = 0.1) -> None:
-        self.label, self.total, self.every = label, total, every
+                 every: float = 0.1, plain_every: float = 5.0,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        """Args:
+            label: what runs (``push [force, 5 kg]``).
+            total: simulated time of the run [s].
+            stream: where to write (default ``sys.stderr``).
+            every: simulated time between two updates [s].
+            plain_every: wall-clock time between two plain lines [s].
+            clock: the wall clock [s] (tests pass their own).
+        """
+        self.label, self.total, self.every, self.plain_every = label, total, every, plain_every
         self.stream = sys.stderr if stream is None else stream
+        self.clock = clock
+        self._start = clock()
         self._next = 0.0
+        self._next_line = self._start + plain_every
+        self._t = 0.0
+        isatty = getattr(self.stream, "isatty", None)
+        self.tty = bool(isatty()) if callable(isatty) else False
+        self._bar: Any = None
+        if self.tty:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=round(total, 2), desc=label, unit="s", file=self.stream,
+                             dynamic_ncols=True, leave=True,
+                             bar_format="{desc}: {bar} t = {n:.2f} / {total:.2f} s "
+                             "[{elapsed} < {remaining}]")
 
     def __call__(self, t: float, data: Any = None) -> None:
-        if t >= self._next:
-            self._next = t + self.every
-            self.stream.write(f"\r{self.label}: t = {t:6.2f} / {self.total:.2f} s")
-            self.stream.flush()
+        self._t = t
+        if t < self._next:
+            return
+        self._next = t + self.every
+        if self._bar is not None:
+            self._show(t)
+            return
+        now = self.clock()
+        if now >= self._next_line:
+            self._next_line = now + self.plain_every
+            self._line(t, now)
+
+    def _show(self, t: float) -> None:
+        self._bar.n = round(min(t, self.total), 2)
+        self._bar.refresh()
+
+    def _line(self, t: float, now: float, done: bool = False) -> None:
+        elapsed = now - self._start
+        if done:
+            tail = f"finished in {elapsed:.0f} s wall-clock"
+        else:
+            eta = elapsed * (self.total - t) / t if t > 0.0 else math.nan
+            tail = f"{elapsed:.0f} s wall-clock, ETA {eta:.0f} s"
+        self.stream.write(f"{self.label}: t = {t:.2f} / {self.total:.2f} s, {tail}\n")
+        self.stream.flush()
 
     def close(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
+        """End the bar (or write the last plain line)."""
+        if self._bar is not None:
+            self._show(self._t)
+            self._bar.close()
+            return
+        self._line(self._t, self.clock(), done=True)

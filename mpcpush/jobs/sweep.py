@@ -59,6 +59,10 @@ class SweepInterrupted(KeyboardInterrupt):
 
     def __init__(self, signum: int) -> None:
         self.signum = signum
+        self.kept = 0
+        """Runs finished (now or before) whose results are kept, set by :func:`run_sweep`."""
+        self.total = 0
+        """Runs of the sweep, set by :func:`run_sweep`."""
         super().__init__(signal.Signals(signum).name)
 
 
@@ -248,8 +252,10 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool =
     try:
         with interrupt_signals():
             engine.run(tasks, done)
-    except BaseException:
+    except BaseException as exc:
         bar.close()
+        if isinstance(exc, SweepInterrupted):
+            exc.kept, exc.total = len(rows), len(runs)
         if rows:
             write_table([rows[i] for i in sorted(rows)], out)
         raise
