@@ -20,6 +20,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 import mpcpush
+from mpcpush.cli import example_path
 from mpcpush.figures import NAMES
 from mpcpush.figures.push import push_figures
 from mpcpush.jobs.metrics import LOADED
@@ -248,3 +249,47 @@ def test_top_view_footprints_are_where_the_soles_stand_while_pushing(push, figur
         for t0, t1 in runs(arrays["t"], arrays["phase"] == 3):
             sole = arrays[f"{side}_foot"][np.searchsorted(arrays["t"], 0.5 * (t0 + t1)), :2]
             assert np.linalg.norm(prints - sole, axis=1).min() < 1e-3, (side, t0)
+
+
+def test_hold_window_marked(push):
+    """A summary's hold window is hatched on every time axes, named with its force."""
+    arrays, summary, _ = push
+    held = push_figures(arrays, {**summary, "hold": {"t0": 1.0, "t1": 1.5, "max_force": 70.0}})
+    for ax in time_axes(held):
+        (window,) = marked(ax, "hold")
+        assert (window.get_x(), window.get_x() + window.get_width()) == pytest.approx((1.0, 1.5))
+
+
+def test_position_mode_force_plot_has_no_desired_force(push):
+    """The position mode does not use f_xd: its force plot does not draw it."""
+    arrays, summary, _ = push
+    from mpcpush.figures.push import force_figure
+
+    assert marked(force_figure(arrays, {**summary, "mode": "position"}).axes[0], "desired_force") == []
+
+
+def test_virtual_zmp_is_drawn_unlike_the_replans(figures):
+    """In cog.png the virtual ZMP's line style differs from the replans' lines."""
+    ax = figures["cog"].axes[0]
+    (virtual,), replans = marked(ax, "zmp_virtual"), marked(ax, "replan")
+    assert replans and {r.get_linestyle() for r in replans} != {virtual.get_linestyle()}
+
+
+def test_compare_figure_has_a_difference_panel():
+    """compare.png's last panel draws each planner's COG minus the analytic COG [mm]."""
+    from mpcpush.figures.plan import plans_figure
+
+    plans = {name: mpcpush.plan(example_path("three_steps"), name)
+             for name in ("analytic", "preview")}
+    ax = plans_figure(plans).axes[-1]
+    x = next(line for line in marked(ax, "com_difference") if line.get_label() == "preview, x")
+    gap = 1e3 * (plans["preview"].com[:, 0] - plans["analytic"].com[:, 0])
+    assert np.allclose(x.get_ydata(), gap, atol=1e-9)
+
+
+def test_summary_records_a_hold():
+    """A run with --hold records the hold in summary.json (not a null disturbance)."""
+    from mpcpush.sim.perturbations import ObjectHold
+
+    summary = run_push(PushOptions(duration=0.5, hold=ObjectHold(0.1, 0.3, 50.0))).summary
+    assert summary["hold"] == {"t0": 0.1, "t1": 0.3, "max_force": 50.0}

@@ -301,3 +301,64 @@ def test_figures_of_robots_that_did_not_walk() -> None:
              "outcome": "ok", "mean_walking_speed": -0.002, "impedance.desired_force": 70.0}
             for m in (5.0, 10.0)]
     assert set(sweep_figures(rows)) == {"outcome_map", "speed_vs_mass"}
+
+
+def friction_rows(frictions: tuple[float, ...]) -> list[dict]:
+    """Rows of a push sweep over masses 5-30 kg and ``frictions``, all pushed."""
+    return [{"mass": m, "friction": mu, "planner": "analytic", "mode": "force", "push_result": "pushed",
+             "outcome": "ok", "mean_walking_speed": 0.05, "impedance.desired_force": 70.0}
+            for m in (5.0, 10.0, 30.0) for mu in frictions]
+
+
+def test_outcome_map_of_one_friction_is_not_zoomed() -> None:
+    """With one friction value (0.3) the friction axis spans more than ±0.1 around it."""
+    from mpcpush.figures.sweep import outcome_map
+
+    low, high = outcome_map(friction_rows((0.3,))).axes[0].get_ylim()
+    assert low <= 0.2 and high >= 0.4
+
+
+def test_outcome_map_of_one_friction_marks_the_limit_mass() -> None:
+    """With one friction, mu m g = f_xd is the vertical line at m = f_xd / (mu g), not a segment."""
+    from mpcpush.figures.sweep import outcome_map
+    from mpcpush.lipm import GRAVITY
+
+    (line,) = [a for a in outcome_map(friction_rows((0.3,))).axes[0].lines
+               if a.get_gid() == "friction_limit"]
+    assert list(line.get_xdata()) == pytest.approx([70.0 / (0.3 * GRAVITY)] * 2)
+
+
+def test_outcome_map_limit_curve_spans_the_friction_axis() -> None:
+    """With several frictions the mu m g = f_xd curve runs over the whole friction axis."""
+    from mpcpush.figures.sweep import outcome_map
+
+    ax = outcome_map(friction_rows((0.2, 0.4))).axes[0]
+    (line,) = [a for a in ax.lines if a.get_gid() == "friction_limit"]
+    assert line.get_ydata().max() == pytest.approx(ax.get_ylim()[1])
+
+
+def test_speed_vs_mass_title_fits_the_figure(tmp_path) -> None:
+    """speed_vs_mass.png's title lies inside the saved figure, 2 % of its width from each side
+    (one planner, one mode: the narrowest figure)."""
+    from mpcpush.figures import save_figure
+    from mpcpush.figures.sweep import speed_vs_mass
+
+    fig = speed_vs_mass(friction_rows((0.3,)))
+    save_figure(fig, tmp_path / "speed.png")
+    box = fig._suptitle.get_window_extent(fig._get_renderer())
+    margin = 0.02 * fig.bbox.width
+    assert box.x0 >= margin and box.x1 <= fig.bbox.width - margin and box.y1 <= fig.bbox.height
+
+
+def test_interrupted_sweep_counts_the_kept_runs(tmp_path) -> None:
+    """A sweep interrupted before any run finished says it kept 0 of its runs."""
+    class Interrupting:
+        name = "test"
+
+        def run(self, tasks, done) -> None:
+            raise SweepInterrupted(signal.SIGINT)
+
+    spec = load_sweep({"job": "push", "base": {"duration": 1.0}, "axes": {"mass": [5.0, 10.0]}})
+    with pytest.raises(SweepInterrupted) as info:
+        run_sweep(spec, tmp_path, Interrupting(), progress=False)
+    assert (info.value.kept, info.value.total) == (0, 2)
