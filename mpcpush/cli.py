@@ -178,11 +178,14 @@ def video_of(args: argparse.Namespace) -> Video | None:
     if args.video is None:
         if args.video_size is not None:
             raise ScenarioError("video_size", args.video_size, "given without --video FILE.mp4")
+        if args.camera != "side":
+            raise ScenarioError("camera", args.camera, "given without --video FILE.mp4")
         return None
     select_gl_backend()  # before mujoco is imported (by the jobs)
     from .jobs.video import Video
 
-    return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
+    return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size),
+                 camera=args.camera)
 
 
 @command("walk")
@@ -334,8 +337,12 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
 
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
     sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
-                    help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
+                    help="write an H.264 MP4 of the run (30 fps, offscreen; time, phase, hand "
+                    "force, ZMP, support polygon and COG drawn in; needs "
                     'pip install "mpcpush[video]")')
+    sp.add_argument("--camera", default="side", choices=("side", "follow", "wide", "top"),
+                    help="the video's camera: side (robot and object in view), follow (close on "
+                    "the robot), wide (still, the whole run in view) or top (from above)")
     sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
 
 

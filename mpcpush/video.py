@@ -41,6 +41,7 @@ from mpcpush.errors import ScenarioError
 if TYPE_CHECKING:
     import mujoco
 
+    from mpcpush.sim.overlay import RunMarks
     from mpcpush.sim.render import FrameRenderer, RenderSettings, SideCamera
 
 VIDEO_FPS = 30.0
@@ -279,12 +280,13 @@ class _FrameSink:
 
     def __init__(self, model: mujoco.MjModel, path: str | Path, size: tuple[int, int], fps: float,
                  settings: RenderSettings | None, camera: SideCamera | None,
-                 follow: Sequence[int] | None, on_frame: FrameHook | None) -> None:
+                 follow: Sequence[int] | None, on_frame: FrameHook | None,
+                 marks: RunMarks | None = None) -> None:
         from mpcpush.sim.render import FrameRenderer
 
         check_size(size)
         follow = default_follow(model) if follow is None else follow
-        self.renderer: FrameRenderer = FrameRenderer(model, size, follow, camera, settings)
+        self.renderer: FrameRenderer = FrameRenderer(model, size, follow, camera, settings, marks)
         try:
             self.writer = VideoWriter(path, size, fps)
         except BaseException:
@@ -294,8 +296,8 @@ class _FrameSink:
         self._frame = np.empty((size[1], size[0], 3), dtype=np.uint8)
         self._finished = False
 
-    def emit(self, qpos: np.ndarray, copies: int = 1) -> None:
-        frame = self.renderer.render(qpos, out=self._frame)
+    def emit(self, qpos: np.ndarray, copies: int = 1, t: float | None = None) -> None:
+        frame = self.renderer.render(qpos, out=self._frame, t=t)
         for _ in range(copies):
             self.writer.append(frame)
             if self.on_frame is not None:
@@ -373,7 +375,8 @@ class VideoRecorder:
 def render_run(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray, out_mp4: str | Path,
                size: tuple[int, int] = VIDEO_SIZE, fps: float = VIDEO_FPS,
                settings: RenderSettings | None = None, camera: SideCamera | None = None,
-               follow: Sequence[int] | None = None, on_frame: FrameHook | None = None) -> Path:
+               follow: Sequence[int] | None = None, on_frame: FrameHook | None = None,
+               marks: RunMarks | None = None, fixed: bool = False) -> Path:
     """The video of a logged run, without simulating: one frame per row of ``qpos``.
 
     Args:
@@ -383,6 +386,8 @@ def render_run(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray, out
         out_mp4: the ``.mp4`` to write.
         size, fps, settings, camera, follow, on_frame: as for :class:`VideoRecorder`; with the
             same values, the frames equal the live video's.
+        marks: the run's overlays at each frame's time (none if ``None``).
+        fixed: a still camera, placed once so that every frame's followed bodies are in view.
 
     Raises:
         ScenarioError: arrays that do not match the model or each other.
@@ -393,11 +398,13 @@ def render_run(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray, out
     if t_video.shape != (len(qpos),) or np.any(np.diff(t_video) < 0.0):
         raise ScenarioError("t_video", f"shape {t_video.shape}",
                             f"expected ({len(qpos)},) non-decreasing times [s]")
-    sink = _FrameSink(model, out_mp4, size, fps, settings, camera, follow, on_frame)
+    sink = _FrameSink(model, out_mp4, size, fps, settings, camera, follow, on_frame, marks)
+    if fixed:
+        sink.renderer.fixed = sink.renderer.points(qpos)
     ok = False
     try:
-        for row in qpos:
-            sink.emit(row)
+        for t, row in zip(t_video, qpos, strict=True):
+            sink.emit(row, t=float(t))
         ok = True
     finally:
         path = sink.finish(ok)

@@ -81,3 +81,13 @@ def test_toml_blocks_are_valid_sweep_specs(tmp_path) -> None:
         path = tmp_path / f"spec{k}.toml"
         path.write_text(text)
         assert load_sweep(path).runs
+
+
+def test_available_planners_comment_lists_what_prints() -> None:
+    """README's `print(mpcpush.available_planners())` comment is the list it prints here."""
+    import ast
+
+    import mpcpush
+
+    line = next(ln for ln in README.splitlines() if "print(mpcpush.available_planners())" in ln)
+    assert ast.literal_eval(line.split("#", 1)[1].strip()) == mpcpush.available_planners()

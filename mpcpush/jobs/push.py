@@ -163,7 +163,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
            if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
     label = f"{options.object_mass:g} kg" if obj is not None else "no object"
     log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
-                                  video, viewer, progress, hooks)
+                                  body.sole, video, viewer, progress, hooks)
     arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, *body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])

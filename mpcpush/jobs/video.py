@@ -17,7 +17,6 @@ import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 import numpy as np
@@ -31,10 +30,10 @@ from mpcpush.video import (
     VIDEO_FPS,
     VIDEO_SIZE,
     QposRecorder,
-    VideoRecorder,
     check_name,
     check_size,
     check_video,
+    default_follow,
     render_run,
 )
 
@@ -51,21 +50,29 @@ def scene_digest(xml: str) -> str:
 
 @dataclass(frozen=True)
 class Video:
-    """A video to make of a run: an H.264 MP4 at ``path``, 30 fps, side camera, cheap settings.
+    """A video to make of a run: an H.264 MP4 at ``path``, 30 fps, that explains itself: the
+    time, the phase, the hand force, the ZMP, the support polygon and the COG's ground
+    projection drawn in (:mod:`mpcpush.sim.overlay`), a sky and shadows
+    (:func:`~mpcpush.sim.render.video_model`).
 
     Attributes:
         path: the ``.mp4`` to write (its directory is created).
         size: frame (width, height) [px], even.
+        camera: ``side``, ``follow``, ``wide`` or ``top`` (:data:`~mpcpush.sim.render.VIEWS`).
     """
 
     path: Path
     size: tuple[int, int] = VIDEO_SIZE
+    camera: str = "side"
 
     def __post_init__(self) -> None:
+        from mpcpush.sim.render import view
+
         object.__setattr__(self, "path", check_name(Path(self.path)))
         width, height = self.size
         object.__setattr__(self, "size", (int(width), int(height)))
         check_size(self.size)
+        view(self.camera)  # a one-line error for an unknown camera
 
     def check(self) -> None:
         """Before simulating: the path can be written, imageio-ffmpeg and offscreen rendering
@@ -82,68 +89,83 @@ class Video:
 
 class Recording:
     """What a job records of its run for videos, through the :attr:`hooks` it gives the loop:
-    the qpos at the frame instants always, and the live MP4 when a :class:`Video` is asked.
-
-    Build it before simulating (the renderer checks the size against the scene's offscreen
-    buffer then). As a context manager it closes and names the MP4 when the block ends
-    normally (a fall included) and removes it when the block raises.
+    the qpos at the frame instants, from which :meth:`film` makes the MP4 of a :class:`Video`
+    once the run's log is complete (its overlays come from the log), the very frames
+    ``mpcpush render`` makes later from ``log.npz``.
     """
 
     def __init__(self, scene: Scene, video: Video | None = None, fps: float = VIDEO_FPS) -> None:
         """Args:
             scene: the simulated scene (its model and MJCF text).
-            video: the live video to write; none if ``None``.
+            video: the video to write; none if ``None``.
             fps: frames per second [1/s].
         """
         self.qpos = QposRecorder(fps)
+        self.xml = scene.xml
         self.scene_sha256 = scene_digest(scene.xml)
-        self.video = None if video is None else VideoRecorder(scene.model, video.path, video.size, fps)
+        self.video = video
         self.path: Path | None = None
-        """The MP4 written, once closed."""
+        """The MP4 written, once filmed."""
 
     @property
     def hooks(self) -> tuple[TickHook, ...]:
         """The hooks ``hook(t, data)`` to call after every control step."""
-        return (self.qpos.on_tick,) + (() if self.video is None else (self.video.on_tick,))
+        return (self.qpos.on_tick,)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The ``log.npz`` entries of :data:`VIDEO_LOG`."""
         return self.qpos.arrays() | {"scene_sha256": np.array(self.scene_sha256)}
 
-    def __enter__(self) -> Recording:
-        return self
-
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def film(self, log: Mapping[str, np.ndarray], sole: tuple[float, float]) -> Path | None:
+        """Write the :class:`Video` (if one was asked) from the recorded qpos and the run's
+        ``log`` arrays; the soles are (length, width) [m]."""
         if self.video is None:
-            return
-        if exc_type is None:
-            self.path = self.video.close()
-        else:
-            self.video.abort()
+            return None
+        qpos = self.qpos.arrays()
+        self.path = film(self.xml, qpos["t_video"], qpos["qpos_video"], log, sole, self.video)
+        return self.path
+
+
+def film(xml: str, t_video: np.ndarray, qpos: np.ndarray, log: Mapping[str, np.ndarray],
+         sole: tuple[float, float], video: Video, on_frame: Callable[[np.ndarray], None] | None = None,
+         ) -> Path:
+    """The MP4 of ``video`` from a run's scene (its MJCF ``xml``), its qpos at the frame
+    instants (``t_video`` [s], ``qpos``) and its ``log`` arrays (the overlays), the soles
+    (length, width) [m]: what both a job and ``mpcpush render`` write."""
+    from mpcpush.control.pushing import PHASES
+    from mpcpush.sim.overlay import RunMarks
+    from mpcpush.sim.render import RenderSettings, video_model, view
+
+    chosen = view(video.camera)
+    model = video_model(xml)
+    follow = default_follow(model)[:1] if chosen.robot_only else None
+    return render_run(model, t_video, qpos, video.path, video.size, settings=RenderSettings.video(),
+                      camera=chosen.camera, follow=follow, on_frame=on_frame,
+                      marks=RunMarks(log, sole, PHASES), fixed=chosen.fixed)
 
 
 def run_recorded(loop: ClosedLoop, controller: Controller, duration: float, label: str,
-                 video: Video | None = None, viewer: bool = False, progress: bool = False,
-                 hooks: Sequence[TickHook] = ()) -> tuple[RunLog, Recording]:
+                 sole: tuple[float, float], video: Video | None = None, viewer: bool = False,
+                 progress: bool = False, hooks: Sequence[TickHook] = ()) -> tuple[RunLog, Recording]:
     """A job's run: ``controller`` in ``loop`` for ``duration`` [s] with its :class:`Recording`
-    (the MP4 of ``video``, closed and named when the run ends, a fall included), the progress
-    line ``label`` on stderr (``progress``), MuJoCo's passive viewer (``viewer``, checked for a
-    display beforehand) and ``hooks``."""
+    (the MP4 of ``video`` filmed when the run ends, a fall included, its soles (length, width)
+    ``sole`` [m] drawn), the progress line ``label`` on stderr (``progress``), MuJoCo's passive
+    viewer (``viewer``, checked for a display beforehand) and ``hooks``."""
     from mpcpush.sim.viewer import passive_viewer
 
     scene = loop.plant.scene
-    with Recording(scene, video) as recording:
-        handle, sync = passive_viewer(scene) if viewer else (None, None)
-        line = ProgressLine(label, duration) if progress else None
-        try:
-            log = loop.run(controller, duration,
-                           [h for h in (line, sync, *hooks, *recording.hooks) if h is not None])
-        finally:
-            if line is not None:
-                line.close()
-            if handle is not None:
-                handle.close()
+    recording = Recording(scene, video)
+    handle, sync = passive_viewer(scene) if viewer else (None, None)
+    line = ProgressLine(label, duration) if progress else None
+    try:
+        log = loop.run(controller, duration,
+                       [h for h in (line, sync, *hooks, *recording.hooks) if h is not None])
+    finally:
+        if line is not None:
+            line.close()
+        if handle is not None:
+            handle.close()
+    recording.film(log.arrays(), sole)
     return log, recording
 
 
@@ -184,15 +206,30 @@ def render_directory(run_dir: str | Path, video: Video) -> Path:
         summary = json.loads(files["summary.json"].read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError("run_dir", str(run_dir), f"summary.json is not JSON ({exc})") from None
-    with np.load(files["log.npz"]) as log:
-        missing = [k for k in VIDEO_LOG if k not in log]
+    with np.load(files["log.npz"]) as npz:
+        missing = [k for k in VIDEO_LOG if k not in npz]
         if missing:
             raise ScenarioError("run_dir", str(run_dir), f"log.npz has no {', '.join(missing)} "
                                 "(simulated by an mpcpush that did not record them)")
-        t_video, qpos, digest = log["t_video"], log["qpos_video"], str(log["scene_sha256"])
-    scene = run_scene(summary if isinstance(summary, Mapping) else {})
+        log = {k: npz[k] for k in npz.files}
+    t_video, qpos, digest = log["t_video"], log["qpos_video"], str(log["scene_sha256"])
+    summary = summary if isinstance(summary, Mapping) else {}
+    scene = run_scene(summary)
     if scene_digest(scene.xml) != digest:
         raise ScenarioError("run_dir", str(run_dir), "the scene rebuilt from summary.json is not "
                             "the simulated one (its MJCF text differs: another mpcpush version?)")
     video.check()
-    return render_run(scene.model, t_video, qpos, video.path, video.size)
+    return film(scene.xml, t_video, qpos, log, run_sole(summary), video)
+
+
+def run_sole(summary: Mapping[str, Any]) -> tuple[float, float]:
+    """The sole (length, width) [m] of a run's robot, from its ``summary.json``."""
+    from mpcpush.jobs.robot import job_robot
+
+    robot = summary.get("robot")
+    if isinstance(robot, Mapping) and "sole" in robot:
+        length, width = robot["sole"]
+        return float(length), float(width)
+    options = summary.get("options", {})
+    sole = job_robot(str(options.get("robot", "builtin")) if isinstance(options, Mapping) else "builtin").sole
+    return float(sole[0]), float(sole[1])

@@ -246,8 +246,8 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     feet = SwitchedFeet([(t, TimelineFeet(tl, height, z)) for t, tl in timelines])
     duration = timeline.tf + options.settle
     controller = WalkingController(PlanReference(plan, loop.plant.dt_control), feet, duration)
-    log, recording = run_recorded(loop, controller, duration, f"walk [{plan.planner}]", video,
-                                  options.viewer, options.progress, hooks)
+    log, recording = run_recorded(loop, controller, duration, f"walk [{plan.planner}]", body.sole,
+                                  video, options.viewer, options.progress, hooks)
     margins = loaded_support_margin(log, *body.sole)
     planned_margin = float(np.min(plan.zmp_margin)) if plan.zmp_margin is not None else math.nan
     summary = summarize(plan.planner, log, margins, plan.com, planned_margin,

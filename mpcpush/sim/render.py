@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ScenarioError
+from mpcpush.sim.overlay import RunMarks
 
 _PROBE_XML = ('<mujoco><visual><global offwidth="16" offheight="16"/></visual>'
               '<worldbody><geom type="sphere" size="0.1"/></worldbody></mujoco>')
@@ -99,6 +100,12 @@ class RenderSettings:
     haze: bool = False
 
     @classmethod
+    def video(cls) -> RenderSettings:
+        """The videos' effects: shadows and the sky (:func:`video_model`), no reflections or
+        haze."""
+        return cls(shadows=True, skybox=True)
+
+    @classmethod
     def full(cls) -> RenderSettings:
         """Every effect on (MuJoCo's own defaults)."""
         return cls(shadows=True, reflections=True, skybox=True, haze=True)
@@ -149,6 +156,59 @@ class SideCamera:
         camera.distance = max(self.min_distance, (0.5 * spread + self.margin) / math.tan(half_fovx))
 
 
+@dataclass(frozen=True)
+class View:
+    """A camera choice of the videos (``--camera``).
+
+    Attributes:
+        camera: its placement. robot_only: keep the robot alone in view (not the object).
+        fixed: placed once from the whole run's points (a still camera), not every frame.
+    """
+
+    camera: SideCamera
+    robot_only: bool = False
+    fixed: bool = False
+
+
+VIEWS = {"side": View(SideCamera()),
+         "follow": View(SideCamera(azimuth=125.0, elevation=-15.0, min_distance=2.2, margin=0.4),
+                        robot_only=True),
+         "wide": View(SideCamera(elevation=-12.0, margin=1.2), fixed=True),
+         "top": View(SideCamera(elevation=-80.0, height=0.0, min_distance=3.0, margin=0.6))}
+"""The cameras by name: ``side`` (beside the scene, keeping the robot and the object in view,
+the default), ``follow`` (three-quarter view close on the robot), ``wide`` (still, the whole
+run in view: progress shows as motion) and ``top`` (from above)."""
+
+
+def view(name: str) -> View:
+    """The camera :data:`VIEWS` ``name``; a one-line ScenarioError for another name."""
+    if name not in VIEWS:
+        raise ScenarioError("camera", name, f"expected one of {', '.join(VIEWS)}")
+    return VIEWS[name]
+
+
+SKY = ((0.55, 0.72, 0.92), (0.95, 0.97, 1.0))
+"""Skybox gradient colours of the videos (RGB 0-1, zenith and horizon)."""
+
+
+def video_model(xml: str) -> mujoco.MjModel:
+    """The scene of MJCF ``xml`` as the videos draw it: the same bodies and joints (frames from
+    the simulation's qpos), with a sky gradient, a brighter headlight so the meshes are lit and
+    the shadows of the tracking spot light; the simulated model is left as it is."""
+    spec = mujoco.MjSpec.from_string(xml)
+    spec.add_texture(name="video_sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=list(SKY[0]),
+                     rgb2=list(SKY[1]), width=256, height=1536)
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.55, 0.55, 0.55]
+    spec.visual.quality.shadowsize = 2048
+    model = spec.compile()
+    sun = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, "sun")
+    if sun >= 0:  # the directional light's shadow map spans the whole floor: acne; the spot's only
+        model.light_castshadow[sun] = 0
+    return model
+
+
 class FrameRenderer:
     """RGB frames of a model's scene from its generalised positions, offscreen.
 
@@ -159,7 +219,8 @@ class FrameRenderer:
 
     def __init__(self, model: mujoco.MjModel, size: tuple[int, int] = (640, 480),
                  follow: Sequence[int] = (), camera: SideCamera | None = None,
-                 settings: RenderSettings | None = None) -> None:
+                 settings: RenderSettings | None = None, marks: RunMarks | None = None,
+                 fixed: np.ndarray | None = None) -> None:
         """Args:
             model: the compiled scene.
             size: image (width, height) [px], at most the model's offscreen buffer
@@ -167,6 +228,10 @@ class FrameRenderer:
             follow: body ids the camera keeps in view (none: the world origin).
             camera: the camera placement (default :class:`SideCamera`).
             settings: rendering effects (default :class:`RenderSettings`: all off).
+            marks: the run's overlays (:class:`~mpcpush.sim.overlay.RunMarks`), drawn in the
+                frames rendered with a time.
+            fixed: points (k, 3) [m] the camera is placed from once (a still camera), instead
+                of the ``follow`` bodies of each frame.
 
         Raises:
             ScenarioError: ``video_size`` is not positive or exceeds the offscreen buffer.
@@ -188,22 +253,46 @@ class FrameRenderer:
         self.follow = list(follow)
         self.camera = SideCamera() if camera is None else camera
         self.settings = RenderSettings() if settings is None else settings
+        self.marks = marks
+        self.fixed = None if fixed is None else np.atleast_2d(np.asarray(fixed, dtype=float))
         self._data = mujoco.MjData(model)
         self._view = mujoco.MjvCamera()
         self._option = mujoco.MjvOption()
         self._renderer = mujoco.Renderer(model, height, width)
         self.settings.apply(self._renderer.scene)
 
-    def render(self, qpos: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """The frame (height, width, 3) uint8 of the scene at generalised positions ``qpos``."""
+    def render(self, qpos: np.ndarray, out: np.ndarray | None = None,
+               t: float | None = None) -> np.ndarray:
+        """The frame (height, width, 3) uint8 of the scene at generalised positions ``qpos``;
+        with the time ``t`` [s] and :attr:`marks`, with the run's overlays at ``t``."""
         data = self._data
         data.qpos[:] = qpos
         mujoco.mj_forward(self.model, data)
-        points = data.subtree_com[self.follow] if self.follow else np.zeros((1, 3))
+        if self.fixed is not None:
+            points = self.fixed
+        else:
+            points = data.subtree_com[self.follow] if self.follow else np.zeros((1, 3))
         width, height = self.size
         self.camera.place(self._view, points, float(self.model.vis.global_.fovy), width / height)
         self._renderer.update_scene(data, camera=self._view, scene_option=self._option)
-        return self._renderer.render(out=out)
+        marks = None if self.marks is None or t is None else self.marks.decorate(self._renderer.scene, t)
+        frame = self._renderer.render(out=out)
+        if marks is not None:
+            assert self.marks is not None
+            self.marks.caption(frame, marks, self.project)
+        return frame
+
+    def points(self, qpos: np.ndarray) -> np.ndarray:
+        """The followed bodies' centres of mass (n k, 3) [m] over the rows of ``qpos`` (n, nq):
+        what a ``fixed`` camera is placed from."""
+        data = mujoco.MjData(self.model)
+        out = []
+        for row in np.atleast_2d(qpos):
+            data.qpos[:] = row
+            mujoco.mj_kinematics(self.model, data)
+            mujoco.mj_comPos(self.model, data)
+            out.append(data.subtree_com[self.follow] if self.follow else np.zeros((1, 3)))
+        return np.concatenate(out)
 
     def project(self, points: np.ndarray) -> np.ndarray:
         """Pixel coordinates (column, row) (n, 2) of world ``points`` (n, 3) [m] in the last
