@@ -312,9 +312,10 @@ def add_robot_flag(sp: argparse.ArgumentParser) -> None:
 
 def control_rates() -> str:
     """The control rates below 500 Hz, as ``--control-rate``'s help lists them."""
-    from .jobs.harness import control_rates as rates
+    from .limits import control_rates as rates
+    from .models.mjcf import SceneOptions
 
-    return ", ".join(f"{r:.6g}" for r in rates()[1:])
+    return ", ".join(f"{r:.6g}" for r in rates(SceneOptions().timestep)[1:])
 
 
 def add_run_flags(sp: argparse.ArgumentParser) -> None:

@@ -96,3 +96,11 @@ class Limits:
 
 LIMITS = Limits()
 """The limits in force."""
+
+
+def control_rates(step: float) -> list[float]:
+    """The control rates a run can have with the MuJoCo time step ``step`` [s], fastest first
+    [Hz]: the MuJoCo rate divided by each whole number of steps per control step whose period
+    is within ``LIMITS.control_dt`` (500, 250, 166.667, 125, 100 Hz with the 2 ms step)."""
+    lo, hi = LIMITS.control_dt
+    return [1.0 / (k * step) for k in range(1, int(hi / step + 1e-9) + 1) if k * step >= lo]

@@ -278,19 +278,14 @@ def default_follow(model: mujoco.MjModel) -> list[int]:
 class _FrameSink:
     """Frames from qpos rows to an MP4: one home for the renderer, writer and frame hook."""
 
-    def __init__(self, model: mujoco.MjModel, path: str | Path, size: tuple[int, int], fps: float,
-                 settings: RenderSettings | None, camera: SideCamera | None,
-                 follow: Sequence[int] | None, on_frame: FrameHook | None,
-                 marks: RunMarks | None = None) -> None:
-        from mpcpush.sim.render import FrameRenderer
-
-        check_size(size)
-        follow = default_follow(model) if follow is None else follow
-        self.renderer: FrameRenderer = FrameRenderer(model, size, follow, camera, settings, marks)
+    def __init__(self, renderer: FrameRenderer, path: str | Path, fps: float,
+                 on_frame: FrameHook | None) -> None:
+        self.renderer = renderer
+        size = renderer.size
         try:
             self.writer = VideoWriter(path, size, fps)
         except BaseException:
-            self.renderer.close()
+            renderer.close()
             raise
         self.on_frame = on_frame
         self._frame = np.empty((size[1], size[0], 3), dtype=np.uint8)
@@ -340,7 +335,7 @@ class VideoRecorder:
             on_frame: called with a copy of each RGB frame (tests, a GIF).
         """
         self.clock = FrameClock(fps)
-        self._sink = _FrameSink(model, path, size, fps, settings, camera, follow, on_frame)
+        self._sink = _FrameSink(_renderer(model, size, settings, camera, follow), path, fps, on_frame)
         self.path = Path(path)
 
     @property
@@ -392,15 +387,20 @@ def render_run(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray, out
     Raises:
         ScenarioError: arrays that do not match the model or each other.
     """
-    t_video, qpos = np.asarray(t_video, dtype=float), np.asarray(qpos, dtype=float)
-    if qpos.ndim != 2 or qpos.shape[1] != model.nq or len(qpos) == 0:
-        raise ScenarioError("qpos_video", f"shape {qpos.shape}", f"expected (N > 0, nq = {model.nq})")
-    if t_video.shape != (len(qpos),) or np.any(np.diff(t_video) < 0.0):
-        raise ScenarioError("t_video", f"shape {t_video.shape}",
-                            f"expected ({len(qpos)},) non-decreasing times [s]")
-    sink = _FrameSink(model, out_mp4, size, fps, settings, camera, follow, on_frame, marks)
+    check_rows(model, t_video, qpos)
+    renderer = _renderer(model, size, settings, camera, follow, marks)
     if fixed:
-        sink.renderer.fixed = sink.renderer.points(qpos)
+        renderer.fixed = renderer.points(qpos)
+    return render_frames(renderer, t_video, qpos, out_mp4, fps, on_frame)
+
+
+def render_frames(renderer: FrameRenderer, t_video: np.ndarray, qpos: np.ndarray,
+                  out_mp4: str | Path, fps: float = VIDEO_FPS, on_frame: FrameHook | None = None,
+                  ) -> Path:
+    """The MP4 of ``renderer``'s frames of the rows of ``qpos`` at the times ``t_video`` [s]
+    (:func:`check_rows`); the renderer is closed at the end."""
+    t_video, qpos = check_rows(renderer.model, t_video, qpos)
+    sink = _FrameSink(renderer, out_mp4, fps, on_frame)
     ok = False
     try:
         for t, row in zip(t_video, qpos, strict=True):
@@ -410,3 +410,25 @@ def render_run(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray, out
         path = sink.finish(ok)
     return path
 
+
+def check_rows(model: mujoco.MjModel, t_video: np.ndarray, qpos: np.ndarray,
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``t_video`` (N,) [s] and ``qpos`` (N, nq) as float arrays; a ScenarioError if they do not
+    match the model or each other or the times decrease."""
+    t_video, qpos = np.asarray(t_video, dtype=float), np.asarray(qpos, dtype=float)
+    if qpos.ndim != 2 or qpos.shape[1] != model.nq or len(qpos) == 0:
+        raise ScenarioError("qpos_video", f"shape {qpos.shape}", f"expected (N > 0, nq = {model.nq})")
+    if t_video.shape != (len(qpos),) or np.any(np.diff(t_video) < 0.0):
+        raise ScenarioError("t_video", f"shape {t_video.shape}",
+                            f"expected ({len(qpos)},) non-decreasing times [s]")
+    return t_video, qpos
+
+
+def _renderer(model: mujoco.MjModel, size: tuple[int, int], settings: RenderSettings | None,
+              camera: SideCamera | None, follow: Sequence[int] | None,
+              marks: RunMarks | None = None) -> FrameRenderer:
+    from mpcpush.sim.render import FrameRenderer
+
+    check_size(size)
+    return FrameRenderer(model, size, default_follow(model) if follow is None else follow, camera,
+                         settings, marks)

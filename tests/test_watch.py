@@ -17,10 +17,9 @@ from video_checks import contrast, decode
 
 from mpcpush.cli import main
 from mpcpush.jobs.push import PushOptions, push_scene
-from mpcpush.jobs.video import Video, render_directory
+from mpcpush.jobs.video import Video, render_directory, video_renderer
 from mpcpush.jobs.walk import WalkOptions, walk
-from mpcpush.sim.render import FrameRenderer
-from mpcpush.video import VIDEO_FPS, default_follow
+from mpcpush.video import VIDEO_FPS
 
 iio = pytest.importorskip("imageio.v3", reason='the video extra: pip install ".[video]"')
 
@@ -74,7 +73,8 @@ def test_push_video_shows_robot_and_box(filmed):
     by < 4 (the codec's noise)."""
     ends = [0, len(filmed.live) - 1]
     scene = push_scene(PushOptions(duration=DURATION))
-    shown, corner = contrast(scene.xml, SIZE, filmed.live[ends], filmed.log["qpos_video"][ends])
+    shown, corner = contrast(scene.xml, SIZE, filmed.live[ends], filmed.log["qpos_video"][ends],
+                             video=True)
     assert shown.min() > 25.0, shown
     assert corner.max() < 4.0, corner
 
@@ -86,13 +86,16 @@ def test_render_reproduces_the_live_frames(filmed):
 
 
 def test_live_frames_are_the_logged_states(filmed, gl):
-    """Each decoded live frame is the frame rendered from the log's qpos row of that instant:
-    mean absolute difference < 2 levels of 255 (H.264's loss)."""
-    model = push_scene(PushOptions(duration=DURATION)).model
-    with FrameRenderer(model, SIZE, default_follow(model)) as renderer:
-        errors = [np.abs(frame.astype(int) - renderer.render(q).astype(int)).mean()
-                  for frame, q in zip(filmed.live, filmed.log["qpos_video"], strict=True)]
-    assert max(errors) < 2.0, max(errors)
+    """Each decoded live frame is the frame rendered from the log's qpos row of that instant
+    and its overlays: mean absolute difference < 3 levels of 255 (H.264's loss, larger on the
+    caption's sharp text than on the scene alone: 2.3 measured at 320x240)."""
+    options = PushOptions(duration=DURATION)
+    log = filmed.log
+    with video_renderer(push_scene(options).xml, log["qpos_video"], log, options.body.sole,
+                        Video(filmed.out / "unused.mp4", SIZE)) as renderer:
+        errors = [np.abs(frame.astype(int) - renderer.render(q, t=float(t)).astype(int)).mean()
+                  for frame, q, t in zip(filmed.live, log["qpos_video"], log["t_video"], strict=True)]
+    assert max(errors) < 3.0, max(errors)
 
 
 @pytest.fixture(scope="module")

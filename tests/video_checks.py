@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from mpcpush.sim.objects import OBJECT_GEOM
+from mpcpush.sim.overlay import TEXT_HEIGHT
 from mpcpush.sim.render import FrameRenderer
 from mpcpush.sim.scene import Scene
 from mpcpush.video import default_follow
@@ -25,18 +26,24 @@ def decode(path: Path) -> np.ndarray:
 
 
 def contrast(xml: str, size: tuple[int, int], frames: np.ndarray, qpos: np.ndarray,
-             names: tuple[str, ...] = SHOWN) -> tuple[np.ndarray, np.ndarray]:
+             names: tuple[str, ...] = SHOWN, video: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Mean absolute difference [levels of 255] of ``frames`` to the floor-only scene at the
     same ``qpos`` rows: around each named geom's projected centre (a square of width / 70
-    px), per frame and geom; and in the bottom-right corner (floor only), per frame."""
-    model = Scene.from_xml(xml).model
+    px), per frame and geom; and in the bottom-right corner (floor only), per frame. With
+    ``video``, the frames are a job's video (its sky, shadows and bands): the empty scene is
+    drawn the same way and the corner is taken above the legend band."""
+    from mpcpush.sim.render import RenderSettings, video_model
+
+    model = video_model(xml) if video else Scene.from_xml(xml).model
+    settings = RenderSettings.video() if video else None
+    band = round(1.5 * max(10, round(TEXT_HEIGHT * size[1]))) if video else 0
     floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
     model.geom_rgba[np.arange(model.ngeom) != floor, 3] = 0.0
     geoms = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names]
     half = max(2, size[0] // 140)
     data = mujoco.MjData(model)
     shown, corner = np.zeros((len(frames), len(names))), np.zeros(len(frames))
-    with FrameRenderer(model, size, default_follow(model)) as empty:
+    with FrameRenderer(model, size, default_follow(model), settings=settings) as empty:
         for k, (frame, q) in enumerate(zip(frames, qpos, strict=True)):
             data.qpos[:] = q
             mujoco.mj_forward(model, data)
@@ -44,7 +51,7 @@ def contrast(xml: str, size: tuple[int, int], frames: np.ndarray, qpos: np.ndarr
             for j, (col, row) in enumerate(empty.project(data.geom_xpos[geoms])):
                 c, r = round(col), round(row)
                 shown[k, j] = diff[r - half:r + half + 1, c - half:c + half + 1].mean()
-            corner[k] = diff[-size[1] // 24:, -size[0] // 10:].mean()
+            corner[k] = diff[size[1] - band - size[1] // 24:size[1] - band, -size[0] // 10:].mean()
     return shown, corner
 
 

@@ -28,7 +28,7 @@ import placo
 from mpcpush.control.references import Controller
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.log import RunLog
-from mpcpush.limits import LIMITS
+from mpcpush.limits import LIMITS, control_rates
 from mpcpush.lipm import dcm
 from mpcpush.models.mjcf import SceneOptions
 from mpcpush.models.profile import RobotProfile
@@ -58,15 +58,6 @@ HAND_CHANNELS: dict[str, tuple[int, ...]] = {"left_hand": XYZ, "right_hand": XYZ
 """Measured in scenes whose robot has wrist force sensors."""
 OBJECT_CHANNELS: dict[str, tuple[int, ...]] = {"object_pos": XYZ}
 """Measured in scenes with a pushed object."""
-
-
-def control_rates() -> list[float]:
-    """The control rates a run can have [Hz], fastest first: the MuJoCo rate divided by each
-    whole number of steps per control step within ``LIMITS.control_dt`` (500, 250, 166.667,
-    125, 100 Hz with the 2 ms step)."""
-    step = SceneOptions().timestep
-    lo, hi = LIMITS.control_dt
-    return [1.0 / (k * step) for k in range(1, int(hi / step + 1e-9) + 1) if k * step >= lo]
 
 
 @dataclass(frozen=True)
@@ -126,7 +117,7 @@ class LoopOptions:
         fields."""
         step = SceneOptions().timestep
         lo, hi = LIMITS.control_dt
-        listed = ", ".join(f"{r:.6g}" for r in control_rates())
+        listed = ", ".join(f"{r:.6g}" for r in control_rates(step))
         if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (
                 math.isfinite(rate) and rate > 0.0):
             raise ScenarioError("control_rate", rate, f"must be a rate in Hz: one of {listed}")

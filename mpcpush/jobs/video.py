@@ -17,7 +17,7 @@ import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,8 +34,11 @@ from mpcpush.video import (
     check_size,
     check_video,
     default_follow,
-    render_run,
+    render_frames,
 )
+
+if TYPE_CHECKING:
+    from mpcpush.sim.render import FrameRenderer
 
 TickHook = Callable[[float, Any], None]
 """A loop hook: called after every control step with the simulated time [s] and the MjData."""
@@ -126,22 +129,33 @@ class Recording:
         return self.path
 
 
+def video_renderer(xml: str, qpos: np.ndarray, log: Mapping[str, np.ndarray],
+                   sole: tuple[float, float], video: Video) -> FrameRenderer:
+    """The renderer of a run's video: its scene (MJCF ``xml``) as the videos draw it, the
+    camera of ``video``, the overlays of the ``log`` arrays with the soles (length, width) [m];
+    ``qpos`` (N, nq), the frames' generalised positions, place a still camera."""
+    from mpcpush.control.pushing import PHASES
+    from mpcpush.sim.overlay import RunMarks
+    from mpcpush.sim.render import FrameRenderer, RenderSettings, video_model, view
+
+    chosen = view(video.camera)
+    model = video_model(xml)
+    follow = default_follow(model)
+    renderer = FrameRenderer(model, video.size, follow[:1] if chosen.robot_only else follow,
+                             chosen.camera, RenderSettings.video(), RunMarks(log, sole, PHASES))
+    if chosen.fixed:
+        renderer.fixed = renderer.points(qpos)
+    return renderer
+
+
 def film(xml: str, t_video: np.ndarray, qpos: np.ndarray, log: Mapping[str, np.ndarray],
          sole: tuple[float, float], video: Video, on_frame: Callable[[np.ndarray], None] | None = None,
          ) -> Path:
     """The MP4 of ``video`` from a run's scene (its MJCF ``xml``), its qpos at the frame
     instants (``t_video`` [s], ``qpos``) and its ``log`` arrays (the overlays), the soles
-    (length, width) [m]: what both a job and ``mpcpush render`` write."""
-    from mpcpush.control.pushing import PHASES
-    from mpcpush.sim.overlay import RunMarks
-    from mpcpush.sim.render import RenderSettings, video_model, view
-
-    chosen = view(video.camera)
-    model = video_model(xml)
-    follow = default_follow(model)[:1] if chosen.robot_only else None
-    return render_run(model, t_video, qpos, video.path, video.size, settings=RenderSettings.video(),
-                      camera=chosen.camera, follow=follow, on_frame=on_frame,
-                      marks=RunMarks(log, sole, PHASES), fixed=chosen.fixed)
+    (length, width) [m] (:func:`video_renderer`): what both a job and ``mpcpush render`` write."""
+    return render_frames(video_renderer(xml, qpos, log, sole, video), t_video, qpos, video.path,
+                         on_frame=on_frame)
 
 
 def run_recorded(loop: ClosedLoop, controller: Controller, duration: float, label: str,

@@ -14,9 +14,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
+
+if TYPE_CHECKING:
+    from PIL import ImageFont
 
 from mpcpush.support import double_support_polygon
 
@@ -159,7 +163,7 @@ class RunMarks:
         frame[:] = np.asarray(image)
 
 
-def _font(size: int) -> object:
+def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
     from PIL import ImageFont
 
     try:
