@@ -171,6 +171,24 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0 if all(c.passed for c in results) else 1
 
 
+def check_rrd(path: Path) -> Path:
+    """``--rerun FILE.rrd`` checked before any work (rerun-sdk installed, a writable name)."""
+    from .rerun_log import check_rrd as check
+
+    return check(path)
+
+
+def write_rerun(path: Path, xml: str, log: Mapping[str, np.ndarray], video_log: Mapping[str, np.ndarray],
+                sole: tuple[float, float], phases: Sequence[str] = (),
+                plan: Mapping[str, np.ndarray] | None = None) -> Path:
+    """The rerun recording of a finished run (:func:`mpcpush.rerun_log.write_rrd`)."""
+    from .rerun_log import write_rrd
+    from .sim.scene import Scene
+
+    return write_rrd(path, Scene.from_xml(xml).model, video_log["t_video"], video_log["qpos_video"],
+                     log, sole, phases, plan)
+
+
 def video_of(args: argparse.Namespace) -> Video | None:
     """The ``--video``/``--video-size`` of a command, the OpenGL backend chosen first."""
     from .video import VIDEO_SIZE, parse_size, select_gl_backend
@@ -199,6 +217,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     from .jobs.walk import walk
 
     options, source = walk_options(args)
+    rrd = None if args.rerun is None else check_rrd(args.rerun)
     result = walk(source, options, args.out, video=video)
     s = result.summary
     summary = s.to_dict()
@@ -208,7 +227,15 @@ def cmd_walk(args: argparse.Namespace) -> int:
           f"{1e3 * s.com_tracking_error_rms:.1f} mm; min ZMP margin {1e3 * s.min_zmp_margin:.1f} mm; "
           f"max tilt {s.max_tilt_deg:.1f} deg; real-time factor {s.real_time_factor:.2f} "
           f"(the simulation; planning took {s.plan_solve_s:.2f} s)")
-    for path in result.files.values():
+    files = list(result.files.values())
+    if rrd is not None:
+        from .jobs.walk import walk_scene
+
+        plan = {"plan_com": result.plan.com,
+                "footsteps": np.array([[f.x, f.y] for f in result.timeline.footsteps])}
+        files.append(write_rerun(rrd, walk_scene(options.robot).xml, result.log.arrays(),
+                                 result.video_log, options.body.sole, plan=plan))
+    for path in files:
         print(f"wrote {path}")
     return exit_code(summary)
 
@@ -243,6 +270,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     from .jobs.push import run_push, write_outputs
 
     options = push_options(args)
+    rrd = None if args.rerun is None else check_rrd(args.rerun)
     if args.viewer:
         from .sim.viewer import check_display
 
@@ -252,6 +280,12 @@ def cmd_push(args: argparse.Namespace) -> int:
     with OutputDir(args.out) as out:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
+    if rrd is not None:
+        from .control.pushing import PHASES
+        from .jobs.push import push_scene
+
+        written.append(write_rerun(rrd, push_scene(options).xml, result.arrays, result.video_log,
+                                   options.body.sole, PHASES))
     s = result.summary
     print(push_report(s))
     for path in written:
@@ -330,6 +364,10 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--config", type=Path, metavar="RUN.toml|RUN.json",
                     help="a run file: the options as in a sweep's [base] table (or a run's own "
                     "summary.json, to run it again); the flags given override it")
+    sp.add_argument("--rerun", type=Path, metavar="FILE.rrd",
+                    help="write the run as a rerun recording (bodies, object, forces, ZMP, support "
+                    "polygons, COG and plan over the simulated time; open with `rerun FILE.rrd`; "
+                    'needs pip install "mpcpush[rerun]")')
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")

@@ -67,7 +67,8 @@ class WalkOptions:
             robot's fall limits and moment scale where ``None``); the COG height is the
             scenario's.
         push_robot: a force on the robot's pelvis during the walk.
-        progress: print the simulated time on stderr (carriage-return updates).
+        progress: the progress on stderr (:class:`~mpcpush.jobs.harness.ProgressLine`: a bar
+            on a terminal, a plain line every 5 s otherwise).
         viewer: show the run in MuJoCo's passive viewer, paced to real time (needs a display).
         plots: write ``walk.png`` next to the summary.
         robot: ``builtin``, ``g1``, ``talos`` or the path of a ``.toml`` robot profile
