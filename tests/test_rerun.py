@@ -63,5 +63,5 @@ def test_missing_rerun_is_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_rerun_file_must_end_in_rrd() -> None:
     """--rerun run.mp4 is refused: a rerun recording is an .rrd."""
-    with pytest.raises(ScenarioError, match="must end in .rrd"):
+    with pytest.raises(ScenarioError, match=r"must end in \.rrd"):
         check_rrd(Path("run.mp4"))
