@@ -7,7 +7,7 @@ mpcpush, reported as one line with exit status 70, never a traceback.
 
 MuJoCo reads ``MUJOCO_GL`` once, when it is first imported: the commands that render
 (``push``/``walk`` with ``--video``, ``render``) choose it first
-(:func:`mpcpush.video.select_gl_backend`), before they import the jobs, which import mujoco.
+(:func:`mpcpush.output.video.select_gl_backend`), before they import the jobs, which import mujoco.
 """
 
 from __future__ import annotations
@@ -21,16 +21,28 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
+import qpsolvers
 
-from . import solvers
+from mpcpush.cli_flags import subparsers, suggestion
+from mpcpush.files import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
+from mpcpush.jobs.outcome import describe, exit_code
+from mpcpush.models.mjcf import SceneOptions
+from mpcpush.models.robots import known_robots
+from mpcpush.output.video import VIDEO_SIZE, parse_size, select_gl_backend
+from mpcpush.planning.options import check_planner_names
+from mpcpush.planning.scenario_plan import plan
+from mpcpush.scenario.gait import PHASES
+from mpcpush.scenario.limits import control_rates as rates
+from mpcpush.scenario.model import load_scenario
+
+from . import __version__, solvers
 from .errors import MpcpushError, ScenarioError
-from .examples import EXAMPLES, example_path, scenario_source
-from .outputs import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
+from .examples import EXAMPLES, description, example_path, names, scenario_source
 
 __all__ = ["COMMANDS", "EXAMPLES", "example_path", "main", "parser", "scenario_source"]
 
 if TYPE_CHECKING:
-    from .jobs.video import Video
+    from mpcpush.output.recording import Video
 
 Command = Callable[[argparse.Namespace], int]
 COMMANDS: dict[str, Command] = {}
@@ -39,6 +51,7 @@ EX_SOFTWARE = 70
 
 
 def command(name: str) -> Callable[[Command], Command]:
+    """Register the decorated function as the command ``name`` of :data:`COMMANDS`."""
     def register(fn: Command) -> Command:
         COMMANDS[name] = fn
         return fn
@@ -49,11 +62,9 @@ def command(name: str) -> Callable[[Command], Command]:
 @command("examples")
 def cmd_examples(args: argparse.Namespace) -> int:
     """List the bundled example scenarios (usable by name in place of a file)."""
-    from .examples import description, names
-
     for name in names():
         print(f"{name:18s} {description(name)}")
-    from .jobs.sweep_spec import bundled_sweeps
+    from mpcpush.sweeps.spec import bundled_sweeps  # imports the jobs (mujoco, placo: ~1 s)
 
     for name, text in bundled_sweeps().items():
         print(f"{name:18s} (sweep: mpcpush sweep {name}) {text}")
@@ -63,8 +74,6 @@ def cmd_examples(args: argparse.Namespace) -> int:
 @command("planners")
 def cmd_planners(args: argparse.Namespace) -> int:
     """List the registered planners and the QP solvers available on this machine."""
-    import qpsolvers
-
     for name, spec in solvers.REGISTRY.items():
         missing = spec.missing()
         state = "available" if not missing else f"missing {', '.join(missing)}"
@@ -77,8 +86,6 @@ def cmd_planners(args: argparse.Namespace) -> int:
 def cmd_robots(args: argparse.Namespace) -> int:
     """List the robots known by name (--robot NAME), whether their model files are installed here
     (and how to install them if not); any other robot is a .toml profile (--robot PATH.toml)."""
-    from .models.robots import known_robots
-
     for robot in known_robots():
         hint = "" if robot.available else f"; install: {robot.hint}"
         print(f"{robot.name:10s} {'available' if robot.available else 'missing':10s} {robot.summary}{hint}")
@@ -89,9 +96,6 @@ def cmd_robots(args: argparse.Namespace) -> int:
 @command("plan")
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan a scenario, print a summary, optionally write the arrays and a plot."""
-    from .planning import plan
-    from .scenario import load_scenario
-
     out = None if args.out is None else check_file_target(args.out, ".npz", "--out")
     png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
     if out is not None and png is not None and out.resolve() == png.resolve():
@@ -111,8 +115,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if out is not None:
         print(f"wrote {result.save(out)}")
     if png is not None:
-        from .figures import save_figure
-        from .figures.plan import plan_figure
+        from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up: only for a plot
+        from mpcpush.output.figures.plan import plan_figure
 
         figure = plan_figure(result)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
@@ -121,8 +125,6 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def planner_list(arg: str) -> list[str]:
     """The names of ``--planners``: comma-separated, each registered and available, none twice."""
-    from .validation import check_planner_names
-
     names = [n.strip() for n in arg.split(",")]
     if not any(names):
         raise ScenarioError("--planners", arg, "no planner named (e.g. --planners analytic,lmpc)")
@@ -141,8 +143,13 @@ def takes_solver(name: str) -> bool:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Run several planners on one scenario, print their differences to the analytic plan and the
     cross-validation checks (exit 1 if one fails)."""
-    from .jobs.compare import checks, compare, format_checks, format_table, plot_overlay
-    from .scenario import load_scenario
+    from .jobs.compare import (  # matplotlib, ~1 s of start-up: only for this command
+        checks,
+        compare,
+        format_checks,
+        format_table,
+        plot_overlay,
+    )
 
     names = planner_list(args.planners)
     qp = [name for name in names if takes_solver(name)]
@@ -164,35 +171,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     results = checks(rows, closed_loop=bool(sc.disturbances))
     print(format_checks(results))
     if png is not None:
-        from .figures import save_figure
+        from mpcpush.output.figures import save_figure  # matplotlib: only for a plot
 
         figure = plot_overlay(rows)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
     return 0 if all(c.passed for c in results) else 1
 
 
-def check_rrd(path: Path) -> Path:
-    """``--rerun FILE.rrd`` checked before any work (rerun-sdk installed, a writable name)."""
-    from .rerun_log import check_rrd as check
-
-    return check(path)
-
-
-def write_rerun(path: Path, xml: str, log: Mapping[str, np.ndarray], video_log: Mapping[str, np.ndarray],
-                sole: tuple[float, float], phases: Sequence[str] = (),
-                plan: Mapping[str, np.ndarray] | None = None) -> Path:
-    """The rerun recording of a finished run (:func:`mpcpush.rerun_log.write_rrd`)."""
-    from .rerun_log import write_rrd
-    from .sim.scene import Scene
-
-    return write_rrd(path, Scene.from_xml(xml).model, video_log["t_video"], video_log["qpos_video"],
-                     log, sole, phases, plan)
-
-
 def video_of(args: argparse.Namespace) -> Video | None:
     """The ``--video``/``--video-size`` of a command, the OpenGL backend chosen first."""
-    from .video import VIDEO_SIZE, parse_size, select_gl_backend
-
     if args.video is None:
         if args.video_size is not None:
             raise ScenarioError("video_size", args.video_size, "given without --video FILE.mp4")
@@ -200,7 +187,7 @@ def video_of(args: argparse.Namespace) -> Video | None:
             raise ScenarioError("camera", args.camera, "given without --video FILE.mp4")
         return None
     select_gl_backend()  # before mujoco is imported (by the jobs)
-    from .jobs.video import Video
+    from mpcpush.output.recording import Video  # mujoco: after the backend is chosen
 
     return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size),
                  camera=args.camera)
@@ -212,9 +199,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
     walk.png, and with --video an MP4 (exit 1 if it falls, 3 if it does not track its plan, 4 if
     the simulation diverges)."""
     video = video_of(args)
-    from .cli_flags import walk_options
-    from .jobs.outcome import describe, exit_code
-    from .jobs.walk import walk
+    # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
+    from .cli_flags import check_rrd, walk_options
+    from .jobs.walk import walk, walk_scene
 
     options, source = walk_options(args)
     rrd = None if args.rerun is None else check_rrd(args.rerun)
@@ -229,12 +216,13 @@ def cmd_walk(args: argparse.Namespace) -> int:
           f"(the simulation; planning took {s.plan_solve_s:.2f} s)")
     files = list(result.files.values())
     if rrd is not None:
-        from .jobs.walk import walk_scene
+        from .output.rerun import write_rrd  # the rerun extra
 
         plan = {"plan_com": result.plan.com,
                 "footsteps": np.array([[f.x, f.y] for f in result.timeline.footsteps])}
-        files.append(write_rerun(rrd, walk_scene(options.robot).xml, result.log.arrays(),
-                                 result.video_log, options.body.sole, plan=plan))
+        files.append(write_rrd(rrd, walk_scene(options.robot).model, result.video_log["t_video"],
+                               result.video_log["qpos_video"], result.log.arrays(),
+                               options.body.sole, plan=plan))
     for path in files:
         print(f"wrote {path}")
     return exit_code(summary)
@@ -247,8 +235,6 @@ def fixed(value: float, digits: int = 3) -> str:
 
 def push_report(s: Mapping[str, Any]) -> str:
     """The two lines ``mpcpush push`` prints of a push's summary ``s``."""
-    from .jobs.outcome import describe
-
     steps = f"steps [{', '.join(fixed(x) for x in s['step_lengths'])}] m" if s["step_lengths"] \
         else "no step"
     what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
@@ -265,14 +251,14 @@ def cmd_push(args: argparse.Namespace) -> int:
     summary.json, log.npz and plots of Figs 7-10, and with --video an MP4 (exit 1 if the robot
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
-    from .cli_flags import push_options
-    from .jobs.outcome import exit_code
-    from .jobs.push import run_push, write_outputs
+    # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
+    from .cli_flags import check_rrd, push_options
+    from .jobs.push import push_scene, run_push, write_outputs
 
     options = push_options(args)
     rrd = None if args.rerun is None else check_rrd(args.rerun)
     if args.viewer:
-        from .sim.viewer import check_display
+        from .sim.viewer import check_display  # mujoco: after video_of chose MUJOCO_GL
 
         check_display()  # before the output directory is made
     if video is not None:
@@ -281,11 +267,11 @@ def cmd_push(args: argparse.Namespace) -> int:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
     if rrd is not None:
-        from .control.pushing import PHASES
-        from .jobs.push import push_scene
+        from .output.rerun import write_rrd  # the rerun extra
 
-        written.append(write_rerun(rrd, push_scene(options).xml, result.arrays, result.video_log,
-                                   options.body.sole, PHASES))
+        written.append(write_rrd(rrd, push_scene(options).model, result.video_log["t_video"],
+                                 result.video_log["qpos_video"], result.arrays, options.body.sole,
+                                 PHASES))
     s = result.summary
     print(push_report(s))
     for path in written:
@@ -301,7 +287,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     (the frames of --video)."""
     video = video_of(args)
     assert video is not None  # --video is required
-    from .jobs.video import render_directory
+    from mpcpush.jobs.render import render_directory  # mujoco: after video_of chose MUJOCO_GL
 
     print(f"wrote {render_directory(args.run_dir, video)}")
     return 0
@@ -311,6 +297,7 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse whose errors are one line ``mpcpush: error: ...`` and exit 2 (no usage block)."""
 
     def error(self, message: str) -> NoReturn:
+        """Exit 2 with one line naming the error (argparse calls it for a bad command line)."""
         msg = " ".join(message.split())
         self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
 
@@ -320,8 +307,6 @@ class ArgumentParser(argparse.ArgumentParser):
         the closest known flag (``--forse``: did you mean ``--force``?)."""
         parsed, extra = self.parse_known_args(args, namespace)
         if extra:
-            from .cli_flags import subparsers, suggestion
-
             sub = subparsers(self).get(getattr(parsed, "command", None) or "", self)
             unknown = next((a for a in extra if a.startswith("-")), extra[0])
             sub.error(f"unrecognized arguments: {' '.join(extra)}{suggestion(unknown, sub)}")
@@ -339,6 +324,8 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def add_robot_flag(sp: argparse.ArgumentParser) -> None:
+    """The ``--robot`` flag of a command that simulates or models a robot (no argparse default:
+    a run file may name the robot, :mod:`mpcpush.cli_flags`)."""
     sp.add_argument("--robot", metavar="NAME|PATH.toml",
                     help="the robot: builtin (default), g1, talos (`mpcpush robots`) or a robot "
                     "profile file; its profile sets the defaults of the robot-dependent options")
@@ -346,9 +333,6 @@ def add_robot_flag(sp: argparse.ArgumentParser) -> None:
 
 def control_rates() -> str:
     """The control rates below 500 Hz, as ``--control-rate``'s help lists them."""
-    from .limits import control_rates as rates
-    from .models.mjcf import SceneOptions
-
     return ", ".join(f"{r:.6g}" for r in rates(SceneOptions().timestep)[1:])
 
 
@@ -375,6 +359,7 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
 
 
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
+    """The ``--video`` and ``--video-size`` flags (``required``: ``render`` needs ``--video``)."""
     sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
                     help="write an H.264 MP4 of the run (30 fps, offscreen; time, phase, hand "
                     "force, ZMP, support polygon and COG drawn in; needs "
@@ -390,9 +375,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a job over a grid or random samples of its options (SPEC: a TOML file or a bundled
     sweep name) on local processes or Ray; one directory per run, results.csv, figures; a
     sweep started again skips its finished runs (exit 1 if a run failed or timed out)."""
-    from .jobs.sweep import SweepInterrupted, run_sweep
-    from .jobs.sweep_engines import make_engine
-    from .jobs.sweep_spec import load_sweep
+    # the sweeps import the jobs, hence mujoco and placo (~1 s): only for this command
+    from mpcpush.sweeps.engines import make_engine
+    from mpcpush.sweeps.run import SweepInterrupted, run_sweep
+    from mpcpush.sweeps.spec import load_sweep
 
     engine = make_engine(args.engine, args.workers, args.address, args.run_timeout)
     spec = load_sweep(args.spec)
@@ -412,10 +398,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The command line: one sub-command per entry of :data:`COMMANDS`, with its flags."""
     p = ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0],
                        formatter_class=HelpFormatter)
-    from . import __version__
-
     p.add_argument("--version", action="version", version=f"mpcpush {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 

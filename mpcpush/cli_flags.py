@@ -1,10 +1,14 @@
 """The command line's run options: ``push``/``walk`` flags and ``--config`` run files mapped onto
-the jobs' options, and the "did you mean" of an unknown flag.
+the jobs' options, ``--rerun`` checked, and the "did you mean" of an unknown flag.
 
 A flag given on the command line sets one option path (``--force`` is
 ``impedance.desired_force``, ``--control-rate`` is ``loop.control_every``) over the run file's
-value (:mod:`mpcpush.jobs.run_file`); a flag not given leaves the file's value, or the
+value (:mod:`mpcpush.sweeps.run_file`); a flag not given leaves the file's value, or the
 default. The flags of a run therefore have no argparse defaults: their help states them.
+
+Importing this module does not import MuJoCo (the CLI parses with it before choosing
+``MUJOCO_GL``); its run functions import the jobs, so call them after
+:func:`mpcpush.cli.video_of`.
 """
 
 from __future__ import annotations
@@ -12,7 +16,12 @@ from __future__ import annotations
 import argparse
 import difflib
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+from mpcpush.errors import ScenarioError
+from mpcpush.examples import scenario_source
+from mpcpush.models.robots import robot_profile
 
 FLAG_PATHS = {"robot": "robot", "mass": "mass", "friction": "friction", "duration": "duration",
               "planner": "planner", "mode": "mode", "gait": "gait", "distance": "distance",
@@ -28,7 +37,7 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
 
 def _file(args: argparse.Namespace, job: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """(option values, table) of ``--config`` (empty without it)."""
-    from mpcpush.jobs.run_file import read_run_file, run_values
+    from mpcpush.sweeps.run_file import read_run_file, run_values  # the jobs, hence mujoco
 
     table = {} if args.config is None else read_run_file(args.config)
     return run_values(table, job), table
@@ -36,9 +45,10 @@ def _file(args: argparse.Namespace, job: str) -> tuple[dict[str, Any], dict[str,
 
 def _common(args: argparse.Namespace) -> dict[str, Any]:
     """The overrides of the flags walk and push share (pelvis push, control rate)."""
-    from mpcpush.jobs.harness import LoopOptions
+    # mujoco reads MUJOCO_GL once, when imported: the loop and jobs come after video_of chose it
     from mpcpush.jobs.provenance import options_to_dict
     from mpcpush.jobs.push_options import parse_pelvis_push
+    from mpcpush.loop.closed_loop import LoopOptions
 
     out = _given(args)
     if args.push_robot is not None:
@@ -50,10 +60,10 @@ def _common(args: argparse.Namespace) -> dict[str, Any]:
 
 def push_options(args: argparse.Namespace) -> Any:
     """The :class:`~mpcpush.jobs.push_options.PushOptions` of ``mpcpush push``'s ``args``."""
+    # the jobs (mujoco): after video_of chose MUJOCO_GL
     from mpcpush.jobs.provenance import options_to_dict
     from mpcpush.jobs.push_options import parse_disturbance, parse_hold
-    from mpcpush.jobs.run_file import run_options
-    from mpcpush.models.robots import robot_profile
+    from mpcpush.sweeps.run_file import run_options
 
     values, _ = _file(args, "push")
     overrides = _common(args)
@@ -71,9 +81,7 @@ def push_options(args: argparse.Namespace) -> Any:
 def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
     """The :class:`~mpcpush.jobs.walk.WalkOptions` of ``mpcpush walk``'s ``args`` and the
     scenario to walk: the SCENARIO argument, else the run file's, else ``None`` (generated)."""
-    from mpcpush.errors import ScenarioError
-    from mpcpush.examples import scenario_source
-    from mpcpush.jobs.run_file import run_options
+    from mpcpush.sweeps.run_file import run_options  # the jobs (mujoco): after video_of
 
     values, table = _file(args, "walk")
     overrides = {**_common(args), "progress": not args.quiet, "viewer": args.viewer}
@@ -82,14 +90,19 @@ def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
         scenario = args.scenario
     if isinstance(scenario, str):
         if args.config is not None and args.scenario is None and not scenario_source(scenario).exists():
-            from pathlib import Path
-
             scenario = Path(args.config).parent / scenario  # relative to the run file
         scenario = scenario_source(str(scenario))
     if scenario is not None and {"steps", "step_length"} & set(_given(args)):
         raise ScenarioError("--steps/--step-length", str(args.scenario or args.config),
                             "generate a walk only without a SCENARIO")
     return run_options("walk", values, overrides), scenario
+
+
+def check_rrd(path: Path) -> Path:
+    """``--rerun FILE.rrd`` checked before any work (rerun-sdk installed, a writable name)."""
+    from mpcpush.output.rerun import check_rrd as check  # the rerun extra (and mujoco)
+
+    return check(path)
 
 
 def suggestion(flag: str, sub: argparse.ArgumentParser) -> str:

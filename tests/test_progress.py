@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from mpcpush.jobs.harness import ProgressLine
+from mpcpush.loop.closed_loop import ProgressLine
 
 
 class Terminal(io.StringIO):

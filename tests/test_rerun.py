@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from mpcpush.errors import ScenarioError
-from mpcpush.rerun_log import check_rrd
+from mpcpush.output.rerun import check_rrd
 
 ENTITIES = {"/robot/skeleton", "/object", "/forces/hands", "/zmp/measured", "/zmp/planned",
             "/support", "/com/measured", "/com/planned"}
@@ -19,9 +19,9 @@ ENTITIES = {"/robot/skeleton", "/object", "/forces/hands", "/zmp/measured", "/zm
 def recording(tmp_path_factory) -> tuple[Path, int]:
     """A 0.5 s push written as a rerun recording; its path and the number of frames logged."""
     pytest.importorskip("rerun", reason='needs pip install ".[rerun]"')
-    from mpcpush.control.pushing import PHASES
     from mpcpush.jobs.push import PushOptions, push_scene, run_push
-    from mpcpush.rerun_log import write_rrd
+    from mpcpush.output.rerun import write_rrd
+    from mpcpush.scenario.gait import PHASES
 
     options = PushOptions(duration=0.5)
     result = run_push(options)

@@ -17,7 +17,8 @@ import pytest
 from conftest import default_signals
 
 from mpcpush.errors import ScenarioError
-from mpcpush.jobs.sweep import (
+from mpcpush.sweeps.engines import BLAS_ENV, LocalEngine, make_engine
+from mpcpush.sweeps.run import (
     SweepInterrupted,
     comparable,
     push_result,
@@ -25,8 +26,7 @@ from mpcpush.jobs.sweep import (
     run_directory,
     run_sweep,
 )
-from mpcpush.jobs.sweep_engines import BLAS_ENV, LocalEngine, make_engine
-from mpcpush.jobs.sweep_spec import load_sweep
+from mpcpush.sweeps.spec import load_sweep
 
 SMALL = {"job": "push", "base": {"duration": 0.5},
          "axes": {"mass": [5, 30], "mode": ["force", "position"]}}
@@ -94,7 +94,7 @@ def test_table_figures_computed_from_each_runs_log(small) -> None:
 
 def test_run_directory_is_named_by_its_options(small) -> None:
     """Each summary.json records options whose hash is the directory's name."""
-    from mpcpush.jobs.sweep_spec import run_hash
+    from mpcpush.sweeps.spec import run_hash
 
     spec, out, _, _ = small
     for run in spec.runs:
@@ -295,7 +295,7 @@ def group_members(pgid: int) -> list[int]:
 
 def test_figures_of_robots_that_did_not_walk() -> None:
     """The figures are drawn when every robot stood (walking speeds all <= 0, a 3 s push)."""
-    from mpcpush.figures.sweep import sweep_figures
+    from mpcpush.output.figures.sweep import sweep_figures
 
     rows = [{"mass": m, "friction": 0.3, "planner": "analytic", "mode": "force", "push_result": "stuck",
              "outcome": "ok", "mean_walking_speed": -0.002, "impedance.desired_force": 70.0}
@@ -312,7 +312,7 @@ def friction_rows(frictions: tuple[float, ...]) -> list[dict]:
 
 def test_outcome_map_of_one_friction_is_not_zoomed() -> None:
     """With one friction value (0.3) the friction axis spans more than ±0.1 around it."""
-    from mpcpush.figures.sweep import outcome_map
+    from mpcpush.output.figures.sweep import outcome_map
 
     low, high = outcome_map(friction_rows((0.3,))).axes[0].get_ylim()
     assert low <= 0.2 and high >= 0.4
@@ -320,8 +320,8 @@ def test_outcome_map_of_one_friction_is_not_zoomed() -> None:
 
 def test_outcome_map_of_one_friction_marks_the_limit_mass() -> None:
     """With one friction, mu m g = f_xd is the vertical line at m = f_xd / (mu g), not a segment."""
-    from mpcpush.figures.sweep import outcome_map
-    from mpcpush.lipm import GRAVITY
+    from mpcpush.lipm.model import GRAVITY
+    from mpcpush.output.figures.sweep import outcome_map
 
     (line,) = [a for a in outcome_map(friction_rows((0.3,))).axes[0].lines
                if a.get_gid() == "friction_limit"]
@@ -330,7 +330,7 @@ def test_outcome_map_of_one_friction_marks_the_limit_mass() -> None:
 
 def test_outcome_map_limit_curve_spans_the_friction_axis() -> None:
     """With several frictions the mu m g = f_xd curve runs over the whole friction axis."""
-    from mpcpush.figures.sweep import outcome_map
+    from mpcpush.output.figures.sweep import outcome_map
 
     ax = outcome_map(friction_rows((0.2, 0.4))).axes[0]
     (line,) = [a for a in ax.lines if a.get_gid() == "friction_limit"]
@@ -340,8 +340,8 @@ def test_outcome_map_limit_curve_spans_the_friction_axis() -> None:
 def test_speed_vs_mass_title_fits_the_figure(tmp_path) -> None:
     """speed_vs_mass.png's title lies inside the saved figure, 2 % of its width from each side
     (one planner, one mode: the narrowest figure)."""
-    from mpcpush.figures import save_figure
-    from mpcpush.figures.sweep import speed_vs_mass
+    from mpcpush.output.figures import save_figure
+    from mpcpush.output.figures.sweep import speed_vs_mass
 
     fig = speed_vs_mass(friction_rows((0.3,)))
     save_figure(fig, tmp_path / "speed.png")

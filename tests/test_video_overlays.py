@@ -28,7 +28,7 @@ class Frame:
 @pytest.fixture(scope="module")
 def frame(gl, tmp_path_factory) -> Frame:
     """The last frame of the default video of a 0.5 s push, with and without its overlays."""
-    from mpcpush.jobs.video import Video, video_renderer
+    from mpcpush.output.recording import Video, video_renderer
 
     result = run_push(OPTIONS)
     qpos, t = result.video_log["qpos_video"], result.video_log["t_video"]

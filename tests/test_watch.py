@@ -17,9 +17,10 @@ from video_checks import contrast, decode
 
 from mpcpush.cli import main
 from mpcpush.jobs.push import PushOptions, push_scene
-from mpcpush.jobs.video import Video, render_directory, video_renderer
+from mpcpush.jobs.render import render_directory
 from mpcpush.jobs.walk import WalkOptions, walk
-from mpcpush.video import VIDEO_FPS
+from mpcpush.output.recording import Video, video_renderer
+from mpcpush.output.video import VIDEO_FPS
 
 iio = pytest.importorskip("imageio.v3", reason='the video extra: pip install ".[video]"')
 

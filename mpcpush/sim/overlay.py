@@ -22,13 +22,12 @@ import numpy as np
 if TYPE_CHECKING:
     from PIL import ImageFont
 
-from mpcpush.support import double_support_polygon
+from mpcpush.lipm.support import double_support_polygon
+from mpcpush.sim.measurement import LOADED
 
 COLORS: dict[str, tuple[int, int, int]] = {"zmp": (230, 40, 40), "support": (40, 210, 80),
                                            "com": (40, 110, 255), "force": (255, 150, 0)}
 """RGB of each mark [0-255], in the scene and in the legend."""
-LOADED = 1.0
-"""A sole carrying more than this is part of the support polygon [N] (as the figures)."""
 FORCE_SCALE = 0.005
 """Length of the hand-force arrow per newton [m/N] (70 N: 0.35 m)."""
 ARROW_LIFT = np.array([0.0, 0.0, 0.12])
@@ -132,7 +131,7 @@ class RunMarks:
         """Burn the time, the phase, the hand force and the legend into ``frame`` (h, w, 3),
         and a ring around the ZMP where ``project`` (world points (n, 3) [m] -> pixels (n, 2))
         puts it, seen even through a sole."""
-        from PIL import Image, ImageDraw
+        from PIL import Image, ImageDraw  # the video extra
 
         height = frame.shape[0]
         size = max(10, round(TEXT_HEIGHT * height))
@@ -164,7 +163,7 @@ class RunMarks:
 
 
 def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
-    from PIL import ImageFont
+    from PIL import ImageFont  # the video extra
 
     try:
         return ImageFont.load_default(size=size)
