@@ -289,7 +289,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     assert video is not None  # --video is required
     from mpcpush.jobs.render import render_directory  # mujoco: after video_of chose MUJOCO_GL
 
-    print(f"wrote {render_directory(args.run_dir, video)}")
+    print(f"wrote {render_directory(args.run_dir, video, progress=not args.quiet)}")
     return 0
 
 
@@ -470,6 +470,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
                     help="output directory of mpcpush push or walk (summary.json, log.npz)")
     add_video_flags(sp, required=True)
+    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp = add("sweep", cmd_sweep)
     sp.add_argument("spec", help="sweep TOML file, or a bundled sweep name (see `mpcpush examples`)")
     sp.add_argument("--out", type=Path, required=True, help="output directory (runs/, results.csv)")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from mpcpush.errors import ScenarioError
@@ -16,19 +17,24 @@ ENTITIES = {"/robot/skeleton", "/object", "/forces/hands", "/zmp/measured", "/zm
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory) -> tuple[Path, int]:
-    """A 0.5 s push written as a rerun recording; its path and the number of frames logged."""
+def pushed(tmp_path_factory) -> tuple[Path, dict, dict]:
+    """``mpcpush push --duration 0.5 --rerun push.rrd``: the recording's path, the run's log
+    channels and its video log (``log.npz``)."""
     pytest.importorskip("rerun", reason='needs pip install ".[rerun]"')
-    from mpcpush.jobs.push import PushOptions, push_scene, run_push
-    from mpcpush.output.rerun import write_rrd
-    from mpcpush.scenario.gait import PHASES
+    from mpcpush.cli import main
+    from mpcpush.output.recording import VIDEO_LOG
 
-    options = PushOptions(duration=0.5)
-    result = run_push(options)
-    path = tmp_path_factory.mktemp("rerun") / "push.rrd"
-    video = result.video_log
-    write_rrd(path, push_scene(options).model, video["t_video"], video["qpos_video"], result.arrays,
-              options.body.sole, PHASES)
+    out = tmp_path_factory.mktemp("rerun")
+    path = out / "push.rrd"
+    assert main(["push", "--duration", "0.5", "--quiet", "--rerun", str(path), "--out", str(out / "p")]) == 0
+    log = dict(np.load(out / "p" / "log.npz"))
+    return path, log, {k: log[k] for k in VIDEO_LOG}
+
+
+@pytest.fixture(scope="module")
+def recording(pushed) -> tuple[Path, int]:
+    """The recording's path and the number of frames logged."""
+    path, _, video = pushed
     return path, len(video["t_video"])
 
 
@@ -65,3 +71,23 @@ def test_rerun_file_must_end_in_rrd() -> None:
     """--rerun run.mp4 is refused: a rerun recording is an .rrd."""
     with pytest.raises(ScenarioError, match=r"must end in \.rrd"):
         check_rrd(Path("run.mp4"))
+
+
+def test_measured_cog_read_back_is_the_logged_one(pushed) -> None:
+    """The ``/com/measured`` points rerun reads back are, at each frame's ``sim_time``, the
+    log's COG of the last row at or before it (within float32's 1e-6 m), and the times are
+    the video's frame instants (within rerun's 1 ns)."""
+    from rerun.chunk import RrdReader
+
+    path, log, video = pushed
+    times, points = [], []
+    for chunk in RrdReader(path).store().stream():
+        if str(chunk.entity_path) == "/com/measured":
+            batch = chunk.to_record_batch()
+            times += [d.total_seconds() for d in batch.column("sim_time").to_pylist()]
+            points += [p[0] for p in batch.column("Points3D:positions").to_pylist()]
+    order = np.argsort(times)
+    times, points = np.array(times)[order], np.array(points)[order]
+    np.testing.assert_allclose(times, video["t_video"], rtol=0, atol=1e-9)
+    rows = np.searchsorted(log["t"], video["t_video"] + 1e-9) - 1
+    np.testing.assert_allclose(points, log["com"][rows], rtol=0, atol=1e-6)

@@ -23,6 +23,7 @@ class Frame:
     plain: np.ndarray
     marks: FrameMarks
     project: object
+    log: dict[str, np.ndarray]
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +41,7 @@ def frame(gl, tmp_path_factory) -> Frame:
         points = np.array([[*v, FLOOR_Z] for v in marks.support] + [[*marks.zmp, FLOOR_Z]]
                           + [[*marks.com[:2], FLOOR_Z]])
         pixels = r.project(points)
-    return Frame(marked, plain, marks, pixels)
+    return Frame(marked, plain, marks, pixels, result.arrays)
 
 
 def coloured(image: np.ndarray, colour: tuple[int, int, int], tolerance: int = 60) -> np.ndarray:
@@ -86,3 +87,13 @@ def test_caption_names_the_phase_and_time(frame: Frame) -> None:
     marks = frame.marks
     assert (round(marks.t, 2), marks.phase in ("stand", "pushing"), marks.force is not None) == \
         (0.5, True, True)
+
+
+def test_caption_force_is_the_50_ms_mean_of_the_log(frame: Frame) -> None:
+    """The hand force the caption and the arrow show is the log's hand force averaged over the
+    25 rows (50 ms at 2 ms) centred on the frame's row, the ends repeated: within 1e-9 N."""
+    t, raw = frame.log["t"], frame.log["hand_force"]
+    row = int(np.searchsorted(t, frame.marks.t + 1e-9)) - 1
+    rows = np.clip(np.arange(row - 12, row + 13), 0, len(t) - 1)
+    assert frame.marks.force is not None
+    np.testing.assert_allclose(frame.marks.force, raw[rows].mean(axis=0), rtol=0, atol=1e-9)

@@ -37,9 +37,10 @@ def run_scene(summary: Mapping[str, Any]) -> Scene:
     return push_scene(PushOptions.from_dict(options))
 
 
-def render_directory(run_dir: str | Path, video: Video) -> Path:
+def render_directory(run_dir: str | Path, video: Video, progress: bool = False) -> Path:
     """Write the video of the push or walk in ``run_dir`` (its ``summary.json`` and
-    ``log.npz``) without simulating; return the MP4's path.
+    ``log.npz``) without simulating; return the MP4's path (``progress``: a progress line on
+    stderr).
 
     Raises:
         ScenarioError: ``run_dir`` is not a run's output directory, its log has no
@@ -69,7 +70,7 @@ def render_directory(run_dir: str | Path, video: Video) -> Path:
         raise ScenarioError("run_dir", str(run_dir), "the scene rebuilt from summary.json is not "
                             "the simulated one (its MJCF text differs: another mpcpush version?)")
     video.check()
-    return film(scene.xml, t_video, qpos, log, run_sole(summary), video)
+    return film(scene.xml, t_video, qpos, log, run_sole(summary), video, progress=progress)
 
 
 def run_sole(summary: Mapping[str, Any]) -> tuple[float, float]:

@@ -116,13 +116,16 @@ class Recording:
         """The ``log.npz`` entries of :data:`VIDEO_LOG`."""
         return self.qpos.arrays() | {"scene_sha256": np.array(self.scene_sha256)}
 
-    def film(self, log: Mapping[str, np.ndarray], sole: tuple[float, float]) -> Path | None:
+    def film(self, log: Mapping[str, np.ndarray], sole: tuple[float, float],
+             progress: bool = False) -> Path | None:
         """Write the :class:`Video` (if one was asked) from the recorded qpos and the run's
-        ``log`` arrays; the soles are (length, width) [m]."""
+        ``log`` arrays; the soles are (length, width) [m]; ``progress``: a progress line on
+        stderr."""
         if self.video is None:
             return None
         qpos = self.qpos.arrays()
-        self.path = film(self.xml, qpos["t_video"], qpos["qpos_video"], log, sole, self.video)
+        self.path = film(self.xml, qpos["t_video"], qpos["qpos_video"], log, sole, self.video,
+                         progress=progress)
         return self.path
 
 
@@ -143,12 +146,28 @@ def video_renderer(xml: str, qpos: np.ndarray, log: Mapping[str, np.ndarray],
 
 def film(xml: str, t_video: np.ndarray, qpos: np.ndarray, log: Mapping[str, np.ndarray],
          sole: tuple[float, float], video: Video, on_frame: Callable[[np.ndarray], None] | None = None,
-         ) -> Path:
+         progress: bool = False) -> Path:
     """The MP4 of ``video`` from a run's scene (its MJCF ``xml``), its qpos at the frame
     instants (``t_video`` [s], ``qpos``) and its ``log`` arrays (the overlays), the soles
-    (length, width) [m] (:func:`video_renderer`): what both a job and ``mpcpush render`` write."""
-    return render_frames(video_renderer(xml, qpos, log, sole, video), t_video, qpos, video.path,
-                         on_frame=on_frame)
+    (length, width) [m] (:func:`video_renderer`): what both a job and ``mpcpush render`` write.
+    ``on_frame`` is called with each frame; ``progress`` shows the frames' simulated time on
+    stderr (:class:`~mpcpush.loop.closed_loop.ProgressLine`: a frame with shadows takes
+    ~0.1 s, a 20 s run's 601 frames a minute or more)."""
+    times = iter(np.asarray(t_video, dtype=float))
+    line = ProgressLine(f"video {video.path.name}", float(t_video[-1])) if progress else None
+
+    def frame_done(frame: np.ndarray) -> None:
+        if line is not None:
+            line(next(times))
+        if on_frame is not None:
+            on_frame(frame)
+
+    try:
+        return render_frames(video_renderer(xml, qpos, log, sole, video), t_video, qpos, video.path,
+                             on_frame=frame_done)
+    finally:
+        if line is not None:
+            line.close()
 
 
 def run_recorded(loop: ClosedLoop, controller: Controller, duration: float, label: str,
@@ -170,5 +189,5 @@ def run_recorded(loop: ClosedLoop, controller: Controller, duration: float, labe
             line.close()
         if handle is not None:
             handle.close()
-    recording.film(log.arrays(), sole)
+    recording.film(log.arrays(), sole, progress)
     return log, recording

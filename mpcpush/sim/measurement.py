@@ -16,6 +16,19 @@ LOADED = 1.0
 """[N]: a sole carrying more than this vertical force is in contact and belongs to the support
 polygon (a noise floor: the measured ZMP, a weighted mean over all contacts, includes a lifting
 sole's last newtons, so a higher threshold would put it outside a polygon that lacks that sole)."""
+FORCE_WINDOW = 0.05
+"""Width of the centred moving average the hand force is shown with [s] (figures, videos): the
+raw contact force chatters from one 2 ms step to the next."""
+
+
+def moving_average(values: np.ndarray, period: float, window: float = FORCE_WINDOW) -> np.ndarray:
+    """Centred moving average along the first axis of ``values`` sampled every ``period`` [s]
+    over ``window`` [s] (an odd number of samples; the ends repeat the first and last value)."""
+    n = 2 * round(0.5 * window / period) + 1
+    v = np.asarray(values, dtype=float)
+    padded = np.pad(v, [(n // 2, n // 2)] + [(0, 0)] * (v.ndim - 1), mode="edge")
+    sums = np.concatenate([np.zeros((1, *v.shape[1:])), np.cumsum(padded, axis=0)])
+    return (sums[n:] - sums[:-n]) / n
 
 
 class FloorReaction(NamedTuple):

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from PIL import ImageFont
 
 from mpcpush.lipm.support import double_support_polygon
-from mpcpush.sim.measurement import LOADED
+from mpcpush.sim.measurement import LOADED, moving_average
 
 COLORS: dict[str, tuple[int, int, int]] = {"zmp": (230, 40, 40), "support": (40, 210, 80),
                                            "com": (40, 110, 255), "force": (255, 150, 0)}
@@ -45,8 +45,10 @@ class FrameMarks:
     Attributes:
         t: simulated time [s]. phase: the gait phase in words. zmp: measured ZMP (x, y) [m]
         (NaN in the air). com: measured COG (x, y, z) [m]. support: vertices (k, 2) of the
-        loaded soles' hull [m] (none loaded: empty). force: total hand force (x, y, z) [N] and
-        origin: where it acts (the palms' middle) [m], ``None`` for runs without hands.
+        loaded soles' hull [m] (none loaded: empty). force: total hand force (x, y, z) [N],
+        its centred mean over :data:`~mpcpush.sim.measurement.FORCE_WINDOW` (as the figures
+        show it), and origin: where it acts (the palms' middle) [m], ``None`` for runs without
+        hands.
     """
 
     t: float
@@ -75,6 +77,9 @@ class RunMarks:
         self.arrays = {k: np.asarray(arrays[k]) for k in
                        ("zmp", "com", "left_foot", "right_foot", "left_force_z", "right_force_z",
                         "hand_force", "left_hand", "right_hand", "phase") if k in arrays}
+        if "hand_force" in self.arrays and len(self.t) > 1:
+            self.arrays["hand_force"] = moving_average(self.arrays["hand_force"],
+                                                       float(self.t[1] - self.t[0]))
         self.sole = (float(sole[0]), float(sole[1]))
 
     def at(self, t: float) -> FrameMarks:
@@ -138,7 +143,7 @@ class RunMarks:
         font = _font(size)
         top = f"t = {marks.t:5.2f} s   {marks.phase}"
         if marks.force is not None:
-            top += f"   hand force f_x = {marks.force[0]:5.1f} N"
+            top += f"   hand force f_x = {marks.force[0]:5.1f} N"  # its FORCE_WINDOW mean
         band = round(1.5 * size)
         frame[:band] //= 3  # a dark band behind the text
         frame[height - band:] //= 3

@@ -18,18 +18,15 @@ from matplotlib.axes import Axes
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon, Rectangle
-from scipy.ndimage import uniform_filter1d
 
 from mpcpush.lipm.support import double_support_polygon
 from mpcpush.output.figures import NAMES, new_figure
 from mpcpush.output.figures.marks import COLORS, events, fall, finish, shade, sole, spans, window
 from mpcpush.scenario.gait import PHASES
 from mpcpush.scenario.types import BUILTIN_SOLE
-from mpcpush.sim.measurement import LOADED
+from mpcpush.sim.measurement import LOADED, moving_average
 
 PUSHING, SINGLE = PHASES.index("pushing"), PHASES.index("stepping, single support")
-FORCE_WINDOW = 0.05
-"""Width of the centred moving average of the hand force [s]."""
 MIN_CONTACT = 0.1
 """A sole loaded for less than this is not drawn as a footprint [s] (a touch while swinging)."""
 Arrays = Mapping[str, np.ndarray]
@@ -98,13 +95,6 @@ def positions_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
     ax.set_title(f"Object and robot along x ({title(summary)})", fontsize=10)
     finish(ax, "x [m]")
     return fig
-
-
-def moving_average(values: np.ndarray, period: float, window: float = FORCE_WINDOW) -> np.ndarray:
-    """Centred moving average of ``values`` sampled every ``period`` [s] over ``window`` [s]
-    (an odd number of samples; the ends repeat the first and last value)."""
-    n = 2 * round(0.5 * window / period) + 1
-    return uniform_filter1d(np.asarray(values, dtype=float), size=n, mode="nearest")
 
 
 def force_figure(arrays: Arrays, summary: Mapping[str, Any]) -> Figure:
