@@ -224,4 +224,5 @@ def test_walk_cli_writes_summary_log_and_plot(tmp_path: Path) -> None:
         assert log[key].shape[0] == n and log[key].shape[1] >= 2
     assert log["com"].shape == (n, 3) and log["q_target"].shape[0] == n
     assert (out / "walk.png").read_bytes()[:4] == b"\x89PNG"
-    assert "walk [analytic]: t =   1.00 / 4.80 s" in proc.stderr  # text mode turns \r into \n
+    # stderr is a pipe: plain lines, the last one at the end of the run (no carriage return)
+    assert "walk [analytic]: t = 4.80 / 4.80 s, finished in " in proc.stderr and "\r" not in proc.stderr
