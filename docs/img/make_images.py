@@ -5,7 +5,8 @@
 
 writes ``docs/img/push_top.png`` (the run's ``top.png``) and ``docs/img/push.gif``: one cycle
 (3.0-8.4 s: the end of the first push, two steps, the second push) rendered from the log's
-``qpos_video`` (every third frame, 10 fps, 320x240), as ``mpcpush render`` renders it.
+``qpos_video`` (every third frame, 10 fps, 320x240) with the overlays, the sky and the shadows
+of the videos, as ``mpcpush render`` renders it (:func:`mpcpush.output.recording.video_renderer`).
 """
 
 from __future__ import annotations
@@ -22,9 +23,8 @@ select_gl_backend()  # before anything imports mujoco
 import imageio.v3 as iio  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mpcpush.jobs.render import run_scene  # noqa: E402
-from mpcpush.output.video import default_follow  # noqa: E402
-from mpcpush.sim.render import FrameRenderer  # noqa: E402
+from mpcpush.jobs.render import run_scene, run_sole  # noqa: E402
+from mpcpush.output.recording import Video, video_renderer  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SPAN = (3.0, 8.4)  # [s]
@@ -34,11 +34,14 @@ SIZE = (320, 240)
 
 def main(run_dir: Path) -> None:
     shutil.copy(run_dir / "top.png", HERE / "push_top.png")
-    log = np.load(run_dir / "log.npz")
-    model = run_scene(json.loads((run_dir / "summary.json").read_text())).model
+    log = dict(np.load(run_dir / "log.npz"))
+    summary = json.loads((run_dir / "summary.json").read_text())
+    xml = run_scene(summary).xml
     rows = np.flatnonzero((log["t_video"] >= SPAN[0]) & (log["t_video"] < SPAN[1]))[::EVERY]
-    with FrameRenderer(model, SIZE, default_follow(model)) as renderer:
-        frames = np.stack([renderer.render(log["qpos_video"][k]).copy() for k in rows])
+    video = Video(HERE / "unused.mp4", SIZE)  # the renderer's size and camera; no MP4 is written
+    with video_renderer(xml, log["qpos_video"], log, run_sole(summary), video) as renderer:
+        frames = np.stack([renderer.render(log["qpos_video"][k], t=float(log["t_video"][k])).copy()
+                           for k in rows])
     iio.imwrite(HERE / "push.gif", frames, duration=1000 * EVERY / 30, loop=0)
     for name in ("push_top.png", "push.gif"):
         print(f"wrote {HERE / name} ({(HERE / name).stat().st_size / 1e3:.0f} kB)")
