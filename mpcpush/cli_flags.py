@@ -1,5 +1,6 @@
-"""The command line's run options: ``push``/``walk`` flags and ``--config`` run files mapped onto
-the jobs' options, ``--rerun`` checked, and the "did you mean" of an unknown flag.
+"""The command line's run flags: the flags of ``push`` and ``walk`` (and ``render``'s video
+flags) and how they, over a ``--config`` run file, make the jobs' options; ``--rerun`` checked;
+what ``push`` prints; the "did you mean" of an unknown flag.
 
 A flag given on the command line sets one option path (``--force`` is
 ``impedance.desired_force``, ``--control-rate`` is ``loop.control_every``) over the run file's
@@ -21,7 +22,10 @@ from typing import Any
 
 from mpcpush.errors import ScenarioError
 from mpcpush.examples import scenario_source
+from mpcpush.jobs.outcome import describe
+from mpcpush.models.mjcf import SceneOptions
 from mpcpush.models.robots import robot_profile
+from mpcpush.scenario.limits import control_rates as rates
 
 FLAG_PATHS = {"robot": "robot", "mass": "mass", "friction": "friction", "duration": "duration",
               "planner": "planner", "mode": "mode", "gait": "gait", "distance": "distance",
@@ -96,6 +100,70 @@ def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
         raise ScenarioError("--steps/--step-length", str(args.scenario or args.config),
                             "generate a walk only without a SCENARIO")
     return run_options("walk", values, overrides), scenario
+
+
+def fixed(value: float, digits: int = 3) -> str:
+    """``value`` with ``digits`` decimals, never ``-0.000`` (a value that rounds to zero)."""
+    return f"{round(value, digits) + 0.0:.{digits}f}"
+
+
+def push_report(s: Mapping[str, Any]) -> str:
+    """The two lines ``mpcpush push`` prints of a push's summary ``s``."""
+    steps = f"steps [{', '.join(fixed(x) for x in s['step_lengths'])}] m" if s["step_lengths"] \
+        else "no step"
+    what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
+    return (f"{s['mode']} mode, {what}, planner {s['planner']}: {describe(s)}; object moved "
+            f"{fixed(s['object_displacement'])} m, {steps}, walking {fixed(s['mean_walking_speed'])} "
+            f"m/s\nmin ZMP margin {1e3 * s['min_zmp_margin']:.1f} mm, max tilt "
+            f"{s['max_tilt_deg']:.1f} deg, replans {len(s['replan_times_us'])}, real-time factor "
+            f"{s['real_time_factor']:.2f}")
+
+
+def add_robot_flag(sp: argparse.ArgumentParser) -> None:
+    """The ``--robot`` flag of a command that simulates or models a robot (no argparse default:
+    a run file may name the robot, :mod:`mpcpush.cli_flags`)."""
+    sp.add_argument("--robot", metavar="NAME|PATH.toml",
+                    help="the robot: builtin (default), g1, talos (`mpcpush robots`) or a robot "
+                    "profile file; its profile sets the defaults of the robot-dependent options")
+
+
+def control_rates() -> str:
+    """The control rates below 500 Hz, as ``--control-rate``'s help lists them."""
+    return ", ".join(f"{r:.6g}" for r in rates(SceneOptions().timestep)[1:])
+
+
+def add_run_flags(sp: argparse.ArgumentParser) -> None:
+    """The flags of a simulated run (``walk`` and ``push``): the pelvis push, the control rate,
+    the viewer, the progress line, the output directory and the video."""
+    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
+                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
+                    "from T for DURATION [s]")
+    sp.add_argument("--control-rate", type=float, metavar="HZ",
+                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
+                    f"every 2 ms MuJoCo step; {control_rates()} Hz: every 2, 3, 4 or 5 steps)")
+    sp.add_argument("--config", type=Path, metavar="RUN.toml|RUN.json",
+                    help="a run file: the options as in a sweep's [base] table (or a run's own "
+                    "summary.json, to run it again); the flags given override it")
+    sp.add_argument("--rerun", type=Path, metavar="FILE.rrd",
+                    help="write the run as a rerun recording (bodies, object, forces, ZMP, support "
+                    "polygons, COG and plan over the simulated time; open with `rerun FILE.rrd`; "
+                    'needs pip install "mpcpush[rerun]")')
+    sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
+    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    sp.add_argument("--out", type=Path, required=True, help="output directory")
+    add_video_flags(sp)
+
+
+def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
+    """The ``--video`` and ``--video-size`` flags (``required``: ``render`` needs ``--video``)."""
+    sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
+                    help="write an H.264 MP4 of the run (30 fps, offscreen; time, phase, hand "
+                    "force, ZMP, support polygon and COG drawn in; needs "
+                    'pip install "mpcpush[video]")')
+    sp.add_argument("--camera", default="side", choices=("side", "follow", "wide", "top"),
+                    help="the video's camera: side (robot and object in view), follow (close on "
+                    "the robot), wide (still, the whole run in view) or top (from above)")
+    sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
 
 
 def check_rrd(path: Path) -> Path:

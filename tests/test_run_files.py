@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from mpcpush import __version__
-from mpcpush.cli import fixed, main, parser, push_report
-from mpcpush.cli_flags import push_options, walk_options
+from mpcpush.cli import main, parser
+from mpcpush.cli_flags import fixed, push_options, push_report, walk_options
 from mpcpush.jobs.push import PushOptions, run_push, write_outputs
 
 
