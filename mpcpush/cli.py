@@ -23,15 +23,24 @@ from typing import TYPE_CHECKING, Any, NoReturn
 import numpy as np
 import qpsolvers
 
+from mpcpush.cli_flags import (
+    add_robot_flag,
+    add_run_flags,
+    add_video_flags,
+    push_report,
+    subparsers,
+    suggestion,
+)
 from mpcpush.files import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
-from mpcpush.jobs.outcome import describe, exit_code, mm, newtons
-from mpcpush.models.robots import known_robots, robot_profile
+from mpcpush.jobs.outcome import describe, exit_code, mm
+from mpcpush.models.robots import known_robots
 from mpcpush.output.video import VIDEO_SIZE, parse_size, select_gl_backend
 from mpcpush.planning.options import check_planner_names
 from mpcpush.planning.scenario_plan import plan
+from mpcpush.scenario.gait import PHASES
 from mpcpush.scenario.model import load_scenario
 
-from . import solvers
+from . import __version__, solvers
 from .errors import MpcpushError, ScenarioError
 from .examples import EXAMPLES, description, example_path, names, scenario_source
 
@@ -183,25 +192,14 @@ def video_of(args: argparse.Namespace) -> Video | None:
     if args.video is None:
         if args.video_size is not None:
             raise ScenarioError("video_size", args.video_size, "given without --video FILE.mp4")
+        if args.camera != "side":
+            raise ScenarioError("camera", args.camera, "given without --video FILE.mp4")
         return None
     select_gl_backend()  # before mujoco is imported (by the jobs)
     from mpcpush.output.recording import Video  # mujoco: after the backend is chosen
 
-    return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size))
-
-
-def robot_arg(arg: str) -> str:
-    """The ``--robot`` of a command: a known name or a ``.toml`` profile path, checked (and the
-    profile read) before any work."""
-    robot_profile(arg)  # RobotNotFound / ProfileError: one line, exit 2
-    return arg
-
-
-def loop_options(args: argparse.Namespace) -> Any:
-    """The closed-loop options of ``--control-rate`` (the defaults without it)."""
-    from mpcpush.loop.closed_loop import LoopOptions  # mujoco: after video_of chose MUJOCO_GL
-
-    return LoopOptions() if args.control_rate is None else LoopOptions.at_rate(args.control_rate)
+    return Video(args.video, VIDEO_SIZE if args.video_size is None else parse_size(args.video_size),
+                 camera=args.camera)
 
 
 @command("walk")
@@ -211,19 +209,11 @@ def cmd_walk(args: argparse.Namespace) -> int:
     the simulation diverges)."""
     video = video_of(args)
     # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
-    from .jobs.push import parse_pelvis_push
-    from .jobs.walk import WalkOptions, walk
+    from .cli_flags import check_rrd, walk_options
+    from .jobs.walk import walk, walk_scene
 
-    given = {k: v for k, v in (("steps", args.steps), ("step_length", args.step_length),
-                               ("dt", args.dt)) if v is not None}
-    robot = robot_arg(args.robot)
-    if args.scenario is not None and ({"steps", "step_length"} & set(given)):
-        raise ScenarioError("--steps/--step-length", args.scenario,
-                            "generate a walk only without a SCENARIO")
-    push = None if args.push_robot is None else parse_pelvis_push(args.push_robot)
-    options = WalkOptions(planner=args.planner, viewer=args.viewer, progress=not args.quiet,
-                          push_robot=push, robot=robot, loop=loop_options(args), **given)
-    source = None if args.scenario is None else scenario_source(args.scenario)
+    options, source = walk_options(args)
+    rrd = None if args.rerun is None else check_rrd(args.rerun)
     result = walk(source, options, args.out, video=video)
     s = result.summary
     summary = s.to_dict()
@@ -235,7 +225,16 @@ def cmd_walk(args: argparse.Namespace) -> int:
           f"landing error max {mm(s.landing_error_max_m)}; "
           f"max tilt {s.max_tilt_deg:.1f} deg; real-time factor {s.real_time_factor:.2f} "
           f"(the simulation; planning took {s.plan_solve_s:.2f} s)")
-    for path in result.files.values():
+    files = list(result.files.values())
+    if rrd is not None:
+        from .output.rerun import write_rrd  # the rerun extra
+
+        plan = {"plan_com": result.plan.com,
+                "footsteps": np.array([[f.x, f.y] for f in result.timeline.footsteps])}
+        files.append(write_rrd(rrd, walk_scene(options.robot).model, result.video_log["t_video"],
+                               result.video_log["qpos_video"], result.log.arrays(),
+                               options.body.sole, plan=plan))
+    for path in files:
         print(f"wrote {path}")
     return exit_code(summary)
 
@@ -247,23 +246,11 @@ def cmd_push(args: argparse.Namespace) -> int:
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
     # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
-    from .jobs.push import (
-        PushOptions,
-        parse_disturbance,
-        parse_hold,
-        parse_pelvis_push,
-        run_push,
-        write_outputs,
-    )
+    from .cli_flags import check_rrd, push_options
+    from .jobs.push import push_scene, run_push, write_outputs
 
-    robot = robot_arg(args.robot)
-    hold = None if args.hold is None else parse_hold(args.hold, robot_profile(robot).push.desired_force)
-    options = PushOptions(mass=args.mass, friction=args.friction, duration=args.duration,
-                          planner=args.planner, mode=args.mode, distance=args.distance, gait=args.gait,
-                          disturbance=None if args.disturb is None else parse_disturbance(args.disturb),
-                          hold=hold,
-                          push_robot=None if args.push_robot is None else parse_pelvis_push(args.push_robot),
-                          robot=robot, loop=loop_options(args))
+    options = push_options(args)
+    rrd = None if args.rerun is None else check_rrd(args.rerun)
     if args.viewer:
         from .sim.viewer import check_display  # mujoco: after video_of chose MUJOCO_GL
 
@@ -273,21 +260,14 @@ def cmd_push(args: argparse.Namespace) -> int:
     with OutputDir(args.out) as out:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
         written = write_outputs(result, out)
+    if rrd is not None:
+        from .output.rerun import write_rrd  # the rerun extra
+
+        written.append(write_rrd(rrd, push_scene(options).model, result.video_log["t_video"],
+                                 result.video_log["qpos_video"], result.arrays, options.body.sole,
+                                 PHASES))
     s = result.summary
-    steps = ", ".join(f"{x:.3f}" for x in s["step_lengths_measured_m"]) or "none"
-    what = f"{s['object_mass']:g} kg, mu = {s['friction']:g}" if s["object_mass"] else "no object"
-    print(f"{s['mode']} mode, {what}, planner {s['planner']}: "
-          f"{describe(s)}; object moved {s['object_displacement']:.3f} m, measured steps "
-          f"[{steps}] m, walking {s['mean_walking_speed']:.3f} m/s")
-    print(f"ZMP margin min {mm(s['zmp_margin_measured_min_m'])} measured, "
-          f"{mm(s['zmp_margin_planned_min_m'])} planned, "
-          f"{mm(s['zmp_margin_planned_measured_force_min_m'])} planned with the measured hand force; "
-          f"sole slip max {mm(s['sole_slip_max_m'])}, landing error max {mm(s['landing_error_max_m'])}")
-    print(f"in single support: hand force max {s['hand_force_single_support_max_n']:.1f} N, object "
-          f"moved max {mm(s['object_motion_single_support_max_m'])}; hand force peak "
-          f"{s['hand_force_peak_n']:.1f} N, tracking rms {newtons(s['hand_force_tracking_rms_n'])}")
-    print(f"max tilt {s['max_tilt_deg']:.1f} deg, replans {len(s['replan_times_us'])}, "
-          f"real-time factor {s['real_time_factor']:.2f}")
+    print(push_report(s))
     for path in written:
         print(f"wrote {path}")
     if result.video is not None:
@@ -303,7 +283,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     assert video is not None  # --video is required
     from mpcpush.jobs.render import render_directory  # mujoco: after video_of chose MUJOCO_GL
 
-    print(f"wrote {render_directory(args.run_dir, video)}")
+    print(f"wrote {render_directory(args.run_dir, video, progress=not args.quiet)}")
     return 0
 
 
@@ -315,6 +295,17 @@ class ArgumentParser(argparse.ArgumentParser):
         msg = " ".join(message.split())
         self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
 
+    def parse_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                   namespace: argparse.Namespace | None = None) -> argparse.Namespace:
+        """As argparse's, but an unknown flag is reported against its subcommand's help, with
+        the closest known flag (``--forse``: did you mean ``--force``?)."""
+        parsed, extra = self.parse_known_args(args, namespace)
+        if extra:
+            sub = subparsers(self).get(getattr(parsed, "command", None) or "", self)
+            unknown = next((a for a in extra if a.startswith("-")), extra[0])
+            sub.error(f"unrecognized arguments: {' '.join(extra)}{suggestion(unknown, sub)}")
+        return parsed
+
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """``--help`` shows each option's default, unless it has none or its help says it."""
@@ -324,36 +315,6 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if action.default in (None, False, argparse.SUPPRESS) or "default" in text:
             return text
         return super()._get_help_string(action) or text
-
-
-def add_robot_flag(sp: argparse.ArgumentParser) -> None:
-    """The ``--robot`` flag of a command that simulates or models a robot."""
-    sp.add_argument("--robot", default="builtin", metavar="NAME|PATH.toml",
-                    help="the robot: builtin, g1, talos (`mpcpush robots`) or a robot profile file; "
-                    "its profile sets the defaults of the robot-dependent options")
-
-
-def add_run_flags(sp: argparse.ArgumentParser) -> None:
-    """The flags of a simulated run (``walk`` and ``push``): the pelvis push, the control rate,
-    the viewer, the progress line, the output directory and the video."""
-    sp.add_argument("--push-robot", metavar="T:DURATION:FX,FY",
-                    help="push the robot's pelvis with the horizontal force (FX, FY) [N, world axes] "
-                    "from T for DURATION [s]")
-    sp.add_argument("--control-rate", type=float, metavar="HZ",
-                    help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
-                    "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
-    sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
-    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    sp.add_argument("--out", type=Path, required=True, help="output directory")
-    add_video_flags(sp)
-
-
-def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
-    """The ``--video`` and ``--video-size`` flags (``required``: ``render`` needs ``--video``)."""
-    sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
-                    help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
-                    'pip install "mpcpush[video]")')
-    sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
 
 
 @command("sweep")
@@ -373,8 +334,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         report = run_sweep(spec, args.out, engine, progress=not args.quiet,
                            retry_failed=args.retry_failed)
     except SweepInterrupted as exc:
-        print(f"mpcpush: sweep interrupted ({exc}); the finished runs are kept in {args.out}, the "
-              "same command resumes", file=sys.stderr)
+        print(f"mpcpush: sweep interrupted ({exc}); {exc.kept} of {exc.total} runs finished and "
+              f"kept in {args.out}, the same command resumes", file=sys.stderr)
         return 128 + exc.signum
     counts = ", ".join(f"{n} {k}" for k, n in sorted(report.outcomes.items()))
     print(f"{report.total} runs ({report.skipped} finished before, {report.ran} run now): {counts}")
@@ -387,6 +348,7 @@ def parser() -> argparse.ArgumentParser:
     """The command line: one sub-command per entry of :data:`COMMANDS`, with its flags."""
     p = ArgumentParser(prog="mpcpush", description=__doc__.splitlines()[0],
                        formatter_class=HelpFormatter)
+    p.add_argument("--version", action="version", version=f"mpcpush {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def add(name: str, fn: Command) -> argparse.ArgumentParser:
@@ -415,7 +377,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
                     "(default: a straight walk from the robot's soles)")
     add_robot_flag(sp)
-    sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
+    sp.add_argument("--planner", help="registry name (default analytic; see `mpcpush planners`)")
     sp.add_argument("--steps", type=int, help="steps of the generated walk (default 6)")
     sp.add_argument("--step-length", type=float, help="step length of the generated walk [m] "
                     "(default: the robot's, builtin 0.17; at most the legs' reach, builtin about 0.28)")
@@ -426,14 +388,18 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--mass", type=float,
                     help="object mass [kg] (default: the robot's, builtin 5; 0: no object, the hands "
                     "push air)")
-    sp.add_argument("--friction", type=float, default=0.3, help="object-floor friction (default 0.3)")
-    sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
-    sp.add_argument("--mode", default="force", help="force (impedance, replanned steps) or position "
-                    "(fixed steps planned in advance, the paper's Fig. 1 baseline)")
-    sp.add_argument("--gait", default="stop-and-push",
-                    help="stop-and-push (the paper's: push in double support, then step without "
-                    "pushing) or continuous (push while walking, steps from the object's progress)")
-    sp.add_argument("--duration", type=float, default=20.0, help="simulated time [s] (default 20)")
+    sp.add_argument("--friction", type=float, help="object-floor friction (default 0.3)")
+    sp.add_argument("--force", type=float, metavar="N",
+                    help="desired pushing force f_xd of eq (3) [N] (impedance.desired_force; "
+                    "default: the robot's, builtin 70)")
+    sp.add_argument("--planner", help="registry name (default analytic; see `mpcpush planners`)")
+    sp.add_argument("--mode", help="force (impedance, replanned steps) or position (fixed steps "
+                    "planned in advance, the paper's Fig. 1 baseline) (default: force)")
+    sp.add_argument("--gait",
+                    help="stop-and-push (default; the paper's: push in double support, then step "
+                    "without pushing) or continuous (push while walking, steps from the object's "
+                    "progress)")
+    sp.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
     sp.add_argument("--distance", type=float,
                     help="object's near face ahead of the soles [m] (default: the robot's, builtin "
                     "0.28; within the arms' reach)")
@@ -451,6 +417,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
                     help="output directory of mpcpush push or walk (summary.json, log.npz)")
     add_video_flags(sp, required=True)
+    sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp = add("sweep", cmd_sweep)
     sp.add_argument("spec", help="sweep TOML file, or a bundled sweep name (see `mpcpush examples`)")
     sp.add_argument("--out", type=Path, required=True, help="output directory (runs/, results.csv)")

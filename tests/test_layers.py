@@ -41,7 +41,7 @@ LAYERS = (
     ("mpcpush.jobs",),
     ("mpcpush.sweeps", "mpcpush.envs"),
     ("mpcpush.api",),
-    ("mpcpush.cli", "mpcpush.__main__"),
+    ("mpcpush.cli", "mpcpush.cli_flags", "mpcpush.__main__"),
 )
 """The layers from the bottom up, by module prefix (the longest prefix names a module's layer;
 ``mpcpush`` alone is the package's ``__init__``, the public API of the planning half). The

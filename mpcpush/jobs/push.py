@@ -108,6 +108,7 @@ def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingCon
         "max_replan_jump": {k: max((getattr(r, k) for r in replans), default=0.0)
                             for k in ("jump_com", "jump_com_vel", "jump_zmp")},
         "disturbance": None if options.disturbance is None else options_to_dict(options.disturbance),
+        "hold": None if options.hold is None else options_to_dict(options.hold),
         "control_period": log.dt,
         "sim_time": sim_time, "wall_time": float(log.wall_time),
         "real_time_factor": float(log.real_time_factor),
@@ -148,7 +149,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     contacts = ContactRecorder(loop.plant.scene,
                                capacity=round(options.duration / loop.plant.dt_control))
     log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
-                                  video, viewer, progress, (*hooks, contacts))
+                                  options.body.sole, video, viewer, progress, (*hooks, contacts))
     arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, *options.body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])

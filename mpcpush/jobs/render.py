@@ -17,9 +17,9 @@ import numpy as np
 
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.push import PushOptions, push_scene
+from mpcpush.jobs.robot import job_robot
 from mpcpush.jobs.walk import WalkOptions, walk_scene
-from mpcpush.output.recording import VIDEO_LOG, Video, scene_digest
-from mpcpush.output.video import render_run
+from mpcpush.output.recording import VIDEO_LOG, Video, film, scene_digest
 from mpcpush.sim.scene import Scene
 
 
@@ -37,9 +37,10 @@ def run_scene(summary: Mapping[str, Any]) -> Scene:
     return push_scene(PushOptions.from_dict(options))
 
 
-def render_directory(run_dir: str | Path, video: Video) -> Path:
+def render_directory(run_dir: str | Path, video: Video, progress: bool = False) -> Path:
     """Write the video of the push or walk in ``run_dir`` (its ``summary.json`` and
-    ``log.npz``) without simulating; return the MP4's path.
+    ``log.npz``) without simulating; return the MP4's path (``progress``: a progress line on
+    stderr).
 
     Raises:
         ScenarioError: ``run_dir`` is not a run's output directory, its log has no
@@ -56,15 +57,29 @@ def render_directory(run_dir: str | Path, video: Video) -> Path:
         summary = json.loads(files["summary.json"].read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError("run_dir", str(run_dir), f"summary.json is not JSON ({exc})") from None
-    with np.load(files["log.npz"]) as log:
-        missing = [k for k in VIDEO_LOG if k not in log]
+    with np.load(files["log.npz"]) as npz:
+        missing = [k for k in VIDEO_LOG if k not in npz]
         if missing:
             raise ScenarioError("run_dir", str(run_dir), f"log.npz has no {', '.join(missing)} "
                                 "(simulated by an mpcpush that did not record them)")
-        t_video, qpos, digest = log["t_video"], log["qpos_video"], str(log["scene_sha256"])
-    scene = run_scene(summary if isinstance(summary, Mapping) else {})
+        log = {k: npz[k] for k in npz.files}
+    t_video, qpos, digest = log["t_video"], log["qpos_video"], str(log["scene_sha256"])
+    summary = summary if isinstance(summary, Mapping) else {}
+    scene = run_scene(summary)
     if scene_digest(scene.xml) != digest:
         raise ScenarioError("run_dir", str(run_dir), "the scene rebuilt from summary.json is not "
                             "the simulated one (its MJCF text differs: another mpcpush version?)")
     video.check()
-    return render_run(scene.model, t_video, qpos, video.path, video.size)
+    return film(scene.xml, t_video, qpos, log, run_sole(summary), video, progress=progress)
+
+
+def run_sole(summary: Mapping[str, Any]) -> tuple[float, float]:
+    """The sole (length, width) [m] of a run's robot, from its ``summary.json`` (its robot's
+    profile when the summary does not list it)."""
+    robot = summary.get("robot")
+    if isinstance(robot, Mapping) and "sole" in robot:
+        length, width = robot["sole"]
+        return float(length), float(width)
+    options = summary.get("options", {})
+    sole = job_robot(str(options.get("robot", "builtin")) if isinstance(options, Mapping) else "builtin").sole
+    return float(sole[0]), float(sole[1])

@@ -69,7 +69,8 @@ class WalkOptions:
             robot's fall limits and moment scale where ``None``); the COG height is the
             scenario's.
         push_robot: a force on the robot's pelvis during the walk.
-        progress: print the simulated time on stderr (carriage-return updates).
+        progress: the progress on stderr (:class:`~mpcpush.loop.closed_loop.ProgressLine`: a bar
+            on a terminal, a plain line every 5 s otherwise).
         viewer: show the run in MuJoCo's passive viewer, paced to real time (needs a display).
         plots: write ``walk.png`` next to the summary.
         robot: ``builtin``, ``g1``, ``talos`` or the path of a ``.toml`` robot profile
@@ -239,7 +240,8 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     recorder = ContactRecorder(loop.plant.scene,
                                capacity=round(controller.duration / loop.plant.dt_control))
     log, recording = run_recorded(loop, controller, controller.duration, f"walk [{plan.planner}]",
-                                  video, options.viewer, options.progress, (*hooks, recorder))
+                                  body.sole, video, options.viewer, options.progress,
+                                  (*hooks, recorder))
     margins = loaded_support_margin(log, *body.sole)
     contacts = {**recorder.arrays(),
                 "footsteps_planned": planned_footsteps(timeline_footsteps(timelines, log.sim_time)),
