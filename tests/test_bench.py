@@ -34,7 +34,12 @@ def run_quick(name: str, out: Path) -> dict:
     return written
 
 
-@pytest.mark.parametrize("name", list(EXPECTED))
+SLOW = {"closed_loop", "push_cases", "planners", "robots"}
+"""Benchmarks whose quick run simulates or solves for seconds: behind ``slow`` (CI runs them)."""
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
+                                  for n in EXPECTED])
 def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) -> None:
     """Each benchmark's quick run writes JSON with the machine, the args and its result keys;
     the replan benchmark's dense and banded solutions agree (1e-9 of the unknowns' scale)."""

@@ -160,6 +160,7 @@ def test_resume_after_sigterm_runs_each_run_once(tmp_path) -> None:
     assert [r["run_id"] for r in read_table(tmp_path / "results.csv")] == [r.run_id for r in spec.runs]
 
 
+@pytest.mark.slow  # ~10 s: a run killed at 8 s (CI runs it)
 def test_timeout_and_error_are_rows(tmp_path) -> None:
     """A run past --run-timeout is killed and a ``timeout`` row; a run that raises is an
     ``error`` row with its message; the others finish; neither is run again on resume.

@@ -17,6 +17,7 @@ import pytest
 from video_checks import logged_state_matches
 
 import mpcpush
+from mpcpush.cli import main
 from mpcpush.control.feet import TimelineFeet
 from mpcpush.control.scripted import ScriptedController
 from mpcpush.jobs.metrics import SETTLE, loaded_support_margin
@@ -185,26 +186,44 @@ def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           timeout=300, cwd=cwd)
 
 
-@pytest.mark.parametrize(
-    ("args", "needle"),
-    [
-        (["--planner", "nope"], "nope"),
-        (["--steps", "0"], "steps=0"),
-        (["--step-length", "0.35"], "longer than the legs reach"),
-        (["--step-length", "0"], "step_length=0.0"),
-        (["--dt", "-0.01"], "dt=-0.01"),
-        (["missing.json"], "missing.json"),
-        (["three_steps", "--steps", "2"], "without a SCENARIO"),
-    ],
-)
-def test_walk_bad_input_exits_2_before_simulating(tmp_path: Path, args: list[str],
-                                                  needle: str) -> None:
-    """Bad input: exit 2, one line naming the problem, no progress line, no output written."""
+BAD_WALKS = [
+    (["--planner", "nope"], "nope"),
+    (["--steps", "0"], "steps=0"),
+    (["--step-length", "0.35"], "longer than the legs reach"),
+    (["--step-length", "0"], "step_length=0.0"),
+    (["--dt", "-0.01"], "dt=-0.01"),
+    (["missing.json"], "missing.json"),
+    (["three_steps", "--steps", "2"], "without a SCENARIO"),
+]
+
+
+def test_walk_bad_input_exits_2_through_the_installed_command(tmp_path: Path) -> None:
+    """`python -m mpcpush walk` with a bad value, in a fresh interpreter outside the source
+    tree: exit 2, one line naming it, no traceback, no progress line, no output written."""
+    args, needle = BAD_WALKS[0]
     proc = run("walk", *args, "--out", "out", cwd=tmp_path)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr
     assert "walk [" not in proc.stderr and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD_WALKS)
+def test_walk_bad_input_exits_2_before_simulating(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                  capsys: pytest.CaptureFixture[str],
+                                                  args: list[str], needle: str) -> None:
+    """Bad input: exit 2, one line naming the problem, no progress line, no output written
+    (the CLI's entry point in this process; the installed command is tested above)."""
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = main(["walk", *args, "--out", "out"])
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err
+    assert "walk [" not in err and not (tmp_path / "out").exists()
 
 
 def test_walk_cli_writes_summary_log_and_plot(tmp_path: Path) -> None:
