@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 import numpy as np
 
 from . import solvers
-from .errors import MpcpushError, ScenarioError
+from .errors import FieldError, MpcpushError, ScenarioError
 from .examples import EXAMPLES, example_path, scenario_source
 from .outputs import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
 
@@ -88,7 +88,9 @@ def cmd_robots(args: argparse.Namespace) -> int:
 
 @command("plan")
 def cmd_plan(args: argparse.Namespace) -> int:
-    """Plan a scenario, print a summary, optionally write the arrays and a plot."""
+    """Plan a scenario, print a summary, optionally write the arrays and a plot (exit 1 if the
+    plan's ZMP leaves the support, 3 if it misses its reference beyond 0.1 m)."""
+    from .jobs.outcome import plan_verdict
     from .planning import plan
     from .scenario import load_scenario
 
@@ -116,7 +118,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
         figure = plan_figure(result)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
-    return 0
+    code, failure = plan_verdict(result.t, result.zmp, result.zmp_ref, result.zmp_margin)
+    if failure:
+        print(f"mpcpush: plan failed: planner {result.planner}: {failure}", file=sys.stderr)
+    return code
 
 
 def planner_list(arg: str) -> list[str]:
@@ -296,6 +301,19 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def path_arg(flag: str) -> Callable[[str], Path]:
+    """The type of a path argument ``flag`` (``--out``, ``--plot``, ``--video``, RUN_DIR): not
+    empty (``Path("")`` is the working directory, which no output should silently become). Its
+    error is an :class:`MpcpushError`, which argparse lets through: one ``FIELD=VALUE: reason``."""
+
+    def parse(text: str) -> Path:
+        if not text.strip():
+            raise MpcpushError(str(FieldError(flag, text, "an empty path; name a file or directory")))
+        return Path(text)
+
+    return parse
+
+
 class ArgumentParser(argparse.ArgumentParser):
     """argparse whose errors are one line ``mpcpush: error: ...`` and exit 2 (no usage block)."""
 
@@ -331,12 +349,12 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
                     "every 2 ms MuJoCo step; 250, 125 or 100: every 2, 4 or 5 steps)")
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    sp.add_argument("--out", type=Path, required=True, help="output directory")
+    sp.add_argument("--out", type=path_arg("--out"), required=True, help="output directory")
     add_video_flags(sp)
 
 
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
-    sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
+    sp.add_argument("--video", type=path_arg("--video"), metavar="FILE.mp4", required=required,
                     help="write an H.264 MP4 of the run (30 fps, side camera, offscreen; needs "
                     'pip install "mpcpush[video]")')
     sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
@@ -383,9 +401,9 @@ def parser() -> argparse.ArgumentParser:
     sp = add("plan", cmd_plan)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
-    sp.add_argument("--out", type=Path, help="write the plan arrays to exactly this .npz file "
+    sp.add_argument("--out", type=path_arg("--out"), help="write the plan arrays to exactly this .npz file "
                     "(its directory must exist; an existing file is replaced, atomically)")
-    sp.add_argument("--plot", type=Path, help="write COG, ZMP and reference per axis to this .png")
+    sp.add_argument("--plot", type=path_arg("--plot"), help="write COG, ZMP and reference per axis to this .png")
     sp = add("compare", cmd_compare)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planners", default=",".join(solvers.available_planners()),
@@ -393,7 +411,7 @@ def parser() -> argparse.ArgumentParser:
                     "%(default)s)")
     sp.add_argument("--solver", help="QP solver of lmpc, preview-qp and herdt (a qpsolvers name; "
                     "default: the fastest installed)")
-    sp.add_argument("--plot", type=Path, help="overlay COG and ZMP of every planner in this .png")
+    sp.add_argument("--plot", type=path_arg("--plot"), help="overlay COG and ZMP of every planner in this .png")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("walk", cmd_walk)
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
@@ -432,12 +450,12 @@ def parser() -> argparse.ArgumentParser:
                     "never pushes it toward the robot")
     add_run_flags(sp)
     sp = add("render", cmd_render)
-    sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
+    sp.add_argument("run_dir", type=path_arg("run_dir"), metavar="RUN_DIR",
                     help="output directory of mpcpush push or walk (summary.json, log.npz)")
     add_video_flags(sp, required=True)
     sp = add("sweep", cmd_sweep)
     sp.add_argument("spec", help="sweep TOML file, or a bundled sweep name (see `mpcpush examples`)")
-    sp.add_argument("--out", type=Path, required=True, help="output directory (runs/, results.csv)")
+    sp.add_argument("--out", type=path_arg("--out"), required=True, help="output directory (runs/, results.csv)")
     sp.add_argument("--engine", choices=("local", "ray"), default="local",
                     help="local processes (default) or Ray (pip install \".[ray]\")")
     sp.add_argument("--workers", type=int, help="runs at the same time (default: the cores; "

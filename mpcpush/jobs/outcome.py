@@ -28,7 +28,15 @@ that counts as a success [m]: 2.2x the worst normal run (walks <= 18 mm, pushes 
 below the stabilizer's 0.05 m saturation."""
 
 EXIT_OK, EXIT_FELL, EXIT_TRACKING, EXIT_DIVERGED = 0, 1, 3, 4
-"""Exit codes of ``mpcpush push`` and ``mpcpush walk`` (see the module docstring)."""
+"""Exit codes of ``mpcpush push`` and ``mpcpush walk`` (see the module docstring); ``mpcpush
+plan`` exits 1 for a plan whose ZMP leaves the support, 3 for one that misses its reference
+(:func:`plan_verdict`)."""
+PLAN_MARGIN_TOLERANCE = 1e-3
+"""How far outside the support polygon (the hull of the soles) a plan's ZMP may be [m]: the
+bundled plans keep it 3 cm inside; beyond this the plan is one no robot can follow."""
+PLAN_REFERENCE_BOUND = 0.1
+"""Largest distance of a plan's ZMP from its reference ZMP [m]: twice the worst bundled plan
+(0.05 m, ``disturbed``); a plan further off does not walk the footsteps asked for."""
 
 
 def exit_code(summary: Mapping[str, Any]) -> int:
@@ -52,3 +60,22 @@ def describe(summary: Mapping[str, Any]) -> str:
                 f"{1e3 * summary['com_tracking_error_max']:.1f} mm, final "
                 f"{1e3 * summary['final_com_error']:.1f} mm; bound {bound:.0f} mm)")
     return "no fall"
+
+
+def plan_verdict(t: Any, zmp: Any, zmp_ref: Any, margin: Any) -> tuple[int, str]:
+    """The exit code of ``mpcpush plan`` and, for a failed plan, one line naming the figure:
+    :data:`EXIT_FELL` if the ZMP leaves the support by more than :data:`PLAN_MARGIN_TOLERANCE`
+    (``margin``: the ZMP's distance inside the support at each sample, or None), else
+    :data:`EXIT_TRACKING` if it is further than :data:`PLAN_REFERENCE_BOUND` from its reference."""
+    import numpy as np
+
+    if margin is not None and len(margin) and np.nanmin(margin) < -PLAN_MARGIN_TOLERANCE:
+        k = int(np.nanargmin(margin))
+        return EXIT_FELL, (f"the plan's ZMP leaves the support: min ZMP margin {margin[k]:.4f} m at "
+                           f"t = {t[k]:.3f} s, below -{PLAN_MARGIN_TOLERANCE:g} m")
+    error = np.abs(np.asarray(zmp) - np.asarray(zmp_ref)).max(axis=1)
+    k = int(np.argmax(error))
+    if error[k] > PLAN_REFERENCE_BOUND:
+        return EXIT_TRACKING, (f"the plan misses its reference: max |ZMP - ref| {error[k]:.4f} m at "
+                               f"t = {t[k]:.3f} s, above {PLAN_REFERENCE_BOUND:g} m")
+    return EXIT_OK, ""
