@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from mpcpush.errors import ScenarioError
+from mpcpush.input_files import MAX_TEXT_BYTES, read_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -298,6 +299,7 @@ class _Reader:
         value = self.table.get(sub, default)
         if not isinstance(value, str) or not value:
             raise ProfileError(self.name(sub), value, "expected a non-empty string")
+        _printable(self.name(sub), value)
         return value
 
     def vec3(self, sub: str, default: Vec3 | None = None, positive: bool = False) -> Vec3:
@@ -317,7 +319,17 @@ class _Reader:
             raise ProfileError(self.name(sub), value, "expected a non-empty list of joint names")
         if len(set(value)) != len(value):
             raise ProfileError(self.name(sub), value, "lists a joint twice")
+        for v in value:
+            _printable(self.name(sub), v)
         return tuple(value)
+
+
+def _printable(key: str, value: str) -> None:
+    """A ProfileError if the string ``value`` holds a control character (NUL, a newline ...):
+    names and paths of a profile reach MuJoCo's and placo's C++ parsers."""
+    bad = next((c for c in value if not c.isprintable()), None)
+    if bad is not None:
+        raise ProfileError(key, value, f"holds the control character {bad!r}")
 
 
 def _frame(r: _Reader) -> LinkFrame:
@@ -348,6 +360,8 @@ def profile_from_dict(raw: Mapping[str, Any], name: str = "", base: str | Path =
     packages = m.table.get("packages", {})
     if not isinstance(packages, Mapping) or not all(isinstance(v, str) for v in packages.values()):
         raise ProfileError(m.name("packages"), packages, "expected a table of package = directory")
+    for key, directory in packages.items():
+        _printable(m.name(f"packages.{key}"), f"{key}{directory}")
     model = ModelSource("urdf", m.string("urdf"), m.string("mjcf") if "mjcf" in m.table else "",
                         dict(packages), str(base))
     j = top.sub("joints", required=True)
@@ -437,10 +451,9 @@ def load_profile_file(path: str | Path) -> RobotProfile:
     """Read a profile from the TOML file ``path`` (relative paths inside are from its folder)."""
     path = Path(path)
     where = f"{path.name}: "
+    text = read_text(path, "robot", MAX_TEXT_BYTES, "robot profile", ProfileError)
     try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ProfileError("robot", str(path), "no such file") from None
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ProfileError(f"{path.name}", "TOML", f"not valid TOML: {exc}") from None
     return profile_from_dict(raw, path.stem, path.parent.resolve(), where)

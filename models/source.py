@@ -19,14 +19,15 @@ import math
 import os
 import re
 import sys
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from xml.etree.ElementTree import Element
 from xml.sax.saxutils import quoteattr
 
 from mpcpush.errors import MpcpushError
+from mpcpush.input_files import parse_xml, read_xml
 
 from .profile import FRAMES, LinkFrame, ProfileError, RobotProfile
 
@@ -108,9 +109,20 @@ class UrdfInfo:
         return [j.name for j in self.joints.values() if j.kind in ("revolute", "continuous")]
 
 
-def urdf_info(text: str) -> UrdfInfo:
-    """Parse link and joint names, joint kinds and limits of a URDF text."""
-    root = ET.fromstring(text)
+def urdf_info(text: str, source: str = "") -> UrdfInfo:
+    """Parse link and joint names, joint kinds and limits of a URDF text (from ``source``, the
+    file named in errors): invalid XML, a DTD or entities, a root other than ``<robot>`` or a
+    joint limit that is not a number is a :class:`ProfileError`."""
+    root = parse_xml(text, "model.urdf", source, ProfileError)
+    if root.tag != "robot":
+        raise ProfileError("model.urdf", source, f"not a URDF: its root element is <{root.tag}>, not <robot>")
+    try:
+        return _urdf_info(root)
+    except ValueError as exc:
+        raise ProfileError("model.urdf", source, f"a joint limit is not a number ({exc})") from None
+
+
+def _urdf_info(root: Element) -> UrdfInfo:
     links = frozenset(e.get("name", "") for e in root.findall("link"))
     joints: dict[str, UrdfJoint] = {}
     for e in root.findall("joint"):
@@ -147,7 +159,8 @@ def _read_urdf(path: str, roots: tuple[tuple[str, str], ...]) -> str:
 def urdf_text(profile: RobotProfile) -> str:
     """The profile's URDF with absolute mesh paths (``package://`` resolved), checked."""
     path = resolve(profile.model.urdf, profile)
-    packages = sorted(set(_PACKAGE_URI.findall(path.read_text())))
+    # a regular file of at most MAX_MODEL_BYTES, UTF-8, XML without DTD (checked before any read)
+    packages = sorted(set(_PACKAGE_URI.findall(read_xml(path, "model.urdf", ProfileError, "URDF file"))))
     roots = []
     for package in packages:
         root = package_root(package, profile)
@@ -157,7 +170,7 @@ def urdf_text(profile: RobotProfile) -> str:
                                 + (f": {hint}" if hint else " (set model.packages in the profile)"))
         roots.append((package, str(root)))
     text = _read_urdf(str(path), tuple(roots))
-    check_names(profile, urdf_info(text))
+    check_names(profile, urdf_info(text, profile.model.urdf))
     return text
 
 

@@ -29,6 +29,8 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
+from mpcpush.input_files import read_xml
+
 from .humanoid import humanoid_mjcf
 from .mjcf import ROOT_JOINT, TRACK_CAMERA, SceneOptions, scene_mjcf, track_camera
 from .profile import FOOT_FRAMES, HAND_FRAMES, LinkFrame, ProfileError, RobotProfile
@@ -65,11 +67,39 @@ def _offset(pos: np.ndarray, quat: np.ndarray, local: Sequence[float]) -> np.nda
     return pos + out
 
 
+_GEOM_TAG = re.compile(r"<(?:visual|collision)\b[^>]*>")
+_NAME = re.compile(r"""\sname\s*=\s*("[^"]*"|'[^']*')""")
+
+
+def unique_geom_names(text: str) -> str:
+    """The URDF ``text`` with the ``name`` of every ``<visual>`` or ``<collision>`` element that
+    repeats an earlier one's removed: MuJoCo makes such a geom unnamed anyway, but prints a
+    ``WARNING: Geom with duplicate name`` line on stderr for each (a visual and a collision of
+    one link often share their name)."""
+    seen: set[str] = set()
+
+    def tag(m: re.Match[str]) -> str:
+        name = _NAME.search(m.group(0))
+        if name is None:
+            return m.group(0)
+        if name.group(1) in seen:
+            return m.group(0)[:name.start()] + m.group(0)[name.end():]
+        seen.add(name.group(1))
+        return m.group(0)
+
+    return _GEOM_TAG.sub(tag, text)
+
+
 def _parse(profile: RobotProfile) -> mujoco.MjSpec:
     if profile.model.mjcf:
         urdf_text(profile)  # the names are checked against the URDF placo loads
-        return mujoco.MjSpec.from_file(str(resolve(profile.model.mjcf, profile, "model.mjcf")))
-    text = urdf_text(profile)
+        path = resolve(profile.model.mjcf, profile, "model.mjcf")
+        read_xml(path, "model.mjcf", ProfileError, "MJCF file")  # kind, size, UTF-8, no DTD
+        try:
+            return mujoco.MjSpec.from_file(str(path))
+        except ValueError as exc:
+            raise ProfileError("model.mjcf", profile.model.mjcf, f"MuJoCo cannot load it: {exc}") from None
+    text = unique_geom_names(urdf_text(profile))
     start = text.index(">", text.index("<robot")) + 1
     try:
         return mujoco.MjSpec.from_string(text[:start] + _COMPILER + text[start:])

@@ -403,7 +403,8 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
     sp.add_argument("--out", type=path_arg("--out"), help="write the plan arrays to exactly this .npz file "
                     "(its directory must exist; an existing file is replaced, atomically)")
-    sp.add_argument("--plot", type=path_arg("--plot"), help="write COG, ZMP and reference per axis to this .png")
+    sp.add_argument("--plot", type=path_arg("--plot"),
+                    help="write COG, ZMP and reference per axis to this .png")
     sp = add("compare", cmd_compare)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planners", default=",".join(solvers.available_planners()),
@@ -411,7 +412,8 @@ def parser() -> argparse.ArgumentParser:
                     "%(default)s)")
     sp.add_argument("--solver", help="QP solver of lmpc, preview-qp and herdt (a qpsolvers name; "
                     "default: the fastest installed)")
-    sp.add_argument("--plot", type=path_arg("--plot"), help="overlay COG and ZMP of every planner in this .png")
+    sp.add_argument("--plot", type=path_arg("--plot"),
+                    help="overlay COG and ZMP of every planner in this .png")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("walk", cmd_walk)
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
@@ -455,7 +457,8 @@ def parser() -> argparse.ArgumentParser:
     add_video_flags(sp, required=True)
     sp = add("sweep", cmd_sweep)
     sp.add_argument("spec", help="sweep TOML file, or a bundled sweep name (see `mpcpush examples`)")
-    sp.add_argument("--out", type=path_arg("--out"), required=True, help="output directory (runs/, results.csv)")
+    sp.add_argument("--out", type=path_arg("--out"), required=True,
+                    help="output directory (runs/, results.csv)")
     sp.add_argument("--engine", choices=("local", "ray"), default="local",
                     help="local processes (default) or Ray (pip install \".[ray]\")")
     sp.add_argument("--workers", type=int, help="runs at the same time (default: the cores; "

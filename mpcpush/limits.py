@@ -84,6 +84,14 @@ class Limits:
     most five minutes (about 30 MB of log at 500 Hz, a minute or two of wall time)."""
     max_walk_steps: int = 100
     """Most steps of a generated walk (``walk --steps``): about 80 s of simulated walking."""
+    object_mass: float = 1000.0
+    """Heaviest pushed object [kg] (a small car): far beyond what any humanoid moves (the
+    bundled robots stop at about 30 kg), where MuJoCo's hand contacts still solve."""
+    friction: float = 5.0
+    """Largest object-floor friction coefficient [-] (rubber on dry concrete is about 1)."""
+    max_force: float = 5000.0
+    """Largest external force of a disturbance, hold or pelvis push [N]: about five times the
+    weight of a 100 kg robot."""
     control_dt: tuple[float, float] = (5e-4, 0.01)
     """Whole-body control period [s]: 2 kHz (the IK dominates the cost of a step) to 100 Hz
     (slower, the stabiliser cannot act within a 0.1 s double support)."""

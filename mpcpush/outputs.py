@@ -36,6 +36,7 @@ import math
 import os
 import signal
 import socket
+import stat
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -125,6 +126,9 @@ def check_file_target(path: str | os.PathLike[str], suffix: str, field: str = "-
         raise ScenarioError(field, str(p), "a path cannot hold a NUL character")
     if p.is_dir():
         raise ScenarioError(field, str(p), "is a directory; give a file name ending in " + suffix)
+    if p.is_symlink():
+        raise ScenarioError(field, str(p), "is a symbolic link; it is not written through "
+                            "(name the file itself)")
     if p.exists() and not p.is_file():
         raise ScenarioError(field, str(p), "exists and is not a regular file")
     if p.suffix != suffix:
@@ -153,6 +157,8 @@ def write_file(path: str | os.PathLike[str], write: Callable[[Path], Any]) -> Pa
     path = Path(path)
     tmp = _temp_name(path)
     try:
+        # created here, exclusively and not through a link: the writer opens our own file
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644))
         write(tmp)
         fd = os.open(tmp, os.O_RDONLY)
         try:
@@ -227,6 +233,7 @@ class OutputDir:
         self.complete = False
         self.stale_lock: int | None = None
         self._fd: int | None = None
+        self._dirlock = DirLock(self.path, field)
         self._signals: contextlib.ExitStack | None = None
 
     # --- entry: check, lock, clean ---------------------------------------------------------
@@ -238,67 +245,30 @@ class OutputDir:
         if self._fd is not None:
             raise RuntimeError("OutputDir is not reentrant")
         p = self.path
-        if "\0" in str(p):
-            raise self._error("a path cannot hold a NUL character")
-        if p.exists() and not p.is_dir():
-            raise self._error("exists and is not a directory")
-        try:
-            p.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise self._error(f"cannot be created ({_why(exc)})") from None
+        make_directory(p, self.field)
         self._lock()
         try:
-            for stale in p.glob(TMP_GLOB):
-                with contextlib.suppress(OSError):
-                    stale.unlink()
+            refuse_links(p, self.field)
+            remove_temporaries(p)
             with contextlib.suppress(FileNotFoundError):
                 (p / SUMMARY).unlink()
         except OSError as exc:
             self._unlock()
             raise self._error(f"cannot be cleaned ({_why(exc)})") from None
+        except ScenarioError:
+            self._unlock()
+            raise
         self._signals = contextlib.ExitStack()
         self._signals.enter_context(signals_interrupt())
         return self
 
     def _lock(self) -> None:
-        lock = self.path / LOCK
-        for _ in range(5):
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
-            except OSError as exc:
-                raise self._error(f"not writable ({_why(exc)})") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError as exc:
-                info = _read_lock(fd)
-                os.close(fd)
-                if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                    who = f"pid {info.get('pid', '?')} on {info.get('host', '?')}"
-                    raise self._error(f"in use by another run ({who}; lock {str(lock)!r})") from None
-                raise self._error(f"cannot be locked ({_why(exc)})") from None
-            try:  # the lock file may have been replaced between open and flock: retry
-                same = os.fstat(fd).st_ino == os.stat(lock).st_ino
-            except FileNotFoundError:
-                same = False
-            if not same:
-                os.close(fd)
-                continue
-            pid = _read_lock(fd).get("pid")
-            if isinstance(pid, int):  # left by a run that ended without releasing it (killed)
-                self.stale_lock = pid
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                                      "started": time.time()}).encode(), 0)
-            self._fd = fd
-            return
-        raise self._error("cannot be locked (the lock file keeps changing)")
+        self._dirlock.acquire()
+        self.stale_lock = self._dirlock.stale_lock
+        self._fd = self._dirlock.fd
 
     def _unlock(self) -> None:
-        if self._fd is None:
-            return
-        with contextlib.suppress(OSError):
-            os.unlink(self.path / LOCK)
-        os.close(self._fd)
+        self._dirlock.release()
         self._fd = None
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -307,9 +277,7 @@ class OutputDir:
             if self._signals is not None:
                 self._signals.close()
                 self._signals = None
-            for stale in self.path.glob(TMP_GLOB):
-                with contextlib.suppress(OSError):
-                    stale.unlink()
+            remove_temporaries(self.path)
             self._unlock()
         if isinstance(exc, Interrupted):
             exc.output_dir = self.path
@@ -328,6 +296,8 @@ class OutputDir:
             raise RuntimeError("write inside `with OutputDir(...)`")
         if self.complete:
             raise RuntimeError(f"{SUMMARY} is written last; {name!r} comes after it")
+        if self.file(name).is_symlink():  # made while the run ran: never written through
+            raise self._error(f"{name!r} became a symbolic link; not written through it")
         path = write_file(self.file(name), write)
         self.files[name] = path
         return path
@@ -361,6 +331,112 @@ class OutputDir:
         path = self.write_with(SUMMARY, lambda tmp: tmp.write_text(text, encoding="utf-8"))
         self.complete = True
         return path
+
+
+def make_directory(path: Path, field: str) -> None:
+    """Create the output directory ``path`` (and its parents) if missing; a ScenarioError
+    naming ``field`` if it cannot be, or exists and is not a directory."""
+    if "\0" in str(path):
+        raise ScenarioError(field, str(path), "a path cannot hold a NUL character")
+    if path.exists() and not path.is_dir():
+        raise ScenarioError(field, str(path), "exists and is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(field, str(path), f"cannot be created ({_why(exc)})") from None
+
+
+def refuse_links(path: Path, field: str) -> None:
+    """A ScenarioError naming ``field`` if the directory ``path`` holds a symbolic link: no
+    output is written through one (the file it points to stays untouched)."""
+    try:
+        links = sorted(e.name for e in os.scandir(path) if e.is_symlink())
+    except OSError as exc:
+        raise ScenarioError(field, str(path), f"cannot be read ({_why(exc)})") from None
+    if links:
+        raise ScenarioError(field, str(path), f"holds a symbolic link, {links[0]!r}: outputs are "
+                            "never written through links; remove it or choose another directory")
+
+
+def remove_temporaries(path: Path) -> None:
+    """Remove the temporary files (:data:`TMP_GLOB`) a killed or failed run left in ``path``."""
+    for stale in path.glob(TMP_GLOB):
+        if stale.is_file() or stale.is_symlink():
+            with contextlib.suppress(OSError):
+                stale.unlink()
+
+
+class DirLock:
+    """The exclusive lock of an output directory (``LOCK``, ``fcntl.flock``, holding the pid,
+    host and start): a second run into the same directory is a ScenarioError naming the pid; a
+    lock left by a run that died (the kernel released it) is taken over (:attr:`stale_lock`).
+    The lock file is opened without following a symbolic link (``O_NOFOLLOW``) and must be a
+    regular file: a link or a FIFO there is refused, the file it points to untouched.
+    ``with DirLock(path, field):`` or :meth:`acquire` / :meth:`release`."""
+
+    def __init__(self, path: str | os.PathLike[str], field: str = "--out") -> None:
+        self.path = Path(path)
+        self.field = field
+        self.fd: int | None = None
+        self.stale_lock: int | None = None
+
+    def _error(self, reason: str) -> ScenarioError:
+        return ScenarioError(self.field, str(self.path), reason)
+
+    def acquire(self) -> None:
+        lock = self.path / LOCK
+        flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
+        for _ in range(5):
+            try:
+                fd = os.open(lock, flags, 0o644)
+            except OSError as exc:
+                if exc.errno == errno.ELOOP:
+                    raise self._error(f"its lock {LOCK} is a symbolic link (never followed); "
+                                      "remove it") from None
+                raise self._error(f"not writable ({_why(exc)})") from None
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                os.close(fd)
+                raise self._error(f"its lock {LOCK} is not a regular file; remove it")
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                info = _read_lock(fd)
+                os.close(fd)
+                if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                    who = f"pid {info.get('pid', '?')} on {info.get('host', '?')}"
+                    raise self._error(f"in use by another run ({who}; lock {str(lock)!r})") from None
+                raise self._error(f"cannot be locked ({_why(exc)})") from None
+            try:  # the lock file may have been replaced between open and flock: retry
+                same = os.fstat(fd).st_ino == os.lstat(lock).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
+                continue
+            pid = _read_lock(fd).get("pid")
+            if isinstance(pid, int):  # left by a run that ended without releasing it (killed)
+                self.stale_lock = pid
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
+                                      "started": time.time()}).encode(), 0)
+            self.fd = fd
+            return
+        raise self._error("cannot be locked (the lock file keeps changing)")
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        with contextlib.suppress(OSError):
+            os.unlink(self.path / LOCK)
+        os.close(self.fd)
+        self.fd = None
+
+    def __enter__(self) -> DirLock:
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
 
 
 def _read_lock(fd: int) -> dict[str, Any]:

@@ -202,27 +202,10 @@ def read_json(path: Path, field: str = "scenario", limits: Limits = LIMITS) -> A
     """The JSON value of the file at ``path``; any problem (missing, not a regular file, too
     large, unreadable, not UTF-8, invalid JSON, nested too deep) is a ScenarioError naming the
     path."""
+    from .input_files import read_text
+
     name = str(path)
-    try:
-        st = path.stat()
-    except OSError as exc:
-        raise ScenarioError(field, name, exc.strerror or "cannot be read") from None
-    if path.is_dir():
-        raise ScenarioError(field, name, "is a directory, not a scenario file")
-    if not path.is_file():
-        raise ScenarioError(field, name, "not a regular file")
-    if st.st_size > limits.max_file_bytes:
-        raise ScenarioError(field, name, f"{st.st_size} bytes; a scenario file has at most "
-                            f"{limits.max_file_bytes} (limits.max_file_bytes)")
-    try:
-        data = path.read_bytes()[: limits.max_file_bytes + 1]
-    except OSError as exc:
-        raise ScenarioError(field, name, exc.strerror or "cannot be read") from None
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(field, name, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at "
-                            f"offset {exc.start})") from None
+    text = read_text(path, field, limits.max_file_bytes, "scenario file")
     try:
         raw = json.loads(text)
     except RecursionError:

@@ -145,6 +145,12 @@ class PushOptions:
         if self.mass is not None and (isinstance(self.mass, bool) or not isinstance(self.mass, (int, float))
                                       or not (math.isfinite(self.mass) and self.mass >= 0.0)):
             raise ScenarioError("mass", self.mass, "must be >= 0 kg (0: no object)")
+        if self.mass is not None and self.mass > LIMITS.object_mass:
+            raise ScenarioError("mass", self.mass, f"must be <= {LIMITS.object_mass:g} kg "
+                                "(limits.object_mass)")
+        if isinstance(self.friction, (int, float)) and self.friction > LIMITS.friction:
+            raise ScenarioError("friction", self.friction, f"must be <= {LIMITS.friction:g} "
+                                "(limits.friction)")
         if not isinstance(self.robot, str) or not self.robot:
             raise ScenarioError("robot", self.robot, "expected a robot name or a .toml profile path")
         lo, hi = LIMITS.sim_duration

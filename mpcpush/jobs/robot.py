@@ -25,7 +25,7 @@ import placo
 
 from mpcpush.jobs.harness import LoopOptions
 from mpcpush.jobs.reach import ArmReach, LegReach
-from mpcpush.models.profile import RobotProfile
+from mpcpush.models.profile import ProfileError, RobotProfile
 from mpcpush.models.robots import robot_profile
 from mpcpush.models.spec import SceneObject
 from mpcpush.sim.scene import Scene
@@ -106,12 +106,20 @@ def chest_front(scene: Scene, profile: RobotProfile) -> float:
             center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
             front = max(front, float(data.geom_xpos[g, 0] + row @ center + np.abs(row) @ half))
     if not np.isfinite(front):
-        raise ValueError(f"robot {profile.name!r}: its chest body has no geometry")
+        where, value = ("joints.chest", chest[-1]) if chest else ("frames.trunk.link",
+                                                                  profile.frames["trunk"].link)
+        raise ProfileError(where, value, f"robot {profile.name!r}: the chest (that joint's body and "
+                           "the bodies welded to it) has no geometry for the arms to clear")
     return front
 
 
 def _load(profile: RobotProfile) -> JobRobot:
     robot = load_profile_robot(profile)
+    base = float(robot.get_T_world_fbase()[2, 3])
+    if profile.fall.min_base_height >= base:
+        raise ProfileError("fall.min_base_height", profile.fall.min_base_height,
+                           f"robot {profile.name!r}: not below the root body's height at home, "
+                           f"{base:.3f} m (the robot would count as fallen at once)")
     left, right = robot.get_T_world_left()[:3, 3], robot.get_T_world_right()[:3, 3]
     legs = LegReach.of(robot, profile)
     arms = None

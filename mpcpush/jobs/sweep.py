@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import functools
 import io
 import json
-import os
 import signal
 import sys
 import threading
@@ -41,6 +41,7 @@ from mpcpush.errors import ScenarioError
 from mpcpush.jobs.provenance import versions
 from mpcpush.jobs.sweep_engines import Engine, Record, Task
 from mpcpush.jobs.sweep_spec import Run, SweepSpec
+from mpcpush.outputs import DirLock, make_directory, refuse_links, remove_temporaries, write_file
 
 RUNS = "runs"
 SUMMARY = "summary.json"
@@ -107,18 +108,27 @@ def finished(directory: Path, retry_failed: bool = False) -> bool:
 
 
 def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``path`` through a temporary name in the same folder and a rename."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    """Write ``path`` through a temporary name in the same folder and a rename
+    (:func:`mpcpush.outputs.write_file`: the temporary file created exclusively, never through
+    a symbolic link; a link at ``path`` is replaced, its target untouched)."""
+    write_file(path, lambda tmp: tmp.write_bytes(data))
 
 
-def store(directory: Path, run: Run, record: Record) -> None:
-    """Write a run's files and ``run.json`` into ``directory``, ``summary.json`` last."""
-    directory.mkdir(parents=True, exist_ok=True)
+def run_folder(out: Path, directory: Path) -> None:
+    """Create the run directory ``directory`` (in ``out/runs``); a ScenarioError if it is a
+    symbolic link or resolves outside ``out`` (nothing is written through it)."""
+    with contextlib.suppress(FileExistsError):
+        directory.mkdir()
+    if directory.is_symlink() or not directory.is_dir() or \
+            not directory.resolve().is_relative_to((out / RUNS).resolve()):
+        raise ScenarioError("--out", str(out), f"{directory.relative_to(out)} is not a directory of "
+                            "its own inside --out (a symbolic link?); nothing is written through it")
+
+
+def store(out: Path, run: Run, record: Record) -> None:
+    """Write a run's files and ``run.json`` into its directory, ``summary.json`` last."""
+    directory = run_directory(out, run)
+    run_folder(out, directory)
     files = dict(record.get("files", {}))
     summary = files.pop(SUMMARY, None)
     for name, data in files.items():
@@ -217,13 +227,36 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool =
               retry_failed: bool = False, figures: bool = True) -> SweepReport:
     """Run every unfinished run of ``spec`` on ``engine`` into ``out``; write the table and
     the figures. SIGINT and SIGTERM stop it with :class:`SweepInterrupted` after writing the
-    table of the finished runs (the same call again resumes)."""
+    table of the finished runs (the same call again resumes). ``out`` is locked for the
+    sweep (:class:`~mpcpush.outputs.DirLock`): a second sweep into it is a ScenarioError."""
+    out = Path(out)
+    make_directory(out, "--out")
+    with DirLock(out, "--out"):  # a second sweep into the same --out is refused
+        prepare(out)
+        return _run_sweep(spec, out, engine, progress, retry_failed, figures)
+
+
+def prepare(out: Path) -> None:
+    """Check the locked ``out`` before any run: no symbolic link in it, in ``runs/`` or
+    inside a run directory (nothing is written through one); remove the temporary files an
+    interrupted or failed sweep left."""
+    refuse_links(out, "--out")
+    runs = out / RUNS
+    if runs.is_symlink():
+        raise ScenarioError("--out", str(out), f"{RUNS} is a symbolic link; nothing is written through it")
+    runs.mkdir(exist_ok=True)
+    refuse_links(runs, "--out")
+    remove_temporaries(out)
+    for directory in runs.iterdir():
+        if directory.is_dir():
+            refuse_links(directory, "--out")
+            remove_temporaries(directory)
+
+
+def _run_sweep(spec: SweepSpec, out: Path, engine: Engine, progress: bool, retry_failed: bool,
+               figures: bool) -> SweepReport:
     from tqdm import tqdm
 
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", str(out), "exists and is not a directory")
-    (out / RUNS).mkdir(parents=True, exist_ok=True)
     runs = {r.index: r for r in spec.runs}
     todo = [r for r in spec.runs if not finished(run_directory(out, r), retry_failed)]
     report = SweepReport(total=len(runs), skipped=len(runs) - len(todo))
@@ -235,7 +268,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool =
 
     def done(task: Task, record: Record) -> None:
         run = runs[task.index]
-        store(run_directory(out, run), run, record)
+        store(out, run, record)
         rows[run.index] = run_row(out, run)
         report.ran += 1
         bar.update()
@@ -261,6 +294,6 @@ def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool =
         from mpcpush.figures import save_figure
         from mpcpush.figures.sweep import sweep_figures
 
-        report.files += [save_figure(fig, out / f"{name}.png")
-                         for name, fig in sweep_figures(report.rows).items()]
+        for name, fig in sweep_figures(report.rows).items():
+            report.files.append(write_file(out / f"{name}.png", functools.partial(save_figure, fig)))
     return report

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from mpcpush.errors import ScenarioError
+from mpcpush.jobs.sweep_workers import clean_sys_path, worker_env
 
 BLAS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Set in every worker's environment before it starts."""
@@ -111,12 +112,16 @@ def execute(task: Task) -> Record:
 
 @contextlib.contextmanager
 def blas_env() -> Iterator[None]:
-    """:data:`BLAS_ENV` in ``os.environ`` inside the block (the workers started in it
-    inherit it); the previous values come back after it."""
-    previous = {k: os.environ.get(k) for k in BLAS_ENV}
-    os.environ.update(BLAS_ENV)
+    """:data:`BLAS_ENV` and :func:`~mpcpush.jobs.sweep_workers.worker_env` in ``os.environ``,
+    and :func:`~mpcpush.jobs.sweep_workers.clean_sys_path` as ``sys.path``, inside the block:
+    the workers started in it inherit them (a clean import path, never the working directory);
+    the previous values come back after it."""
+    env = {**BLAS_ENV, **worker_env()}
+    previous = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
     try:
-        yield
+        with clean_sys_path():
+            yield
     finally:
         for k, v in previous.items():
             if v is None:

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ModelError, ScenarioError
+from mpcpush.limits import LIMITS
 from mpcpush.models.mjcf import ROOT_JOINT
 from mpcpush.sim.objects import OBJECT_BODY
 from mpcpush.sim.scene import Scene
@@ -26,6 +27,21 @@ def root_joint(model: mujoco.MjModel) -> int:
     if joint < 0 or model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
         raise ModelError(f"the scene has no free joint named {ROOT_JOINT!r} (the robot's root)")
     return joint
+
+
+def _check_values(name: str, values: tuple[float, ...]) -> None:
+    """Times first, forces last: finite numbers, times within the longest run
+    (``limits.sim_duration``) and forces within ``limits.max_force``, else a ScenarioError."""
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+               for v in values):
+        raise ScenarioError(name, values, "values must be finite numbers")
+    longest = LIMITS.sim_duration[1]
+    if any(abs(v) > longest for v in values[:2]):
+        raise ScenarioError(name, values, f"times must be within the longest run, {longest:g} s "
+                            "(limits.sim_duration)")
+    if any(abs(v) > LIMITS.max_force for v in values[2:]):
+        raise ScenarioError(name, values, f"forces must be within {LIMITS.max_force:g} N "
+                            "(limits.max_force)")
 
 
 class Perturbation:
@@ -58,8 +74,7 @@ class ObjectForce(Perturbation):
 
     def __post_init__(self) -> None:
         values = (self.t0, self.t1, self.force)
-        if not all(math.isfinite(v) for v in values):
-            raise ScenarioError("disturb", values, "values must be finite")
+        _check_values("disturb", values)
         if self.t0 < 0.0 or self.t1 <= self.t0:
             raise ScenarioError("disturb", values, "needs 0 <= T0 < T1 [s]")
         if self.force < 0.0:
@@ -116,8 +131,7 @@ class ObjectHold(Perturbation):
 
     def __post_init__(self) -> None:
         values = (self.t0, self.t1, self.max_force)
-        if not all(math.isfinite(v) for v in values):
-            raise ScenarioError("hold", values, "values must be finite")
+        _check_values("hold", values)
         if self.t0 < 0.0 or self.t1 <= self.t0:
             raise ScenarioError("hold", values, "needs 0 <= T0 < T1 [s]")
         if self.max_force <= 0.0:
@@ -152,8 +166,7 @@ class PelvisPush(Perturbation):
 
     def __post_init__(self) -> None:
         values = (self.t, self.duration, self.fx, self.fy)
-        if not all(math.isfinite(v) for v in values):
-            raise ScenarioError("push_robot", values, "values must be finite")
+        _check_values("push_robot", values)
         if self.t < 0.0 or self.duration <= 0.0:
             raise ScenarioError("push_robot", values, "needs T >= 0 and DURATION > 0 [s]")
 
