@@ -370,7 +370,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from .jobs.sweep_spec import load_sweep
 
     engine = make_engine(args.engine, args.workers, args.address, args.run_timeout)
-    spec = load_sweep(args.spec)
+    spec = load_sweep(args.spec, progress=not args.quiet)
     print(f"sweep {spec.source}: {len(spec.runs)} {spec.job} runs on {engine.name}", file=sys.stderr)
     try:
         report = run_sweep(spec, args.out, engine, progress=not args.quiet,

@@ -84,6 +84,10 @@ class Limits:
     most five minutes (about 30 MB of log at 500 Hz, a minute or two of wall time)."""
     max_walk_steps: int = 100
     """Most steps of a generated walk (``walk --steps``): about 80 s of simulated walking."""
+    max_sweep_runs: int = 10_000
+    """Most runs of a sweep (a grid's product of axis lengths, or ``samples``), checked before
+    the runs are expanded: validating one run takes about 0.3 ms (10 000: a few seconds), and
+    10 000 pushes of 12 s are about two days on two cores."""
     object_mass: float = 1000.0
     """Heaviest pushed object [kg] (a small car): far beyond what any humanoid moves (the
     bundled robots stop at about 30 kg), where MuJoCo's hand contacts still solve."""

@@ -23,9 +23,11 @@ GRAVITY = 9.81
 
 def omega(com_height: float, gravity: float = GRAVITY) -> float:
     """LIPM rate ``sqrt(g / (z_G - z_zmp))`` [1/s] (the paper's ``T_c``, a rate, not a time)."""
-    if not (math.isfinite(com_height) and com_height > 0.0):
+    from .api_checks import real
+
+    if not real("com_height", com_height, "m") > 0.0:
         raise ScenarioError("com_height", com_height, "must be a finite height > 0 m")
-    if not (math.isfinite(gravity) and gravity > 0.0):
+    if not real("gravity", gravity, "m/s^2") > 0.0:
         raise ScenarioError("gravity", gravity, "must be finite and > 0 m/s^2")
     return math.sqrt(gravity / com_height)
 
@@ -73,12 +75,16 @@ class LIPMState:
         """Build and validate a state (finite values, shape (2,))."""
         arrs = {}
         for name, v in (("com", com), ("com_vel", com_vel), ("zmp", zmp), ("zmp_vel", zmp_vel)):
-            a = np.asarray(v, dtype=float).reshape(-1)
+            try:
+                a = np.asarray(v, dtype=float).reshape(-1)
+            except (TypeError, ValueError, OverflowError):  # not numbers
+                raise ScenarioError(f"state.{name}", v, "expected 2 finite values") from None
             if a.shape != (2,) or not np.all(np.isfinite(a)):
                 raise ScenarioError(f"state.{name}", np.asarray(v).tolist(), "expected 2 finite values")
             arrs[name] = a
-        if not math.isfinite(t):
-            raise ScenarioError("state.t", t, "must be finite")
+        from .api_checks import real
+
+        t = real("state.t", t, "s")
         return cls(float(t), arrs["com"], arrs["com_vel"], arrs["zmp"], arrs["zmp_vel"])
 
     def dcm(self, w: float) -> FloatArray:

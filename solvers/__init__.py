@@ -12,7 +12,7 @@ import importlib.util
 from dataclasses import dataclass
 from typing import Any
 
-from mpcpush.errors import PlannerNotFound, ScenarioError
+from mpcpush.errors import PlannerNotFound, ScenarioError, show
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,8 @@ def available_planners() -> list[str]:
 
 def planner_class(name: str) -> type:
     """The Planner class registered as ``name``."""
+    if not isinstance(name, str):
+        raise PlannerNotFound(show(name), planner_names())
     spec = REGISTRY.get(name)
     if spec is None:
         raise PlannerNotFound(name, planner_names())
@@ -77,7 +79,10 @@ def planner_class(name: str) -> type:
 
 def get_planner(name: str, **options: Any) -> Any:
     """A new planner instance; ``options`` go to its constructor (see the README table)."""
+    from mpcpush.validation import check_option_types
+
     cls = planner_class(name)
+    check_option_types(name, options)
     try:
         return cls(**options)
     except TypeError as exc:

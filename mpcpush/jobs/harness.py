@@ -25,6 +25,7 @@ from typing import Any, TextIO
 
 import placo
 
+from mpcpush.api_checks import check_field_types
 from mpcpush.control.references import Controller
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.log import RunLog
@@ -89,6 +90,7 @@ class LoopOptions:
     anchor_feet: bool = True
 
     def __post_init__(self) -> None:
+        check_field_types(self, "loop.")
         self.plant()  # validates control_every
         self.whole_body(None)
         if self.moment_scale is not None and not self.moment_scale > 0.0:

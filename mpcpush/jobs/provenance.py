@@ -9,6 +9,7 @@ values; :func:`options_from_dict` rebuilds the same dataclass from them, so
 from __future__ import annotations
 
 import dataclasses
+import functools
 import platform
 import sys
 import types
@@ -67,6 +68,12 @@ def _build(kind: Any, raw: Any, path: str) -> Any:
     return raw
 
 
+@functools.lru_cache(maxsize=64)
+def _type_hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, once per class (a sweep builds its options per run)."""
+    return typing.get_type_hints(cls)
+
+
 def options_from_dict(cls: type[T], raw: Any, path: str = "options") -> T:
     """The ``cls`` dataclass of :func:`options_to_dict`'s dict ``raw`` (validated by ``cls``)."""
     if not isinstance(raw, Mapping):
@@ -77,6 +84,6 @@ def options_from_dict(cls: type[T], raw: Any, path: str = "options") -> T:
     if unknown:
         raise ScenarioError(f"{path}.{unknown[0]}", raw[unknown[0]],
                             f"not an option of {cls.__name__} (known: {', '.join(fields)})")
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     kwargs = {k: _build(hints[k], v, f"{path}.{k}") for k, v in raw.items()}
     return typing.cast(T, cls(**kwargs))

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from mpcpush.api_checks import instance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
 from mpcpush.jobs.harness import ClosedLoop, Hook
@@ -134,6 +135,10 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     from mpcpush.solvers import get_planner
     from mpcpush.wholebody.ik import IKWeights
 
+    instance("options", options, PushOptions, "a PushOptions")
+    for name, flag in (("progress", progress), ("viewer", viewer)):
+        instance(name, flag, bool, "true or false")
+    instance("hooks", hooks, tuple, "a tuple of callables hook(t, data)")
     if viewer:
         check_display()  # before anything is built or simulated
     if video is not None:

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from mpcpush.api_checks import check_field_types
 from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
@@ -139,6 +140,7 @@ class PushOptions:
     continuous: ContinuousGait | None = None
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         given = ("friction", "duration", "hand_height", "position_step", "distance")
         positive_fields(self, {n: u for n, u in zip(given, ("-", "s", "m", "m", "m"), strict=True)
                                if getattr(self, n) is not None})

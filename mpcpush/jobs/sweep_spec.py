@@ -33,6 +33,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -40,7 +41,8 @@ from pathlib import Path
 from typing import Any
 
 import mpcpush
-from mpcpush.errors import MpcpushError
+from mpcpush.errors import MpcpushError, ScenarioError
+from mpcpush.input_files import MAX_TEXT_BYTES, read_text
 from mpcpush.jobs.sweep_options import (
     BUILD_ERRORS,
     JobKind,
@@ -54,6 +56,7 @@ from mpcpush.jobs.sweep_options import (
     problem,
     unwrap,
 )
+from mpcpush.limits import LIMITS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -63,6 +66,8 @@ else:  # pragma: no cover - the tomli backport (a dependency on 3.10 only)
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 """Bundled sweeps (``NAME.toml``) and scenarios (``NAME.json``)."""
 TOP_KEYS = ("description", "job", "plots", "base", "axes", "samples", "seed", "scenario")
+SHOW_CHECKS = 2000
+"""Runs from which :func:`load_sweep` with ``progress`` shows a bar while it checks them."""
 MAX_RUN_ERRORS = 10
 """Bad runs reported by name; the others are counted."""
 
@@ -175,42 +180,51 @@ def bundled_sweeps() -> dict[str, str]:
 
 
 def _read(source: str | Path) -> tuple[dict[str, Any], Path, str]:
+    if "\0" in str(source):
+        raise SweepSpecError([f"SPEC={str(source)!r}: a path cannot hold a NUL character"])
     path = Path(source)
-    if not path.is_file():
+    if not (path.exists() or path.is_symlink()):
         bundled = EXAMPLES / f"{source}.toml"
-        if not bundled.is_file():
+        if "/" in str(source) or not bundled.is_file():
             names = ", ".join(bundled_sweeps()) or "none"
             raise SweepSpecError([f"SPEC={str(source)!r}: no such file, nor a bundled sweep "
                                   f"(bundled: {names})"])
         path = bundled
+    try:  # a regular file of at most MAX_TEXT_BYTES, UTF-8
+        text = read_text(path, "SPEC", MAX_TEXT_BYTES, "sweep spec")
+    except ScenarioError as exc:
+        raise SweepSpecError([str(exc)]) from None
     try:
-        raw = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise SweepSpecError([f"SPEC={str(path)!r}: invalid TOML: {exc}"]) from None
     return raw, path.parent, str(path)
 
 
-def load_sweep(source: str | Path | Mapping[str, Any], root: Path | None = None) -> SweepSpec:
+def load_sweep(source: str | Path | Mapping[str, Any], root: Path | None = None,
+               progress: bool = False) -> SweepSpec:
     """Read (a TOML file, a bundled sweep name, or a dict) and validate a sweep spec completely.
 
     Relative scenario paths are taken from the spec's folder (``root`` for a dict). Raises
-    :class:`SweepSpecError` with every error found.
+    :class:`SweepSpecError` with every error found; a sweep of more than
+    ``limits.max_sweep_runs`` runs before any is expanded. ``progress``: a bar on stderr while
+    the runs of a large sweep are checked.
     """
     if isinstance(source, Mapping):
         raw, folder, name = dict(source), root or Path.cwd(), "<dict>"
     else:
         raw, folder, name = _read(source)
-    return _parse(raw, folder, name)
+    return _parse(raw, folder, name, progress)
 
 
-def _parse(raw: dict[str, Any], folder: Path, name: str) -> SweepSpec:
+def _parse(raw: dict[str, Any], folder: Path, name: str, progress: bool = False) -> SweepSpec:
     errors: list[str] = []
     for key in raw:
         if key not in TOP_KEYS:
             errors.append(f"{key}={raw[key]!r}: not a sweep key (known: {', '.join(TOP_KEYS)})")
     kinds = job_kinds()
     job = raw.get("job")
-    if job not in kinds:
+    if not isinstance(job, str) or job not in kinds:
         raise SweepSpecError([*errors, f"job={job!r}: expected one of {list(kinds)}"])
     kind = kinds[job]
     description = raw.get("description", "")
@@ -246,7 +260,14 @@ def _parse(raw: dict[str, Any], folder: Path, name: str) -> SweepSpec:
     for axis in axes:
         if axis.path in tables["base"]:
             errors.append(f"axes.{axis.path}: also set in base (an axis sets it in every run)")
-    runs, duplicates = _runs(kind, base, axes, samples, seed, inputs, errors, base_ok)
+    size = samples if samples is not None else math.prod(len(a.values) for a in axes)
+    if size > LIMITS.max_sweep_runs:  # before any run is expanded
+        where = f"samples={samples}" if samples is not None else \
+            "axes=" + " x ".join(f"{a.path}[{len(a.values)}]" for a in axes)
+        errors.append(f"{where}: {size} runs; a sweep has at most {LIMITS.max_sweep_runs} "
+                      "(limits.max_sweep_runs)")
+        raise SweepSpecError(errors)
+    runs, duplicates = _runs(kind, base, axes, samples, seed, inputs, errors, base_ok, progress)
     if errors:
         raise SweepSpecError(errors)
     return SweepSpec(job, description, plots, base, tuple(axes), samples, seed, inputs, tuple(runs),
@@ -355,7 +376,8 @@ def _range(path: str, hint: Any, value: Mapping[str, Any], errors: list[str]) ->
 
 
 def _runs(kind: JobKind, base: Mapping[str, Any], axes: list[Axis], samples: int | None, seed: int,
-          inputs: Mapping[str, Any], errors: list[str], base_ok: bool) -> tuple[list[Run], int]:
+          inputs: Mapping[str, Any], errors: list[str], base_ok: bool,
+          progress: bool = False) -> tuple[list[Run], int]:
     """Check the base together, each axis value on the (valid part of the) base, then expand
     and check each run if no error was found."""
     varied = {a.path for a in axes}
@@ -390,7 +412,11 @@ def _runs(kind: JobKind, base: Mapping[str, Any], axes: list[Axis], samples: int
     runs: list[Run] = []
     seen: dict[str, int] = {}
     failed = duplicates = 0
-    for k, point in enumerate(points):
+    from tqdm import tqdm
+
+    shown = progress and len(points) >= SHOW_CHECKS  # a second or more: a bar on stderr
+    for k, point in enumerate(tqdm(points, desc="checking runs", unit="run", file=sys.stderr,
+                                   disable=not shown, leave=False)):
         label = ", ".join(f"{p}={v!r}" for p, v in point.items())
         try:
             # complete: a robot's defaults in place of the options left None

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 import time
 import typing
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 import placo
 
+from mpcpush.api_checks import check_field_types, instance
 from mpcpush.control.feet import SwitchedFeet, TimelineFeet
 from mpcpush.control.reference import PlanReference
 from mpcpush.control.walking import WalkingController
@@ -90,6 +92,7 @@ class WalkOptions:
     robot: str = "builtin"
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         most = LIMITS.max_walk_steps
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or not 1 <= self.steps <= most:
             raise ScenarioError("steps", self.steps, f"need 1 to {most} steps (limits.max_walk_steps)")
@@ -207,7 +210,11 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     called with the simulated time and the MuJoCo data after every control step; ``video``
     records the run's MP4 (``files["video"]``).
     """
-    options = (WalkOptions() if options is None else options).resolved()
+    options = WalkOptions() if options is None else options
+    instance("options", options, WalkOptions, "a WalkOptions (or None)")
+    instance("out", out, (str, os.PathLike, type(None)), "a directory path (or None)")
+    instance("hooks", hooks, tuple, "a tuple of callables hook(t, data)")
+    options = options.resolved()
     if options.viewer:
         check_display()
     sc, robot = prepare(scenario, options)
