@@ -39,6 +39,7 @@ import socket
 import stat
 import threading
 import time
+import zipfile
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from types import FrameType, TracebackType
@@ -175,13 +176,37 @@ def write_file(path: str | os.PathLike[str], write: Callable[[Path], Any]) -> Pa
 
 
 def _npz_writer(arrays: Mapping[str, Any], compressed: bool) -> Callable[[Path], None]:
-    """A writer of ``arrays`` as ``.npz`` to exactly the path given (through a file object:
-    numpy appends ``.npz`` to a name without it)."""
-    save = np.savez_compressed if compressed else np.savez
+    """A writer of ``arrays`` as ``.npz`` to exactly the path given, one array after the other
+    (the arrays numpy's ``savez`` writes, the same file to ``numpy.load``). A mapping with
+    ``chunks(name)`` and ``shape(name)`` (a run's log, :class:`mpcpush.jobs.log.LogArrays`)
+    is written a block of rows at a time: the whole log is never in memory."""
+    method = zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED
+    blocks = getattr(arrays, "chunks", None)
+
+    def member(zf: zipfile.ZipFile, name: str) -> None:
+        with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+            if blocks is None:
+                np.lib.format.write_array(f, np.asanyarray(arrays[name]), allow_pickle=True)
+                return
+            shape = tuple(getattr(arrays, "shape")(name))  # noqa: B009 (duck-typed mapping)
+            parts = iter(blocks(name))
+            first = np.asanyarray(next(parts, np.empty((0, *shape[1:]))))
+            if first.ndim == 0 or first.dtype.hasobject or len(first) == shape[0]:
+                rest = list(parts)  # one block: an added array, or a log shorter than a chunk
+                whole = np.concatenate([first, *rest]) if rest else first
+                np.lib.format.write_array(f, whole, allow_pickle=True)
+                return
+            header = {"descr": np.lib.format.dtype_to_descr(first.dtype), "fortran_order": False,
+                      "shape": shape}
+            np.lib.format.write_array_header_1_0(f, header)
+            f.write(np.ascontiguousarray(first).data)
+            for block in parts:
+                f.write(np.ascontiguousarray(block, dtype=first.dtype).data)
 
     def write(tmp: Path) -> None:
-        with open(tmp, "wb") as f:
-            save(f, **arrays)
+        with zipfile.ZipFile(tmp, "w", compression=method, allowZip64=True) as zf:
+            for name in arrays:
+                member(zf, name)
 
     return write
 

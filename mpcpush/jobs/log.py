@@ -1,9 +1,12 @@
-"""The log of a closed-loop run: one row per control step, written in place into preallocated
-arrays. Every channel is described once, in :data:`CHANNELS`."""
+"""The log of a closed-loop run: one row per control step, written in place into chunk buffers
+that go to a spool file on disk as they fill (memory bounded whatever the duration). Every
+channel is described once, in :data:`CHANNELS`."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import os
+import tempfile
+from collections.abc import Iterator, Mapping, MutableMapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,18 +70,28 @@ CHANNELS = {
 """Every log channel with its unit: one row per control step, except the video's."""
 
 
-class Channels:
-    """Named channels of fixed-shape float rows, preallocated and grown by doubling.
+CHUNK_ROWS = 4096
+"""Rows a log keeps in memory per channel (8 s at 500 Hz); every full chunk goes to its
+spool file (:class:`Channels`), so a log's memory does not grow with the run's duration."""
 
-    A row is written in place (one array assignment per channel): no per-row arrays or lists,
-    so logging costs a few microseconds per tick.
+
+class Channels:
+    """Named channels of fixed-shape float rows, streamed to disk in chunks.
+
+    A row is written in place into a chunk buffer (one array assignment per channel: no
+    per-row arrays or lists, so logging costs a few microseconds per tick). When the buffers
+    hold ``chunk`` rows they are appended to one spool file (an unlinked temporary file: it
+    disappears with the log, even if the process is killed), channel after channel; reading a
+    channel (:meth:`__getitem__`, :meth:`chunks`) reads its blocks back. Memory: the buffers,
+    whatever the number of rows.
     """
 
-    def __init__(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024,
+    def __init__(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = CHUNK_ROWS,
                  derived: tuple[str, ...] = ()) -> None:
         """Args:
             shapes: channel name → shape of one row (``()`` for a scalar), in row order.
-            capacity: rows allocated up front (more are added as needed).
+            capacity: rows kept in memory per channel before a chunk goes to disk (at most
+                :data:`CHUNK_ROWS`).
             derived: channels computed from the others once all rows are in (:meth:`fill`);
                 :meth:`add` takes no value for them.
         """
@@ -87,29 +100,78 @@ class Channels:
         if unknown:
             raise ChannelError(f"Channels: derived channels {unknown} are not channels")
         self._derived = frozenset(derived)
-        self._buffers = [np.empty((max(capacity, 1), *shape)) for shape in shapes.values()]
-        self._bind()
-        self._size = 0
-
-    def _bind(self) -> None:
+        chunk = min(max(capacity, 1), CHUNK_ROWS)
+        self._buffers = [np.empty((chunk, *shape)) for shape in shapes.values()]
         self._added = [b for name, b in zip(self.names, self._buffers, strict=True)
                        if name not in self._derived]
+        self._spool: Any = None  # the temporary file, made at the first full chunk
+        self._end = 0  # bytes written to it
+        self._blocks: list[list[tuple[int, int]]] = [[] for _ in self.names]  # (offset, rows)
+        self._stored = 0  # rows on disk (per channel)
+        self._fill = 0  # rows in the buffers
+        self._size = 0
 
     def add(self, *values: Any) -> None:
         """Append one row: one value per channel that is not derived, in :attr:`names` order."""
-        n = self._size
+        n = self._fill
         if n == len(self._buffers[0]):
-            self._buffers = [np.concatenate([b, np.empty_like(b)]) for b in self._buffers]
-            self._bind()
+            self._flush()
+            n = 0
         for buffer, value in zip(self._added, values, strict=True):
             buffer[n] = value
-        self._size = n + 1
+        self._fill = n + 1
+        self._size += 1
+
+    def _flush(self) -> None:
+        """The buffered rows of every channel to the end of the spool file."""
+        n = self._fill
+        if n == 0:
+            return
+        if self._spool is None:
+            self._spool = tempfile.TemporaryFile(prefix="mpcpush-log-")
+        fd = self._spool.fileno()
+        for blocks, buffer in zip(self._blocks, self._buffers, strict=True):
+            data = buffer[:n].data.cast("B")
+            written = 0
+            while written < len(data):
+                written += os.pwrite(fd, data[written:], self._end + written)
+            blocks.append((self._end, n))
+            self._end += len(data)
+        self._stored += n
+        self._fill = 0
+
+    def _read(self, k: int, offset: int, out: np.ndarray) -> None:
+        self._spool.seek(offset)
+        if self._spool.readinto(out.data.cast("B")) != out.nbytes:
+            raise ChannelError(f"Channels: the spool file of {self.names[k]!r} is short")
+
+    def chunks(self, key: str) -> Iterator[np.ndarray]:
+        """The rows of channel ``key`` in blocks of at most a chunk (new arrays)."""
+        k = self.names.index(key)
+        buffer = self._buffers[k]
+        for offset, rows in self._blocks[k]:
+            out = np.empty((rows, *buffer.shape[1:]))
+            self._read(k, offset, out)
+            yield out
+        if self._fill:
+            yield buffer[:self._fill].copy()
+
+    def shape(self, key: str) -> tuple[int, ...]:
+        """The shape of channel ``key``'s array: (rows, *row shape)."""
+        return (self._size, *self._buffers[self.names.index(key)].shape[1:])
 
     def fill(self, name: str, rows: Any) -> None:
         """Write every row of the derived channel ``name`` at once (after the last :meth:`add`)."""
         if name not in self._derived:
             raise ChannelError(f"Channels.fill: {name!r} is not a derived channel")
-        self._buffers[self.names.index(name)][:self._size] = rows
+        k = self.names.index(name)
+        values = np.broadcast_to(np.asarray(rows, dtype=float), self.shape(name))
+        start = 0
+        for offset, n in self._blocks[k]:
+            block = np.ascontiguousarray(values[start:start + n])
+            os.pwrite(self._spool.fileno(), block.data.cast("B"), offset)
+            start += n
+        self._buffers[k][:self._fill] = values[start:]
 
     def __len__(self) -> int:
         return self._size
@@ -119,11 +181,67 @@ class Channels:
 
     def __getitem__(self, key: str) -> np.ndarray:
         """A copy of the rows of channel ``key``."""
-        return self._buffers[self.names.index(key)][:self._size].copy()
+        out = np.empty(self.shape(key))
+        start = 0
+        for block in self.chunks(key):
+            out[start:start + len(block)] = block
+            start += len(block)
+        return out
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """Every channel's rows (copies)."""
-        return {k: b[:self._size].copy() for k, b in zip(self.names, self._buffers, strict=True)}
+    def arrays(self) -> LogArrays:
+        """Every channel's rows, read from disk when asked (:class:`LogArrays`)."""
+        return LogArrays(self)
+
+
+class LogArrays(MutableMapping[str, np.ndarray]):
+    """The arrays of a log as a mapping: a channel is read (a new array) each time it is asked
+    for, so that only the channels in use are in memory; other arrays can be added (kept in
+    memory). :meth:`chunks` gives any array in blocks: ``mpcpush.outputs`` writes a
+    ``log.npz`` from it a block at a time. Pickled as a plain dict."""
+
+    def __init__(self, rows: Channels, extra: Mapping[str, Any] | None = None) -> None:
+        self._rows = rows
+        self._extra: dict[str, Any] = dict(extra or {})
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key in self._extra:
+            return self._extra[key]
+        if key in self._rows:
+            return self._rows[key]
+        raise KeyError(key)
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        if key in self._rows:
+            raise ChannelError(f"LogArrays: {key!r} is a logged channel; it cannot be replaced")
+        self._extra[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        del self._extra[key]
+
+    def __iter__(self) -> Iterator[str]:
+        yield from self._rows.names
+        yield from self._extra
+
+    def __len__(self) -> int:
+        return len(self._rows.names) + len(self._extra)
+
+    def with_extra(self, extra: Mapping[str, Any]) -> LogArrays:
+        """A new mapping of the same channels with these arrays added too (``extra`` last)."""
+        return LogArrays(self._rows, {**self._extra, **extra})
+
+    def chunks(self, key: str) -> Iterator[np.ndarray]:
+        """The array ``key`` in blocks of rows (a whole added array as one block)."""
+        if key in self._extra:
+            yield np.asarray(self._extra[key])
+        else:
+            yield from self._rows.chunks(key)
+
+    def shape(self, key: str) -> tuple[int, ...]:
+        """The shape of array ``key`` (without reading it)."""
+        return np.shape(self._extra[key]) if key in self._extra else self._rows.shape(key)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (dict, (list(self.items()),))
 
 
 OUTCOMES = ("ok", "fell", "diverged")
@@ -153,7 +271,7 @@ class RunLog:
     dt: float = 0.0
     _rows: Channels | None = field(default=None, repr=False)
 
-    def start(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = 1024,
+    def start(self, shapes: Mapping[str, tuple[int, ...]], capacity: int = CHUNK_ROWS,
               derived: tuple[str, ...] = ()) -> None:
         """Allocate the channels ``shapes`` (name → row shape, in row order) for :meth:`add`;
         the ``derived`` ones are written by :meth:`fill` at the end."""
@@ -218,6 +336,6 @@ class RunLog:
             error = error - self["support_drift"]
         return np.linalg.norm(error, axis=1)
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """Every logged channel, stacked (rows in time)."""
-        return {} if self._rows is None else self._rows.arrays()
+    def arrays(self) -> LogArrays:
+        """Every logged channel, rows in time, read from disk when asked (:class:`LogArrays`)."""
+        return (self._rows if self._rows is not None else Channels({})).arrays()

@@ -13,6 +13,7 @@ if one was asked: :class:`~mpcpush.jobs.video.Video`); :func:`write_outputs` wri
 from __future__ import annotations
 
 import typing
+from collections.abc import Mapping, MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,7 @@ from mpcpush.api_checks import instance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
 from mpcpush.jobs.harness import ClosedLoop, Hook
-from mpcpush.jobs.log import RunLog
+from mpcpush.jobs.log import LogArrays, RunLog
 from mpcpush.jobs.metrics import (
     final_com_error,
     loaded_support_margin,
@@ -69,13 +70,13 @@ class PushResult:
     """
 
     summary: dict[str, Any]
-    arrays: dict[str, np.ndarray]
+    arrays: MutableMapping[str, np.ndarray]
     video_log: dict[str, np.ndarray] = field(default_factory=dict)
     video: Path | None = None
 
 
 def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingController,
-             arrays: dict[str, np.ndarray],
+             arrays: Mapping[str, np.ndarray],
              log: RunLog) -> dict[str, Any]:
     sim_time = float(log.sim_time)
     taken = ctl.steps_taken(sim_time)
@@ -183,7 +184,9 @@ def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool
     if not isinstance(out, OutputDir):
         with OutputDir(out) as opened:
             return write_outputs(result, opened, figures)
-    paths = [out.write_npz("log.npz", {**result.arrays, **result.video_log})]
+    log = result.arrays.with_extra(result.video_log) if isinstance(result.arrays, LogArrays) \
+        else {**result.arrays, **result.video_log}
+    paths = [out.write_npz("log.npz", log, compressed=True)]  # a block of rows at a time
     if figures:
         paths += [out.write_figure(f"{name}.png", fig)
                   for name, fig in push_figures(result.arrays, result.summary).items()]

@@ -277,13 +277,14 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
     arrays["zmp_ref"] = result.timeline.zmp_reference()(np.minimum(arrays["t"], plan.t[-1]))
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
-    files["log"] = out.write_npz("log.npz", {
-        **arrays, **result.video_log, "joint_names": np.array(log.joint_names),
+    arrays.update(result.video_log)  # the channels stay on disk: written a block at a time
+    files["log"] = out.write_npz("log.npz", arrays.with_extra({
+        "joint_names": np.array(log.joint_names),
         "plan_t": plan.t, "plan_com": plan.com, "plan_com_vel": plan.com_vel,
         "plan_zmp": plan.zmp, "plan_zmp_ref": plan.zmp_ref, "knots": result.timeline.knots,
         "footsteps": np.array([[s.x, s.y] for s in steps]),
         "footstep_sides": np.array([s.side for s in steps]),
-        "fell_at": math.nan if log.fell_at is None else log.fell_at})
+        "fell_at": math.nan if log.fell_at is None else log.fell_at}), compressed=True)
     if plots:
         from mpcpush.figures.walk import walk_figure
 
