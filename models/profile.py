@@ -66,6 +66,14 @@ GROUPS: tuple[Group, ...] = ("legs", "arms", "chest", "other")
 LIMBS = ("left_leg", "right_leg", "left_arm", "right_arm", "chest")
 
 
+MAXIMUM = {"m": 3.0, "s": 10.0, "kg": 1000.0, "N": 5000.0, "rad": 2.0 * math.pi,
+           "N m/rad": 1e6, "N m s/rad": 1e5, "kg m^2": 100.0, "N m": 1e5}
+"""The largest number of each unit a profile may state: lengths of a robot of at most 3 m
+(``limits.com_height``), step times of 10 s, the object mass and the forces of
+``mpcpush.limits`` (1000 kg, 5000 N), angles of one turn, servo gains, armatures and torques
+far beyond any humanoid's (a stiffer servo is not simulated stably at the 2 ms step)."""
+
+
 class ProfileError(ScenarioError):
     """A bad robot profile key or value (the message names the TOML key and the file)."""
 
@@ -290,6 +298,10 @@ class _Reader:
         if value < minimum or (strict and value == minimum):
             raise ProfileError(self.name(sub), value,
                                f"must be {'>' if strict else '>='} {minimum:g}{' ' + unit if unit else ''}")
+        most = MAXIMUM.get(unit, math.inf)
+        if value > most:
+            raise ProfileError(self.name(sub), value, f"must be <= {most:g} {unit} (a robot of "
+                               "at most 3 m; models.profile.MAXIMUM)")
         return float(value)
 
     def optional(self, sub: str, unit: str = "") -> float | None:
@@ -308,8 +320,8 @@ class _Reader:
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                            and math.isfinite(v) for v in value)):
             raise ProfileError(self.name(sub), value, "expected [x, y, z], three finite numbers")
-        if positive and min(value) <= 0.0:
-            raise ProfileError(self.name(sub), value, "sizes must be > 0 m")
+        if positive and (min(value) <= 0.0 or max(value) > MAXIMUM["m"]):
+            raise ProfileError(self.name(sub), value, f"sizes must be > 0 and <= {MAXIMUM['m']:g} m")
         return (float(value[0]), float(value[1]), float(value[2]))
 
     def names(self, sub: str, required: bool = True) -> tuple[str, ...]:
@@ -383,7 +395,7 @@ def profile_from_dict(raw: Mapping[str, Any], name: str = "", base: str | Path =
     p.keys(("size",))
     palm = p.vec3("size", positive=True)
     h = top.sub("home", required=True)
-    home = {k: h.number(k, minimum=-math.inf) for k in h.table}
+    home = {k: h.number(k, minimum=-math.inf, unit="rad") for k in h.table}
     g = top.sub("gains", required=True)
     g.keys(GROUPS)
     missing = [grp for grp in ("legs", "arms", "chest") if grp not in g.table]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -318,8 +319,24 @@ class ArgumentParser(argparse.ArgumentParser):
     """argparse whose errors are one line ``mpcpush: error: ...`` and exit 2 (no usage block)."""
 
     def error(self, message: str) -> NoReturn:
-        msg = " ".join(message.split())
+        msg = field_form(" ".join(message.split()))
         self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
+
+
+def field_form(message: str) -> str:
+    """An argparse message about one argument in the ``FIELD=VALUE: reason`` form:
+    ``argument --mass: invalid float value: 'x'`` -> ``--mass='x': invalid float value``; other
+    messages (a missing or unknown argument) as they are."""
+    m = re.fullmatch(r"argument ([^:]+): (.*)", message)
+    if m is None:
+        return message
+    name, reason = m.group(1).split("/")[0], m.group(2)
+    value = re.search(r"(?:value|choice): ('(?:[^'\\]|\\.)*'|\S+)", reason)
+    if value is not None:
+        return f"{name}={value.group(1)}: {(reason[:value.start(1) - 2] + reason[value.end(1):]).strip()}"
+    if reason.startswith("expected one argument") and name.startswith("-"):
+        reason += f" (a value that starts with '-' is given as {name}=-1)"
+    return f"{name}=None: {reason}"
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):

@@ -74,10 +74,10 @@ def one_error_line(err: str) -> str:
 
 @pytest.mark.parametrize(("argv", "needle"), [
     ([], "the following arguments are required: COMMAND"),
-    (["bogus"], "invalid choice: 'bogus'"),
+    (["bogus"], "COMMAND='bogus': invalid choice"),
     (["plan"], "the following arguments are required: scenario (see `mpcpush plan --help`)"),
     (["plan", "three_steps", "--bogus"], "unrecognized arguments: --bogus"),
-    (["push", "--out", "x", "--mass", "heavy"], "argument --mass: invalid float value: 'heavy'"),
+    (["push", "--out", "x", "--mass", "heavy"], "--mass='heavy': invalid float value"),
 ])
 def test_argparse_errors_are_one_line(capsys: pytest.CaptureFixture, argv: list[str],
                                       needle: str) -> None:

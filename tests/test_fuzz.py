@@ -350,11 +350,14 @@ def _cli_example(tmp: Path, data: st.DataObject) -> None:
             rc = exc.code if isinstance(exc.code, int) else 2
     lines = [line for line in err.getvalue().splitlines()
              if not line.startswith("compare: ")]  # compare's progress lines, one per planner
-    assert rc in (0, 1, 2), (argv, rc, err.getvalue())
+    assert rc in (0, 1, 2, 3), (argv, rc, err.getvalue())
     assert "Traceback" not in err.getvalue()
     if rc == 2:
         assert len(lines) == 1 and lines[0].startswith("mpcpush: error: "), (argv, lines)
         COUNTS["cli: clean error"] += 1
+    elif rc in (1, 3) and cmd == "plan":  # the plan leaves the support or misses its reference
+        assert len(lines) == 1 and lines[0].startswith("mpcpush: plan failed: "), (argv, lines)
+        COUNTS["cli: failed plan"] += 1
     else:
         assert not lines, (argv, lines)
         COUNTS["cli: ran"] += 1

@@ -23,6 +23,7 @@ from scipy.ndimage import uniform_filter1d
 from mpcpush.control.pushing import PHASES
 from mpcpush.figures import NAMES, new_figure
 from mpcpush.figures.marks import COLORS, events, fall, finish, shade, sole, spans, window
+from mpcpush.figures.rows import plotted_rows
 from mpcpush.jobs.metrics import LOADED
 from mpcpush.models import humanoid
 from mpcpush.support import double_support_polygon
@@ -37,7 +38,9 @@ Arrays = Mapping[str, np.ndarray]
 
 def push_figures(arrays: Arrays, summary: Mapping[str, Any]) -> dict[str, Figure]:
     """The figures of a push by file name: ``positions`` (Figs 7 and 9), ``force``, ``zmp``
-    (Figs 8 and 10, x and y), ``cog`` and ``top`` (the view from above)."""
+    (Figs 8 and 10, x and y), ``cog`` and ``top`` (the view from above). A long log is drawn
+    at evenly spaced rows (:func:`~mpcpush.figures.rows.plotted_rows`)."""
+    arrays = plotted_rows(arrays)
     return {"positions": positions_figure(arrays, summary), "force": force_figure(arrays, summary),
             "zmp": zmp_figure(arrays, summary), "cog": cog_figure(arrays, summary),
             "top": top_view(arrays, summary)}

@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 
 from mpcpush.figures import NAMES, new_figure
 from mpcpush.figures.marks import COLORS, events, fall, finish, shade, sole
+from mpcpush.figures.rows import plotted_rows
 
 if TYPE_CHECKING:
     from mpcpush.jobs.walk import WalkResult
@@ -31,8 +32,10 @@ def walk_figure(result: WalkResult, arrays: Mapping[str, np.ndarray]) -> Figure:
     shaded, the scenario's replans and disturbances and the fall marked; the footprints and
     paths from above.
 
-    ``arrays`` are the logged channels (``zmp_plan``: the plan's ZMP at the log times).
+    ``arrays`` are the logged channels (``zmp_plan``: the plan's ZMP at the log times); a long
+    log is drawn at evenly spaced rows (:func:`~mpcpush.figures.rows.plotted_rows`).
     """
+    arrays = plotted_rows(arrays)
     t = arrays["t"]
     s = result.summary
     single = [(p.t_begin, p.t_end) for p in result.timeline.phases if p.kind == "single"]
