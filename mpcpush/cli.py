@@ -388,10 +388,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     engine = make_engine(args.engine, args.workers, args.address, args.run_timeout)
     spec = load_sweep(args.spec, progress=not args.quiet)
-    print(f"sweep {spec.source}: {len(spec.runs)} {spec.job} runs on {engine.name}", file=sys.stderr)
+    def started() -> None:  # once --out is locked and checked
+        print(f"sweep {spec.source}: {len(spec.runs)} {spec.job} runs on {engine.name}", file=sys.stderr)
+
     try:
         report = run_sweep(spec, args.out, engine, progress=not args.quiet,
-                           retry_failed=args.retry_failed)
+                           retry_failed=args.retry_failed, on_start=started)
     except SweepInterrupted as exc:
         print(f"mpcpush: sweep interrupted ({exc}); the finished runs are kept in {args.out}, the "
               "same command resumes", file=sys.stderr)

@@ -31,7 +31,7 @@ import sys
 import threading
 import time
 from collections import Counter
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
@@ -224,15 +224,19 @@ def read_table(path: str | Path) -> list[dict[str, str]]:
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, engine: Engine, progress: bool = True,
-              retry_failed: bool = False, figures: bool = True) -> SweepReport:
+              retry_failed: bool = False, figures: bool = True,
+              on_start: Callable[[], None] | None = None) -> SweepReport:
     """Run every unfinished run of ``spec`` on ``engine`` into ``out``; write the table and
     the figures. SIGINT and SIGTERM stop it with :class:`SweepInterrupted` after writing the
     table of the finished runs (the same call again resumes). ``out`` is locked for the
-    sweep (:class:`~mpcpush.outputs.DirLock`): a second sweep into it is a ScenarioError."""
+    sweep (:class:`~mpcpush.outputs.DirLock`): a second sweep into it is a ScenarioError.
+    ``on_start`` is called once ``out`` is locked and checked, before any run."""
     out = Path(out)
     make_directory(out, "--out")
     with DirLock(out, "--out"):  # a second sweep into the same --out is refused
         prepare(out)
+        if on_start is not None:
+            on_start()
         return _run_sweep(spec, out, engine, progress, retry_failed, figures)
 
 
