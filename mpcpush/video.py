@@ -143,7 +143,12 @@ def check_name(path: Path) -> Path:
 
 
 def _check_writable(path: Path) -> None:
-    """Refuse a path that is a directory, or whose directory cannot be made or written."""
+    """Refuse a path that is a directory, a symbolic link (or whose temporary ``.part.mp4`` is
+    one: ffmpeg would write through it), or whose directory cannot be made or written."""
+    for link in (path, partial_path(path)):
+        if link.is_symlink():
+            raise ScenarioError("video", str(path), f"{link.name} is a symbolic link; it is not "
+                                "written through (name the file itself)")
     if path.is_dir():
         raise ScenarioError("video", str(path), "is a directory")
     if path.exists() and not os.access(path, os.W_OK):
@@ -217,13 +222,19 @@ class QposRecorder:
         return {"t_video": np.array(self._t), "qpos_video": qpos}
 
 
+def partial_path(path: Path) -> Path:
+    """The temporary name ffmpeg writes a video ``NAME.mp4`` under: ``NAME.part.mp4``."""
+    return path.with_name(path.stem + ".part.mp4")
+
+
 class VideoWriter:
     """An H.264 MP4 written frame by frame (streamed to ffmpeg) under the temporary name
     ``NAME.part.mp4`` and renamed to ``NAME.mp4`` when closed; removed if aborted."""
 
     def __init__(self, path: str | Path, size: tuple[int, int], fps: float = VIDEO_FPS) -> None:
         self.path = Path(path)
-        self.partial = self.path.with_name(self.path.stem + ".part.mp4")
+        self.partial = partial_path(self.path)
+        _check_writable(self.path)  # again: no link made since the check before simulating
         check_size(size)
         imageio = _ffmpeg(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)

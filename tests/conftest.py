@@ -24,6 +24,15 @@ def default_signals() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
+def save_fuzz_counts(counts: dict[str, int]) -> None:
+    """Merge ``counts`` into the JSON file that ``MPCPUSH_FUZZ_COUNTS`` names (when it is set):
+    the fuzz modules' outcome counts, one file for all of them."""
+    path = os.environ.get("MPCPUSH_FUZZ_COUNTS")
+    if path:
+        old = json.loads(Path(path).read_text()) if Path(path).is_file() else {}
+        Path(path).write_text(json.dumps(dict(sorted({**old, **counts}.items())), indent=2))
+
+
 def example(name: str) -> dict:
     return json.loads((EXAMPLES / f"{name}.json").read_text())
 

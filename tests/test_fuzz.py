@@ -15,7 +15,6 @@ import copy
 import io
 import json
 import math
-import os
 from collections import Counter
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import save_fuzz_counts
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -43,9 +43,7 @@ TERMINAL_M = 1e-2  # terminal tolerance of every planner [m] (receding-horizon o
 @pytest.fixture(scope="module", autouse=True)
 def _write_counts() -> Iterator[None]:
     yield
-    path = os.environ.get("MPCPUSH_FUZZ_COUNTS")
-    if path:
-        Path(path).write_text(json.dumps(dict(sorted(COUNTS.items())), indent=2))
+    save_fuzz_counts(COUNTS)
 
 
 # --- values a hostile or careless user gives -----------------------------------------------

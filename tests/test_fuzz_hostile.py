@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
-from conftest import example
+from conftest import example, save_fuzz_counts
 from test_security import MARKER_MODULE, ONE_RUN, mpcpush_script, user_profile
 
 from mpcpush.cli import main
@@ -76,9 +76,7 @@ def _digest(path: Path) -> str:
 @pytest.fixture(scope="module", autouse=True)
 def _write_counts() -> Iterator[None]:
     yield
-    path = os.environ.get("MPCPUSH_FUZZ_COUNTS")
-    if path:
-        Path(path).write_text(json.dumps(dict(sorted(COUNTS.items())), indent=2))
+    save_fuzz_counts(COUNTS)
 
 
 @pytest.fixture

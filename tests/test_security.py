@@ -122,6 +122,20 @@ def test_plan_out_that_is_a_symlink_is_refused(tmp_path) -> None:
     assert target.read_bytes() == b"old"
 
 
+@pytest.mark.parametrize("link", ["run.mp4", "run.part.mp4"])
+def test_video_through_a_symlink_is_refused(tmp_path, link) -> None:
+    """A ``--video`` path, or the ``.part.mp4`` ffmpeg writes first, that is a symlink is
+    refused before simulating; the target keeps its bytes."""
+    from mpcpush.video import check_video
+
+    target = tmp_path / "target.txt"
+    target.write_bytes(b"old")
+    (tmp_path / link).symlink_to(target)
+    with pytest.raises(ScenarioError, match="symbolic link"):
+        check_video(tmp_path / "run.mp4")
+    assert target.read_bytes() == b"old"
+
+
 def test_empty_out_is_refused(tmp_path, monkeypatch) -> None:
     """``push --out ""`` exits 2 naming --out; nothing is written in the working directory."""
     monkeypatch.chdir(tmp_path)
