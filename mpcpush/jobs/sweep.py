@@ -41,7 +41,8 @@ from mpcpush.errors import ScenarioError
 from mpcpush.jobs.provenance import versions
 from mpcpush.jobs.sweep_engines import Engine, Record, Task
 from mpcpush.jobs.sweep_spec import Run, SweepSpec
-from mpcpush.outputs import DirLock, make_directory, refuse_links, remove_temporaries, write_file
+from mpcpush.locks import DirLock, make_directory, refuse_links, remove_temporaries
+from mpcpush.outputs import write_file
 
 RUNS = "runs"
 SUMMARY = "summary.json"
