@@ -86,9 +86,9 @@ def check_scenario(c: Checker, sc: Any, limits: Limits = LIMITS) -> None:
             if d < need * (1 - 1e-9):
                 c.fail(path, d, f"shorter than {L.samples_per_section} dt = {fmt(need)} s (every "
                        f"section needs {L.samples_per_section} samples; limits.samples_per_section)")
-            elif not d <= L.max_duration:  # 1e308: no sum of sections may overflow
-                c.fail(path, d, f"longer than the longest plan, {fmt(L.max_duration)} s "
-                       "(limits.max_duration)")
+            elif not d <= L.max_duration:  # alone: no sum of sections may overflow (1e308)
+                c.fail(path, d, f"the plan would last {fmt(d)} s or more; at most "
+                       f"{fmt(L.max_duration)} s (limits.max_duration)")
     left, right = points.get("feet.left"), points.get("feet.right")
     if left is None or right is None:
         return

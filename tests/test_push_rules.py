@@ -123,7 +123,10 @@ def diverged(tmp_path_factory: pytest.TempPathFactory):
     cwd = tmp_path_factory.mktemp("cwd")
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(cwd)
-        result = run_push(PushOptions(duration=2.0, disturbance=ObjectForce(1.0, 1.5, 1e12)))
+        force = ObjectForce(1.0, 1.5, 100.0)
+        # past limits.max_force, which refuses it as an input: set on the frozen instance here
+        object.__setattr__(force, "force", 1e12)
+        result = run_push(PushOptions(duration=2.0, disturbance=force))
     return result, cwd
 
 

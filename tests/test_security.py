@@ -308,7 +308,7 @@ def test_huge_scenario_timing_is_one_line(tmp_path) -> None:
     (tmp_path / "sc.json").write_text(json.dumps(sc))
     rc, err = run_cli("plan", str(tmp_path / "sc.json"))
     assert rc == 2
-    assert_one_line(err, "timing.single_support=1e+308", "limits.max_duration")
+    assert_one_line(err, "timing.single_support=1e+308", "the plan would last 1e+308 s or more")
 
 
 @pytest.mark.parametrize("spec", [
