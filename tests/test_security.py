@@ -61,16 +61,31 @@ def assert_one_line(err: str, *words: str) -> None:
 # --- the working directory ------------------------------------------------------------------
 
 
-def test_sweep_workers_import_nothing_from_the_working_directory(tmp_path) -> None:
-    """A sweep started where a ``multiprocessing.py`` lies runs it in no process (the workers
-    and multiprocessing's resource tracker start with PYTHONSAFEPATH and a clean sys.path)."""
-    (tmp_path / "multiprocessing.py").write_text(MARKER_MODULE)
-    (tmp_path / "spec.toml").write_text(ONE_RUN)
-    done = subprocess.run([mpcpush_script(), "sweep", "spec.toml", "--out", "out", "--quiet",
-                           "--workers", "1"], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=300)
+SPAWN_WORKER = """
+import multiprocessing, os, sys
+from concurrent.futures import ProcessPoolExecutor
+from mpcpush.jobs.sweep_engines import blas_env
+os.chdir(sys.argv[1])  # now "" on sys.path is that directory, as under `python -m mpcpush`
+with blas_env():  # as the local engine starts its workers
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
+    print(pool.submit(os.getpid).result())
+pool.shutdown()
+"""
+"""A driver that starts one worker the way the local engine does from the directory argv[1],
+which is on its sys.path (as "", started with -c elsewhere: it imports the real modules)."""
+
+
+@pytest.mark.parametrize("module", ["multiprocessing.py", "numpy.py"])
+def test_spawned_workers_import_nothing_from_the_working_directory(tmp_path, module) -> None:
+    """A worker started where a ``multiprocessing.py`` or ``numpy.py`` lies imports it in no
+    process (workers and multiprocessing's resource tracker: PYTHONSAFEPATH, a clean sys.path);
+    a whole sweep: tests/test_fuzz_hostile.py, -m slow."""
+    (tmp_path / module).write_text(MARKER_MODULE)
+    (tmp_path / "here").mkdir()
+    done = subprocess.run([sys.executable, "-c", SPAWN_WORKER, str(tmp_path)], cwd=tmp_path / "here",
+                          capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "1 ok" in done.stdout
+    assert done.stdout.strip().isdigit()
     assert sorted(p.name for p in tmp_path.glob("MARKER-*")) == []
 
 
@@ -426,6 +441,7 @@ def children(pid: int) -> list[int]:
         return []
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="Linux /proc")
 def test_killed_sweep_prints_no_semaphore_warnings(tmp_path) -> None:
     """A SIGKILLed sweep leaves no "leaked semaphore" warning on stderr (its workers and
