@@ -70,7 +70,7 @@ MAXIMUM = {"m": 3.0, "s": 10.0, "kg": 1000.0, "N": 5000.0, "rad": 2.0 * math.pi,
            "N m/rad": 1e6, "N m s/rad": 1e5, "kg m^2": 100.0, "N m": 1e5}
 """The largest number of each unit a profile may state: lengths of a robot of at most 3 m
 (``limits.com_height``), step times of 10 s, the object mass and the forces of
-``mpcpush.limits`` (1000 kg, 5000 N), angles of one turn, servo gains, armatures and torques
+``mpcpush.scenario.limits`` (1000 kg, 5000 N), angles of one turn, servo gains, armatures and torques
 far beyond any humanoid's (a stiffer servo is not simulated stably at the 2 ms step)."""
 
 

@@ -1,7 +1,7 @@
 """Types at the public API's entry points: a wrong type is a ScenarioError naming the field.
 
 The options dataclasses (:class:`~mpcpush.jobs.push.PushOptions`,
-:class:`~mpcpush.jobs.walk.WalkOptions`, :class:`~mpcpush.jobs.harness.LoopOptions`) call
+:class:`~mpcpush.jobs.walk.WalkOptions`, :class:`~mpcpush.loop.closed_loop.LoopOptions`) call
 :func:`check_field_types` first in ``__post_init__``: every field is checked against its
 annotation (``float``: a real number, not a bool, finite unless its default is not, within
 double precision; ``int``: an integer, not a bool; ``str``, ``bool``; ``X | None``; a nested

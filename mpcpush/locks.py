@@ -1,6 +1,6 @@
 """The lock and the checks of an output directory: one run at a time, no symbolic link
-followed, no temporary file left behind (used by :class:`mpcpush.outputs.OutputDir` and by
-sweeps, :func:`mpcpush.jobs.sweep.run_sweep`)."""
+followed, no temporary file left behind (used by :class:`mpcpush.files.OutputDir` and by
+sweeps, :func:`mpcpush.sweeps.run.run_sweep`)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from .errors import ScenarioError
 LOCK = ".mpcpush.lock"
 """The lock file of a run directory (holds the running process's pid, host and start)."""
 TMP_GLOB = ".*.tmp-*"
-"""Temporary files of :mod:`mpcpush.outputs` (removed on entry and on exit)."""
+"""Temporary files of :mod:`mpcpush.files` (removed on entry and on exit)."""
 
 
 def _why(exc: OSError) -> str:

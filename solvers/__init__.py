@@ -1,6 +1,6 @@
 """Planner backends, one module each, behind one registry.
 
-Each entry names the module and class of a :class:`~mpcpush.planner.Planner` and the Python
+Each entry names the module and class of a :class:`~mpcpush.planning.planner.Planner` and the Python
 packages it needs; a backend whose package is missing is listed as unavailable with the
 install hint instead of breaking the import of mpcpush.
 """
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mpcpush.errors import PlannerNotFound, ScenarioError, show
+from mpcpush.scenario.validation import check_option_types
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,7 @@ class PlannerSpec:
     qp: bool = False
 
     def missing(self) -> list[str]:
+        """The packages the planner needs that are not installed."""
         return [r for r in self.requires if importlib.util.find_spec(r) is None]
 
 
@@ -79,8 +81,6 @@ def planner_class(name: str) -> type:
 
 def get_planner(name: str, **options: Any) -> Any:
     """A new planner instance; ``options`` go to its constructor (see the README table)."""
-    from mpcpush.validation import check_option_types
-
     cls = planner_class(name)
     check_option_types(name, options)
     try:

@@ -82,13 +82,14 @@ def _write_counts() -> Iterator[None]:
 @pytest.fixture
 def no_simulation(monkeypatch) -> None:
     """The closed loop and the sweep engines raise :class:`Started` instead of running."""
-    from mpcpush.jobs import harness, sweep_engines
+    from mpcpush.loop import closed_loop
+    from mpcpush.sweeps import engines
 
     def started(*args: object, **kwargs: object) -> None:
         raise Started
 
-    monkeypatch.setattr(harness, "run_loop", started)
-    monkeypatch.setattr(sweep_engines.LocalEngine, "run", started)
+    monkeypatch.setattr(closed_loop, "run_loop", started)
+    monkeypatch.setattr(engines.LocalEngine, "run", started)
 
 
 def run_case(case: Case) -> None:

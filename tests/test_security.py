@@ -19,7 +19,7 @@ import pytest
 
 from mpcpush.cli import main
 from mpcpush.errors import MpcpushError, ScenarioError
-from mpcpush.outputs import LOCK, DirLock, OutputDir, write_npz_file
+from mpcpush.files import LOCK, DirLock, OutputDir, write_npz_file
 
 MARKER_MODULE = """
 import os, sys
@@ -64,7 +64,7 @@ def assert_one_line(err: str, *words: str) -> None:
 SPAWN_WORKER = """
 import multiprocessing, os, sys
 from concurrent.futures import ProcessPoolExecutor
-from mpcpush.jobs.sweep_engines import blas_env
+from mpcpush.sweeps.engines import blas_env
 os.chdir(sys.argv[1])  # now "" on sys.path is that directory, as under `python -m mpcpush`
 with blas_env():  # as the local engine starts its workers
     pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"))
@@ -91,7 +91,7 @@ def test_spawned_workers_import_nothing_from_the_working_directory(tmp_path, mod
 
 def test_worker_sys_path_without_the_working_directory(tmp_path) -> None:
     """The sys.path given to workers drops "", "." and the working directory, keeps the rest."""
-    from mpcpush.jobs.sweep_workers import worker_sys_path
+    from mpcpush.sweeps.workers import worker_sys_path
 
     path = ["", str(tmp_path), ".", "/usr/lib/python3", str(tmp_path / "sub")]
     assert worker_sys_path(path, str(tmp_path)) == ["/usr/lib/python3", str(tmp_path / "sub")]
@@ -141,7 +141,7 @@ def test_plan_out_that_is_a_symlink_is_refused(tmp_path) -> None:
 def test_video_through_a_symlink_is_refused(tmp_path, link) -> None:
     """A ``--video`` path, or the ``.part.mp4`` ffmpeg writes first, that is a symlink is
     refused before simulating; the target keeps its bytes."""
-    from mpcpush.video import check_video
+    from mpcpush.output.video import check_video
 
     target = tmp_path / "target.txt"
     target.write_bytes(b"old")
@@ -163,9 +163,9 @@ def test_empty_out_is_refused(tmp_path, monkeypatch) -> None:
 def test_sweep_run_directory_that_is_a_symlink_is_refused(tmp_path) -> None:
     """A symlink among a sweep's ``runs/`` stops the sweep before any run; its target directory
     stays empty."""
-    from mpcpush.jobs.sweep import run_sweep
-    from mpcpush.jobs.sweep_engines import LocalEngine
-    from mpcpush.jobs.sweep_spec import load_sweep
+    from mpcpush.sweeps.engines import LocalEngine
+    from mpcpush.sweeps.run import run_sweep
+    from mpcpush.sweeps.spec import load_sweep
 
     spec = load_sweep({"job": "push", "base": {"duration": 0.5}, "axes": {"mass": [5]}})
     outside = tmp_path / "outside"
@@ -179,9 +179,9 @@ def test_sweep_run_directory_that_is_a_symlink_is_refused(tmp_path) -> None:
 
 def test_second_sweep_into_the_same_out_is_refused(tmp_path) -> None:
     """While a sweep holds ``--out``, another one into it is refused, naming the first one's pid."""
-    from mpcpush.jobs.sweep import run_sweep
-    from mpcpush.jobs.sweep_engines import LocalEngine
-    from mpcpush.jobs.sweep_spec import load_sweep
+    from mpcpush.sweeps.engines import LocalEngine
+    from mpcpush.sweeps.run import run_sweep
+    from mpcpush.sweeps.spec import load_sweep
 
     spec = load_sweep({"job": "push", "base": {"duration": 0.5}, "axes": {"mass": [5]}})
     with DirLock(tmp_path, "--out"):
@@ -193,7 +193,7 @@ def test_second_sweep_into_the_same_out_is_refused(tmp_path) -> None:
 def test_resume_removes_the_temporaries_of_an_interrupted_sweep(tmp_path) -> None:
     """The temporary files a killed sweep left (in --out and in run directories) are removed
     when it starts again; finished files stay."""
-    from mpcpush.jobs.sweep import prepare
+    from mpcpush.sweeps.run import prepare
 
     run = tmp_path / "runs" / "0123456789abcdef"
     run.mkdir(parents=True)
@@ -334,7 +334,7 @@ def test_huge_scenario_timing_is_one_line(tmp_path) -> None:
 ])
 def test_sweep_size_capped_before_expansion(spec) -> None:
     """A sweep beyond limits.max_sweep_runs is refused at once, its size computed, not expanded."""
-    from mpcpush.jobs.sweep_spec import SweepSpecError, load_sweep
+    from mpcpush.sweeps.spec import SweepSpecError, load_sweep
 
     t0 = time.monotonic()
     with pytest.raises(SweepSpecError, match=r"limits\.max_sweep_runs"):
@@ -344,7 +344,7 @@ def test_sweep_size_capped_before_expansion(spec) -> None:
 
 def test_sweep_job_of_the_wrong_type_is_an_error() -> None:
     """``job = ["push"]`` is a SweepSpecError naming job, not a TypeError."""
-    from mpcpush.jobs.sweep_spec import SweepSpecError, load_sweep
+    from mpcpush.sweeps.spec import SweepSpecError, load_sweep
 
     with pytest.raises(SweepSpecError, match=r"job=\['push'\]"):
         load_sweep({"job": ["push"]})
@@ -387,9 +387,9 @@ def test_plan_verdict_names_a_missed_reference() -> None:
 def test_api_wrong_types_raise_mpcpush_errors(call) -> None:
     """Wrong types at the API's entry points raise an MpcpushError, not AttributeError/TypeError."""
     from mpcpush import LIPMState, get_planner, omega  # noqa: F401
-    from mpcpush.jobs.harness import LoopOptions  # noqa: F401
     from mpcpush.jobs.push import PushOptions, run_push  # noqa: F401
     from mpcpush.jobs.walk import WalkOptions, walk  # noqa: F401
+    from mpcpush.loop.closed_loop import LoopOptions  # noqa: F401
 
     with pytest.raises(MpcpushError):
         eval(call)
@@ -401,7 +401,7 @@ def test_api_wrong_types_raise_mpcpush_errors(call) -> None:
 def test_log_memory_is_its_chunk_buffers() -> None:
     """Rows beyond a chunk go to disk: the in-memory buffers keep their size and every row is
     read back in order."""
-    from mpcpush.jobs.log import Channels
+    from mpcpush.loop.log import Channels
 
     rows = Channels({"t": (), "v": (3,)}, capacity=100)
     before = sum(b.nbytes for b in rows._buffers)
@@ -414,7 +414,7 @@ def test_log_memory_is_its_chunk_buffers() -> None:
 
 def test_streamed_npz_equals_numpy_savez(tmp_path) -> None:
     """A log written a block at a time (compressed) loads to the arrays np.savez writes."""
-    from mpcpush.jobs.log import Channels
+    from mpcpush.loop.log import Channels
 
     rows = Channels({"t": (), "q": (4,), "d": (2,)}, capacity=64, derived=("d",))
     for k in range(300):

@@ -10,13 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from mpcpush.jobs.log import RunLog
-from mpcpush.support import double_support_margin
+from mpcpush.lipm.support import double_support_margin
+from mpcpush.loop.log import RunLog
+from mpcpush.sim.measurement import LOADED
 
-LOADED = 1.0
-"""[N]: a sole carrying more than this vertical force is in contact and belongs to the support
-polygon (a noise floor: the measured ZMP, a weighted mean over all contacts, includes a lifting
-sole's last newtons, so a higher threshold would put it outside a polygon that lacks that sole)."""
 SETTLE = 0.01  # [s]: the run starts with the soles on the floor and contact forces still zero
 
 
@@ -58,7 +55,7 @@ class WalkSummary:
         steps: footsteps taken. sim_time, wall_time [s]; real_time_factor: their ratio [-].
         plan_solve_s: time the planner spent solving [s].
         outcome: ``"ok"``, ``"fell"`` or ``"diverged"``; diverged_at [s]. mujoco_warnings:
-            MuJoCo's warnings during the run (:attr:`~mpcpush.jobs.log.RunLog.mujoco_warnings`).
+            MuJoCo's warnings during the run (:attr:`~mpcpush.loop.log.RunLog.mujoco_warnings`).
         tracking_ok: the largest and the final COG error are within ``tracking_bound_m``
             [m] (:func:`tracking_ok`); final_com_error [m].
         options: every option of the run (:class:`~mpcpush.jobs.walk.WalkOptions`) and the

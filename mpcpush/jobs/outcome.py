@@ -22,6 +22,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 TRACKING_BOUND = 0.04
 """Largest COG tracking error, and final distance of the measured COG from the plan, of a run
 that counts as a success [m]: 2.2x the worst normal run (walks <= 18 mm, pushes <= 13 mm),
@@ -67,8 +69,6 @@ def plan_verdict(t: Any, zmp: Any, zmp_ref: Any, margin: Any) -> tuple[int, str]
     :data:`EXIT_FELL` if the ZMP leaves the support by more than :data:`PLAN_MARGIN_TOLERANCE`
     (``margin``: the ZMP's distance inside the support at each sample, or None), else
     :data:`EXIT_TRACKING` if it is further than :data:`PLAN_REFERENCE_BOUND` from its reference."""
-    import numpy as np
-
     if margin is not None and len(margin) and np.nanmin(margin) < -PLAN_MARGIN_TOLERANCE:
         k = int(np.nanargmin(margin))
         return EXIT_FELL, (f"the plan's ZMP leaves the support: min ZMP margin {margin[k]:.4f} m at "

@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 
 from mpcpush.errors import ModelError, ScenarioError
-from mpcpush.limits import LIMITS
 from mpcpush.models.mjcf import ROOT_JOINT
+from mpcpush.scenario.limits import LIMITS
 from mpcpush.sim.objects import OBJECT_BODY
 from mpcpush.sim.scene import Scene
 
@@ -85,9 +85,11 @@ class ObjectForce(Perturbation):
         return -self.force if self.t0 <= t < self.t1 else 0.0
 
     def bind(self, scene: Scene) -> None:
+        """Find the object's body in ``scene``."""
         object.__setattr__(self, "_body", scene.body_id(OBJECT_BODY))
 
     def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Apply the force at time ``t`` [s] to the object."""
         data.xfrc_applied[self._body, 0] = self.at(t)
 
 
@@ -102,9 +104,11 @@ class VelocityKick(Perturbation):
         self._dof = -1
 
     def bind(self, scene: Scene) -> None:
+        """Find the robot's free joint in ``scene``."""
         self._dof = int(scene.model.jnt_dofadr[root_joint(scene.model)])
 
     def impulse(self, data: mujoco.MjData, t: float) -> None:
+        """Add the kicks due by time ``t`` [s] to the base velocity."""
         while self.pending and t >= self.pending[0][0] - 1e-9:
             _, delta = self.pending.pop(0)
             data.qvel[self._dof:self._dof + 2] += delta
@@ -138,6 +142,7 @@ class ObjectHold(Perturbation):
             raise ScenarioError("hold", values, "FMAX must be > 0 N")
 
     def bind(self, scene: Scene) -> None:
+        """Find the object's sliding joint in ``scene``."""
         model = scene.model
         body = scene.body_id(OBJECT_BODY)
         object.__setattr__(self, "_dof", int(model.jnt_dofadr[model.body_jntadr[body]]))
@@ -145,6 +150,7 @@ class ObjectHold(Perturbation):
         model.dof_frictionloss[self._dof] = 0.0
 
     def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Set the object's friction loss at time ``t`` [s]: the hold's force while it lasts, else 0."""
         model, dof = self._model[0], self._dof
         loss = self.max_force if self.t0 <= t < self.t1 else 0.0
         if model.dof_frictionloss[dof] != loss:
@@ -171,8 +177,10 @@ class PelvisPush(Perturbation):
             raise ScenarioError("push_robot", values, "needs T >= 0 and DURATION > 0 [s]")
 
     def bind(self, scene: Scene) -> None:
+        """Find the robot's base body in ``scene``."""
         object.__setattr__(self, "_body", int(scene.model.jnt_bodyid[root_joint(scene.model)]))
 
     def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Apply the push's force to the pelvis while it lasts, else none, at time ``t`` [s]."""
         on = self.t <= t < self.t + self.duration
         data.xfrc_applied[self._body, :2] = (self.fx, self.fy) if on else (0.0, 0.0)
