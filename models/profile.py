@@ -36,19 +36,13 @@ Names of joints and links are checked against the model when it is built
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from mpcpush.errors import ScenarioError
-from mpcpush.input_files import MAX_TEXT_BYTES, read_text
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from mpcpush.input_files import MAX_TEXT_BYTES, parse_toml, read_text
 
 Vec3 = tuple[float, float, float]
 Group = Literal["legs", "arms", "chest", "other"]
@@ -464,8 +458,5 @@ def load_profile_file(path: str | Path) -> RobotProfile:
     path = Path(path)
     where = f"{path.name}: "
     text = read_text(path, "robot", MAX_TEXT_BYTES, "robot profile", ProfileError)
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProfileError(f"{path.name}", "TOML", f"not valid TOML: {exc}") from None
+    raw = parse_toml(text, path.name, "TOML", ProfileError)
     return profile_from_dict(raw, path.stem, path.parent.resolve(), where)

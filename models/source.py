@@ -27,7 +27,7 @@ from xml.etree.ElementTree import Element
 from xml.sax.saxutils import quoteattr
 
 from mpcpush.errors import MpcpushError
-from mpcpush.input_files import parse_xml, read_xml
+from mpcpush.input_files import check_regular, parse_xml, read_xml
 
 from .profile import FRAMES, LinkFrame, ProfileError, RobotProfile
 
@@ -112,29 +112,38 @@ class UrdfInfo:
 def urdf_info(text: str, source: str = "") -> UrdfInfo:
     """Parse link and joint names, joint kinds and limits of a URDF text (from ``source``, the
     file named in errors): invalid XML, a DTD or entities, a root other than ``<robot>`` or a
-    joint limit that is not a number is a :class:`ProfileError`."""
+    joint limit that is not a finite number is a :class:`ProfileError`."""
     root = parse_xml(text, "model.urdf", source, ProfileError)
     if root.tag != "robot":
         raise ProfileError("model.urdf", source, f"not a URDF: its root element is <{root.tag}>, not <robot>")
+    return _urdf_info(root, source)
+
+
+def _limit(bounds: Mapping[str, str], key: str, joint: str, source: str) -> float:
+    """The joint limit ``key`` (0 if absent): a finite number, else a ProfileError."""
     try:
-        return _urdf_info(root)
-    except ValueError as exc:
-        raise ProfileError("model.urdf", source, f"a joint limit is not a number ({exc})") from None
+        value = float(bounds.get(key, 0.0))
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise ProfileError("model.urdf", source, f"joint {joint!r}: limit {key}={bounds.get(key)!r} "
+                           "is not a finite number")
+    return value
 
 
-def _urdf_info(root: Element) -> UrdfInfo:
+def _urdf_info(root: Element, source: str) -> UrdfInfo:
     links = frozenset(e.get("name", "") for e in root.findall("link"))
     joints: dict[str, UrdfJoint] = {}
     for e in root.findall("joint"):
         limit = e.find("limit")
         bounds = {} if limit is None else limit.attrib
-        kind = e.get("type", "")
-        lo, hi = ((float(bounds.get("lower", 0.0)), float(bounds.get("upper", 0.0)))
+        kind, name = e.get("type", ""), e.get("name", "")
+        lo, hi = ((_limit(bounds, "lower", name, source), _limit(bounds, "upper", name, source))
                   if kind == "revolute" else (-math.inf, math.inf))
         parent, child = e.find("parent"), e.find("child")
-        joints[e.get("name", "")] = UrdfJoint(
-            e.get("name", ""), kind, "" if parent is None else parent.get("link", ""),
-            "" if child is None else child.get("link", ""), lo, hi, float(bounds.get("effort", 0.0)))
+        joints[name] = UrdfJoint(
+            name, kind, "" if parent is None else parent.get("link", ""),
+            "" if child is None else child.get("link", ""), lo, hi, _limit(bounds, "effort", name, source))
     children = {j.child for j in joints.values()}
     roots = sorted(links - children)
     if len(roots) != 1:
@@ -143,6 +152,8 @@ def _urdf_info(root: Element) -> UrdfInfo:
 
 
 _PACKAGE_URI = re.compile(r'filename="package://([^/"]+)/')
+_MESH_FILE = re.compile(r'filename="(/[^"]*)"')
+"""The absolute file names of a URDF whose mesh paths are resolved (:func:`_read_urdf`)."""
 
 
 @lru_cache(maxsize=8)
@@ -170,8 +181,38 @@ def urdf_text(profile: RobotProfile) -> str:
                                 + (f": {hint}" if hint else " (set model.packages in the profile)"))
         roots.append((package, str(root)))
     text = _read_urdf(str(path), tuple(roots))
+    for mesh in _MESH_FILE.findall(text):  # MuJoCo and placo open them: regular files only
+        check_regular(mesh, "model.urdf", profile.model.urdf, ProfileError)
     check_names(profile, urdf_info(text, profile.model.urdf))
     return text
+
+
+ASSET_DIRS = ("meshdir", "texturedir", "assetdir")
+"""The ``<compiler>`` attributes of an MJCF that name folders of its files."""
+MJCF_INCLUDES = 8
+"""Deepest chain of ``<include>`` files of an MJCF that is checked (MuJoCo's models use one)."""
+
+
+def check_mjcf_files(path: Path, field: str = "model.mjcf", depth: int = 0) -> None:
+    """Every file the MJCF at ``path`` names (``<include file>``, meshes, textures, height
+    fields: attributes ``file*``, relative to the model's folder or its ``compiler`` asset
+    directories) is a regular file if it exists; an included model is read as the MJCF itself
+    (:func:`read_xml`: kind, size, UTF-8, no DTD) and checked the same way. A ProfileError
+    names ``field`` otherwise."""
+    root = parse_xml(read_xml(path, field, ProfileError, "MJCF file"), field, str(path), ProfileError)
+    compiler = root.find("compiler")
+    dirs = [path.parent] + [path.parent / compiler.get(key, "") for key in ASSET_DIRS
+                            if compiler is not None and compiler.get(key)]
+    for element in root.iter():
+        for key, name in element.attrib.items():
+            if not key.startswith("file") or not name:
+                continue
+            for candidate in [Path(name)] if Path(name).is_absolute() else [d / name for d in dirs]:
+                check_regular(candidate, field, str(path), ProfileError)
+                if element.tag == "include" and candidate.is_file():
+                    if depth >= MJCF_INCLUDES:
+                        raise ProfileError(field, str(path), f"includes nested deeper than {MJCF_INCLUDES}")
+                    check_mjcf_files(candidate, field, depth + 1)
 
 
 def check_names(profile: RobotProfile, info: UrdfInfo) -> None:

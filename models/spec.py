@@ -29,12 +29,10 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from mpcpush.input_files import read_xml
-
 from .humanoid import humanoid_mjcf
 from .mjcf import ROOT_JOINT, TRACK_CAMERA, SceneOptions, scene_mjcf, track_camera
 from .profile import FOOT_FRAMES, HAND_FRAMES, LinkFrame, ProfileError, RobotProfile
-from .source import resolve, urdf_info, urdf_text
+from .source import check_mjcf_files, resolve, urdf_info, urdf_text
 
 SOLE_GEOMS = ("left_sole", "right_sole")
 PALM_GEOMS = ("left_palm", "right_palm")
@@ -95,7 +93,7 @@ def _parse(profile: RobotProfile) -> mujoco.MjSpec:
     if profile.model.mjcf:
         urdf_text(profile)  # the names are checked against the URDF placo loads
         path = resolve(profile.model.mjcf, profile, "model.mjcf")
-        read_xml(path, "model.mjcf", ProfileError, "MJCF file")  # kind, size, UTF-8, no DTD
+        check_mjcf_files(path)  # kind, size, UTF-8, no DTD; included and asset files regular
         try:
             return mujoco.MjSpec.from_file(str(path))
         except ValueError as exc:
@@ -114,6 +112,10 @@ def robot_spec(profile: RobotProfile) -> mujoco.MjSpec:
         raise ProfileError("model", "builtin", "the built-in robot has its own MJCF (scene_spec)")
     spec = _parse(profile)
     root = spec.worldbody.first_body()
+    if root is None:
+        key = "model.mjcf" if profile.model.mjcf else "model.urdf"
+        raise ProfileError(key, profile.model.mjcf or profile.model.urdf, "MuJoCo finds no body in it: "
+                           "not a robot model")
     free = [j for j in root.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
     if free:
         free[0].name = ROOT_JOINT

@@ -6,7 +6,9 @@ command), must be a regular file (a directory, a FIFO, a device such as a link t
 ``/dev/zero`` is refused), at most ``max_bytes`` long (checked on the open file, and at most
 that much is read) and valid UTF-8. :func:`parse_xml` parses an XML text with ``defusedxml``,
 which refuses any DTD (``<!DOCTYPE``) and so every entity (billion laughs, external entities
-reading local files), before MuJoCo or placo see the text. Each problem is a
+reading local files), before MuJoCo or placo see the text. :func:`parse_toml` parses a TOML
+text whatever it holds (nesting too deep for the parser, an integer beyond Python's digit
+limit are errors like invalid TOML). Each problem is a
 :class:`~mpcpush.errors.ScenarioError` ``FIELD=PATH: reason`` (or the ``error`` class given).
 """
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 import errno
 import os
 import stat
+import sys
 from pathlib import Path
 from typing import Any
 from xml.etree.ElementTree import Element, ParseError
@@ -23,6 +26,11 @@ from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import fromstring
 
 from mpcpush.errors import ScenarioError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - the tomli backport (a dependency on 3.10 only)
+    import tomli as tomllib
 
 MAX_TEXT_BYTES = 1_000_000
 """Largest scenario, sweep spec or robot profile [bytes] (the bundled ones are under 4 kB)."""
@@ -73,6 +81,35 @@ def read_text(path: str | os.PathLike[str], field: str, max_bytes: int = MAX_TEX
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise fail(f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})") from None
+
+
+def check_regular(path: str | os.PathLike[str], field: str, value: Any,
+                  error: type[ScenarioError] = ScenarioError) -> None:
+    """An ``error`` naming ``field`` and ``value`` if ``path`` exists and is not a regular file:
+    a file another program will read (a mesh, an included model), looked at with ``stat``, never
+    opened, so a FIFO or a device cannot block or flood the reader. A missing file is the
+    reader's to report."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return
+    if not stat.S_ISREG(mode):
+        raise error(field, value, f"names {str(path)!r}, which is {_kind(mode)}, not a regular file")
+
+
+def parse_toml(text: str, field: str, value: Any,
+               error: type[ScenarioError] = ScenarioError) -> dict[str, Any]:
+    """The table of the TOML ``text``; invalid TOML, nesting deeper than the parser's recursion
+    or an integer of more digits than Python converts is an ``error`` naming ``field`` and
+    ``value`` (the file): ``not valid TOML: ...``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(field, value, f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(field, value, "not valid TOML: nested too deeply") from None
+    except ValueError as exc:  # an integer beyond sys.get_int_max_str_digits()
+        raise error(field, value, f"not valid TOML: {exc}") from None
 
 
 def parse_xml(text: str, field: str, value: Any, error: type[ScenarioError] = ScenarioError) -> Element:

@@ -29,9 +29,13 @@ def _why(exc: OSError) -> str:
 
 def make_directory(path: Path, field: str) -> None:
     """Create the output directory ``path`` (and its parents) if missing; a ScenarioError
-    naming ``field`` if it cannot be, or exists and is not a directory."""
+    naming ``field`` if it cannot be, exists and is not a directory, or is a symbolic link
+    (outputs are never written through one; the folders above it are the caller's path)."""
     if "\0" in str(path):
         raise ScenarioError(field, str(path), "a path cannot hold a NUL character")
+    if path.is_symlink():
+        raise ScenarioError(field, str(path), "is a symbolic link; outputs are never written through "
+                            "links (name the directory itself)")
     if path.exists() and not path.is_dir():
         raise ScenarioError(field, str(path), "exists and is not a directory")
     try:
@@ -65,7 +69,8 @@ class DirLock:
     host and start): a second run into the same directory is a ScenarioError naming the pid; a
     lock left by a run that died (the kernel released it) is taken over (:attr:`stale_lock`).
     The lock file is opened without following a symbolic link (``O_NOFOLLOW``) and must be a
-    regular file: a link or a FIFO there is refused, the file it points to untouched.
+    regular file with no other name: a link, a FIFO or a hard link to another file there is
+    refused, the file it points to untouched.
     ``with DirLock(path, field):`` or :meth:`acquire` / :meth:`release`."""
 
     def __init__(self, path: str | os.PathLike[str], field: str = "--out") -> None:
@@ -88,9 +93,14 @@ class DirLock:
                     raise self._error(f"its lock {LOCK} is a symbolic link (never followed); "
                                       "remove it") from None
                 raise self._error(f"not writable ({_why(exc)})") from None
-            if not stat.S_ISREG(os.fstat(fd).st_mode):
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode):
                 os.close(fd)
                 raise self._error(f"its lock {LOCK} is not a regular file; remove it")
+            if st.st_nlink != 1:  # a hard link: writing the lock would change the other file
+                os.close(fd)
+                raise self._error(f"its lock {LOCK} is a hard link to another file (never written); "
+                                  "remove it")
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as exc:

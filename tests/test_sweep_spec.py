@@ -136,7 +136,7 @@ def test_invalid_toml_and_missing_file(tmp_path) -> None:
     """A TOML syntax error and a path that is neither a file nor a bundled name are one line each."""
     bad = tmp_path / "bad.toml"
     bad.write_text("job = push\n")
-    assert errors_of(str(bad))[0].startswith(f"SPEC={str(bad)!r}: invalid TOML:")
+    assert errors_of(str(bad))[0].startswith(f"SPEC={str(bad)!r}: not valid TOML:")
     assert errors_of("no_such_sweep")[0].startswith("SPEC='no_such_sweep': no such file, nor a bundled sweep")
 
 

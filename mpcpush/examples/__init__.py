@@ -36,7 +36,7 @@ def description(name: str) -> str:
 def scenario_source(arg: str) -> Path:
     """A scenario file path, or the name of a bundled example (``mpcpush examples``)."""
     path = Path(arg)
-    if not path.exists() and arg in names():
+    if arg in names() and not path.exists():  # a name first: no stat of a long or odd path
         return example_path(arg)
     return path
 
@@ -51,7 +51,7 @@ def resolve(source: Any) -> Path:
         path = scenario_source(os.fspath(source)) if isinstance(source, str) else Path(source)
         exists = path.exists()
     except (OSError, ValueError) as exc:  # embedded NUL, name too long...
-        raise ScenarioError("scenario", source, f"not a usable path ({exc})") from None
+        raise ScenarioError("scenario", os.fspath(source), f"not a usable path ({exc})") from None
     if not exists:
         raise ScenarioError("scenario", str(source), "no such file, nor a bundled example "
                             f"(known: {', '.join(names())})")

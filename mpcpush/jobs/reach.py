@@ -32,7 +32,7 @@ from mpcpush.models import humanoid
 from mpcpush.models.profile import RobotProfile
 from mpcpush.planning.scenario_plan import event_timelines
 from mpcpush.scenario.gait import FootstepTimeline
-from mpcpush.scenario.model import Scenario, load_scenario
+from mpcpush.scenario.model import Scenario
 from mpcpush.scenario.validation import read_json
 from mpcpush.wholebody.limbs import limb_lengths
 
@@ -177,7 +177,7 @@ def robot_scenario(source: str | Path | Mapping[str, Any] | Scenario,
     raw = source if isinstance(source, Mapping) else read_json(resolve(source))
     if isinstance(raw, Mapping) and "foot" not in raw:
         raw = {**raw, "foot": {"length": foot[0], "width": foot[1]}}
-    return load_scenario(raw)
+    return Scenario.from_dict(raw)  # a file's JSON that is not an object is an error, never a name
 
 
 def _shifted(raw: Mapping[str, Any], offset: np.ndarray) -> dict[str, Any]:

@@ -304,11 +304,15 @@ class RayEngine(Engine):
             return
         t0 = time.perf_counter()
         started = not ray.is_initialized()
+        # an empty working_dir: Ray then puts neither the working directory nor the script's
+        # folder on the workers' sys.path (nothing found there is imported by a worker)
+        empty = tempfile.TemporaryDirectory(prefix="mpcpush-ray-")
         try:
             if started:
                 local = {} if self.address else {"num_cpus": self.workers, "include_dashboard": False}
                 try:
-                    ray.init(address=self.address, runtime_env={"env_vars": dict(BLAS_ENV)},
+                    ray.init(address=self.address,
+                             runtime_env={"env_vars": dict(BLAS_ENV), "working_dir": empty.name},
                              log_to_driver=False, logging_level=logging.WARNING, **local)
                 except (ConnectionError, RuntimeError, ValueError) as exc:
                     raise ScenarioError("--address", self.address,
@@ -316,7 +320,11 @@ class RayEngine(Engine):
             capacity = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
             options = {"num_cpus": 1, "max_retries": 0}
             remote = ray.remote(**options)(execute)
-            ray.get([ray.remote(**options)(_warm).remote() for _ in range(min(capacity, len(pending)))])
+            try:
+                ray.get([ray.remote(**options)(_warm).remote() for _ in range(min(capacity, len(pending)))])
+            except Exception as exc:  # a worker that cannot import mpcpush (not installed there)
+                text = " ".join(str(exc).split())[:300]
+                raise ScenarioError("--engine", "ray", f"Ray workers cannot load mpcpush: {text}") from None
             self.startup_s = time.perf_counter() - t0
             flight: dict[Any, tuple[Task, float]] = {}
             try:
@@ -347,6 +355,7 @@ class RayEngine(Engine):
         finally:
             if started:
                 ray.shutdown()
+            empty.cleanup()
 
 
 def reachable(address: str, timeout: float = 5.0) -> None:

@@ -45,7 +45,7 @@ from tqdm import tqdm
 
 import mpcpush
 from mpcpush.errors import MpcpushError, ScenarioError
-from mpcpush.input_files import MAX_TEXT_BYTES, read_text
+from mpcpush.input_files import MAX_TEXT_BYTES, parse_toml, read_text
 from mpcpush.scenario.limits import LIMITS
 from mpcpush.scenario.model import load_scenario
 from mpcpush.sweeps.options import (
@@ -61,11 +61,6 @@ from mpcpush.sweeps.options import (
     problem,
     unwrap,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - the tomli backport (a dependency on 3.10 only)
-    import tomli as tomllib
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 """Bundled sweeps (``NAME.toml``) and scenarios (``NAME.json``)."""
@@ -174,8 +169,8 @@ def bundled_sweeps() -> dict[str, str]:
     out = {}
     for path in sorted(EXAMPLES.glob("*.toml")):
         try:
-            out[path.stem] = str(tomllib.loads(path.read_text()).get("description", ""))
-        except tomllib.TOMLDecodeError:
+            out[path.stem] = str(parse_toml(path.read_text(), "SPEC", str(path)).get("description", ""))
+        except ScenarioError:
             out[path.stem] = "(invalid TOML)"
     return out
 
@@ -194,14 +189,10 @@ def _read(source: str | Path) -> tuple[dict[str, Any], Path, str]:
             raise SweepSpecError([f"SPEC={str(source)!r}: no such file, nor a bundled sweep "
                                   f"(bundled: {names})"])
         path = bundled
-    try:  # a regular file of at most MAX_TEXT_BYTES, UTF-8
-        text = read_text(path, "SPEC", MAX_TEXT_BYTES, "sweep spec")
+    try:  # a regular file of at most MAX_TEXT_BYTES, UTF-8, TOML
+        raw = parse_toml(read_text(path, "SPEC", MAX_TEXT_BYTES, "sweep spec"), "SPEC", str(path))
     except ScenarioError as exc:
         raise SweepSpecError([str(exc)]) from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepSpecError([f"SPEC={str(path)!r}: invalid TOML: {exc}"]) from None
     return raw, path.parent, str(path)
 
 

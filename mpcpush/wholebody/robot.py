@@ -13,7 +13,7 @@ import placo
 
 from mpcpush.errors import ControlError
 from mpcpush.models import humanoid
-from mpcpush.models.profile import FOOT_FRAMES, RobotProfile
+from mpcpush.models.profile import FOOT_FRAMES, ProfileError, RobotProfile
 from mpcpush.models.robots import robot_profile
 from mpcpush.models.source import placo_urdf
 
@@ -65,8 +65,11 @@ def load_profile_robot(robot: str | RobotProfile = "builtin") -> placo.HumanoidR
     if profile.model.kind == "builtin":
         return load_robot()
     text = placo_urdf(profile)
-    with _quiet_stderr():
-        robot_ = placo.HumanoidRobot(str(Path(profile.model.base)), placo.Flags.ignore_collisions, text)
+    try:
+        with _quiet_stderr():
+            robot_ = placo.HumanoidRobot(str(Path(profile.model.base)), placo.Flags.ignore_collisions, text)
+    except (ValueError, RuntimeError) as exc:  # pinocchio's URDF parser refused the model
+        raise ProfileError("model.urdf", profile.model.urdf, f"placo cannot load it: {exc}") from None
     q = robot_.state.q.copy()
     q[0:7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
     for name, value in profile.home.items():
