@@ -36,18 +36,13 @@ Names of joints and links are checked against the model when it is built
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from mpcpush.errors import ScenarioError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from mpcpush.input_files import MAX_TEXT_BYTES, parse_toml, read_text
 
 Vec3 = tuple[float, float, float]
 Group = Literal["legs", "arms", "chest", "other"]
@@ -63,6 +58,14 @@ like the world (x forward, z up) when the arm hangs straight down, so that the p
 FRAMES = (TRUNK_FRAME, *FOOT_FRAMES, *HAND_FRAMES)
 GROUPS: tuple[Group, ...] = ("legs", "arms", "chest", "other")
 LIMBS = ("left_leg", "right_leg", "left_arm", "right_arm", "chest")
+
+
+MAXIMUM = {"m": 3.0, "s": 10.0, "kg": 1000.0, "N": 5000.0, "rad": 2.0 * math.pi,
+           "N m/rad": 1e6, "N m s/rad": 1e5, "kg m^2": 100.0, "N m": 1e5}
+"""The largest number of each unit a profile may state: lengths of a robot of at most 3 m
+(``limits.com_height``), step times of 10 s, the object mass and the forces of
+``mpcpush.scenario.limits`` (1000 kg, 5000 N), angles of one turn, servo gains, armatures and torques
+far beyond any humanoid's (a stiffer servo is not simulated stably at the 2 ms step)."""
 
 
 class ProfileError(ScenarioError):
@@ -289,6 +292,10 @@ class _Reader:
         if value < minimum or (strict and value == minimum):
             raise ProfileError(self.name(sub), value,
                                f"must be {'>' if strict else '>='} {minimum:g}{' ' + unit if unit else ''}")
+        most = MAXIMUM.get(unit, math.inf)
+        if value > most:
+            raise ProfileError(self.name(sub), value, f"must be <= {most:g} {unit} (a robot of "
+                               "at most 3 m; models.profile.MAXIMUM)")
         return float(value)
 
     def optional(self, sub: str, unit: str = "") -> float | None:
@@ -298,6 +305,7 @@ class _Reader:
         value = self.table.get(sub, default)
         if not isinstance(value, str) or not value:
             raise ProfileError(self.name(sub), value, "expected a non-empty string")
+        _printable(self.name(sub), value)
         return value
 
     def vec3(self, sub: str, default: Vec3 | None = None, positive: bool = False) -> Vec3:
@@ -306,8 +314,8 @@ class _Reader:
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
                            and math.isfinite(v) for v in value)):
             raise ProfileError(self.name(sub), value, "expected [x, y, z], three finite numbers")
-        if positive and min(value) <= 0.0:
-            raise ProfileError(self.name(sub), value, "sizes must be > 0 m")
+        if positive and (min(value) <= 0.0 or max(value) > MAXIMUM["m"]):
+            raise ProfileError(self.name(sub), value, f"sizes must be > 0 and <= {MAXIMUM['m']:g} m")
         return (float(value[0]), float(value[1]), float(value[2]))
 
     def names(self, sub: str, required: bool = True) -> tuple[str, ...]:
@@ -317,7 +325,17 @@ class _Reader:
             raise ProfileError(self.name(sub), value, "expected a non-empty list of joint names")
         if len(set(value)) != len(value):
             raise ProfileError(self.name(sub), value, "lists a joint twice")
+        for v in value:
+            _printable(self.name(sub), v)
         return tuple(value)
+
+
+def _printable(key: str, value: str) -> None:
+    """A ProfileError if the string ``value`` holds a control character (NUL, a newline ...):
+    names and paths of a profile reach MuJoCo's and placo's C++ parsers."""
+    bad = next((c for c in value if not c.isprintable()), None)
+    if bad is not None:
+        raise ProfileError(key, value, f"holds the control character {bad!r}")
 
 
 def _frame(r: _Reader) -> LinkFrame:
@@ -348,6 +366,8 @@ def profile_from_dict(raw: Mapping[str, Any], name: str = "", base: str | Path =
     packages = m.table.get("packages", {})
     if not isinstance(packages, Mapping) or not all(isinstance(v, str) for v in packages.values()):
         raise ProfileError(m.name("packages"), packages, "expected a table of package = directory")
+    for key, directory in packages.items():
+        _printable(m.name(f"packages.{key}"), f"{key}{directory}")
     model = ModelSource("urdf", m.string("urdf"), m.string("mjcf") if "mjcf" in m.table else "",
                         dict(packages), str(base))
     j = top.sub("joints", required=True)
@@ -369,7 +389,7 @@ def profile_from_dict(raw: Mapping[str, Any], name: str = "", base: str | Path =
     p.keys(("size",))
     palm = p.vec3("size", positive=True)
     h = top.sub("home", required=True)
-    home = {k: h.number(k, minimum=-math.inf) for k in h.table}
+    home = {k: h.number(k, minimum=-math.inf, unit="rad") for k in h.table}
     g = top.sub("gains", required=True)
     g.keys(GROUPS)
     missing = [grp for grp in ("legs", "arms", "chest") if grp not in g.table]
@@ -437,10 +457,6 @@ def load_profile_file(path: str | Path) -> RobotProfile:
     """Read a profile from the TOML file ``path`` (relative paths inside are from its folder)."""
     path = Path(path)
     where = f"{path.name}: "
-    try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ProfileError("robot", str(path), "no such file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ProfileError(f"{path.name}", "TOML", f"not valid TOML: {exc}") from None
+    text = read_text(path, "robot", MAX_TEXT_BYTES, "robot profile", ProfileError)
+    raw = parse_toml(text, path.name, "TOML", ProfileError)
     return profile_from_dict(raw, path.stem, path.parent.resolve(), where)

@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
@@ -27,12 +27,13 @@ from mpcpush.cli_flags import (
     add_robot_flag,
     add_run_flags,
     add_video_flags,
+    path_arg,
     push_report,
     subparsers,
     suggestion,
 )
 from mpcpush.files import Interrupted, OutputDir, check_file_target, signals_interrupt, write_file
-from mpcpush.jobs.outcome import describe, exit_code, mm
+from mpcpush.jobs.outcome import describe, exit_code, mm, plan_verdict
 from mpcpush.models.robots import known_robots
 from mpcpush.output.video import VIDEO_SIZE, parse_size, select_gl_backend
 from mpcpush.planning.options import check_planner_names
@@ -104,7 +105,8 @@ def cmd_robots(args: argparse.Namespace) -> int:
 
 @command("plan")
 def cmd_plan(args: argparse.Namespace) -> int:
-    """Plan a scenario, print a summary, optionally write the arrays and a plot."""
+    """Plan a scenario, print a summary, optionally write the arrays and a plot (exit 1 if the
+    plan's ZMP leaves the support, 3 if it misses its reference beyond 0.1 m)."""
     out = None if args.out is None else check_file_target(args.out, ".npz", "--out")
     png = None if args.plot is None else check_file_target(args.plot, ".png", "--plot")
     if out is not None and png is not None and out.resolve() == png.resolve():
@@ -129,7 +131,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
         figure = plan_figure(result)
         print(f"wrote {write_file(png, lambda tmp: save_figure(figure, tmp))}")
-    return 0
+    code, failure = plan_verdict(result.t, result.zmp, result.zmp_ref, result.zmp_margin)
+    if failure:
+        print(f"mpcpush: plan failed: planner {result.planner}: {failure}", file=sys.stderr)
+    return code
 
 
 def planner_list(arg: str) -> list[str]:
@@ -292,7 +297,7 @@ class ArgumentParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         """Exit 2 with one line naming the error (argparse calls it for a bad command line)."""
-        msg = " ".join(message.split())
+        msg = field_form(" ".join(message.split()))
         self.exit(2, f"mpcpush: error: {msg} (see `{self.prog} --help`)\n")
 
     def parse_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
@@ -305,6 +310,22 @@ class ArgumentParser(argparse.ArgumentParser):
             unknown = next((a for a in extra if a.startswith("-")), extra[0])
             sub.error(f"unrecognized arguments: {' '.join(extra)}{suggestion(unknown, sub)}")
         return parsed
+
+
+def field_form(message: str) -> str:
+    """An argparse message about one argument in the ``FIELD=VALUE: reason`` form:
+    ``argument --mass: invalid float value: 'x'`` -> ``--mass='x': invalid float value``; other
+    messages (a missing or unknown argument) as they are."""
+    m = re.fullmatch(r"argument ([^:]+): (.*)", message)
+    if m is None:
+        return message
+    name, reason = m.group(1).split("/")[0], m.group(2)
+    value = re.search(r"(?:value|choice): ('(?:[^'\\]|\\.)*'|\S+)", reason)
+    if value is not None:
+        return f"{name}={value.group(1)}: {(reason[:value.start(1) - 2] + reason[value.end(1):]).strip()}"
+    if reason.startswith("expected one argument") and name.startswith("-"):
+        reason += f" (a value that starts with '-' is given as {name}=-1)"
+    return f"{name}=None: {reason}"
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -328,11 +349,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from mpcpush.sweeps.spec import load_sweep
 
     engine = make_engine(args.engine, args.workers, args.address, args.run_timeout)
-    spec = load_sweep(args.spec)
-    print(f"sweep {spec.source}: {len(spec.runs)} {spec.job} runs on {engine.name}", file=sys.stderr)
+    spec = load_sweep(args.spec, progress=not args.quiet)
+    def started() -> None:  # once --out is locked and checked
+        print(f"sweep {spec.source}: {len(spec.runs)} {spec.job} runs on {engine.name}", file=sys.stderr)
+
     try:
         report = run_sweep(spec, args.out, engine, progress=not args.quiet,
-                           retry_failed=args.retry_failed)
+                           retry_failed=args.retry_failed, on_start=started)
     except SweepInterrupted as exc:
         print(f"mpcpush: sweep interrupted ({exc}); {exc.kept} of {exc.total} runs finished and "
               f"kept in {args.out}, the same command resumes", file=sys.stderr)
@@ -361,9 +384,10 @@ def parser() -> argparse.ArgumentParser:
     sp = add("plan", cmd_plan)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planner", default="analytic", help="registry name (see `mpcpush planners`)")
-    sp.add_argument("--out", type=Path, help="write the plan arrays to exactly this .npz file "
+    sp.add_argument("--out", type=path_arg("--out"), help="write the plan arrays to exactly this .npz file "
                     "(its directory must exist; an existing file is replaced, atomically)")
-    sp.add_argument("--plot", type=Path, help="write COG, ZMP and reference per axis to this .png")
+    sp.add_argument("--plot", type=path_arg("--plot"),
+                    help="write COG, ZMP and reference per axis to this .png")
     sp = add("compare", cmd_compare)
     sp.add_argument("scenario", help="scenario JSON file, or a bundled example name")
     sp.add_argument("--planners", default=",".join(solvers.available_planners()),
@@ -371,7 +395,8 @@ def parser() -> argparse.ArgumentParser:
                     "%(default)s)")
     sp.add_argument("--solver", help="QP solver of lmpc, preview-qp and herdt (a qpsolvers name; "
                     "default: the fastest installed)")
-    sp.add_argument("--plot", type=Path, help="overlay COG and ZMP of every planner in this .png")
+    sp.add_argument("--plot", type=path_arg("--plot"),
+                    help="overlay COG and ZMP of every planner in this .png")
     sp.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sp = add("walk", cmd_walk)
     sp.add_argument("scenario", nargs="?", help="scenario JSON file or bundled example name "
@@ -414,13 +439,14 @@ def parser() -> argparse.ArgumentParser:
                     "never pushes it toward the robot")
     add_run_flags(sp)
     sp = add("render", cmd_render)
-    sp.add_argument("run_dir", type=Path, metavar="RUN_DIR",
+    sp.add_argument("run_dir", type=path_arg("run_dir"), metavar="RUN_DIR",
                     help="output directory of mpcpush push or walk (summary.json, log.npz)")
     add_video_flags(sp, required=True)
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp = add("sweep", cmd_sweep)
     sp.add_argument("spec", help="sweep TOML file, or a bundled sweep name (see `mpcpush examples`)")
-    sp.add_argument("--out", type=Path, required=True, help="output directory (runs/, results.csv)")
+    sp.add_argument("--out", type=path_arg("--out"), required=True,
+                    help="output directory (runs/, results.csv)")
     sp.add_argument("--engine", choices=("local", "ray"), default="local",
                     help="local processes (default) or Ray (pip install \".[ray]\")")
     sp.add_argument("--workers", type=int, help="runs at the same time (default: the cores; "

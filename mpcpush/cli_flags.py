@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import argparse
 import difflib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from mpcpush.errors import ScenarioError
+from mpcpush.errors import FieldError, MpcpushError, ScenarioError
 from mpcpush.examples import scenario_source
 from mpcpush.jobs.outcome import describe, mm, newtons
 from mpcpush.models.mjcf import SceneOptions
@@ -102,6 +102,19 @@ def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
     return run_options("walk", values, overrides), scenario
 
 
+def path_arg(flag: str) -> Callable[[str], Path]:
+    """The type of a path argument ``flag`` (``--out``, ``--plot``, ``--video``, RUN_DIR): not
+    empty (``Path("")`` is the working directory, which no output should silently become). Its
+    error is an :class:`MpcpushError`, which argparse lets through: one ``FIELD=VALUE: reason``."""
+
+    def parse(text: str) -> Path:
+        if not text.strip():
+            raise MpcpushError(str(FieldError(flag, text, "an empty path; name a file or directory")))
+        return Path(text)
+
+    return parse
+
+
 def fixed(value: float, digits: int = 3) -> str:
     """``value`` with ``digits`` decimals, never ``-0.000`` (a value that rounds to zero)."""
     return f"{round(value, digits) + 0.0:.{digits}f}"
@@ -150,22 +163,22 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--control-rate", type=float, metavar="HZ",
                     help="rate of the controller, IK, feed-forward and stabilizer [Hz] (default 500, "
                     f"every 2 ms MuJoCo step; {control_rates()} Hz: every 2, 3, 4 or 5 steps)")
-    sp.add_argument("--config", type=Path, metavar="RUN.toml|RUN.json",
+    sp.add_argument("--config", type=path_arg("--config"), metavar="RUN.toml|RUN.json",
                     help="a run file: the options as in a sweep's [base] table (or a run's own "
                     "summary.json, to run it again); the flags given override it")
-    sp.add_argument("--rerun", type=Path, metavar="FILE.rrd",
+    sp.add_argument("--rerun", type=path_arg("--rerun"), metavar="FILE.rrd",
                     help="write the run as a rerun recording (bodies, object, forces, ZMP, support "
                     "polygons, COG and plan over the simulated time; open with `rerun FILE.rrd`; "
                     'needs pip install "mpcpush[rerun]")')
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
-    sp.add_argument("--out", type=Path, required=True, help="output directory")
+    sp.add_argument("--out", type=path_arg("--out"), required=True, help="output directory")
     add_video_flags(sp)
 
 
 def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None:
     """The ``--video`` and ``--video-size`` flags (``required``: ``render`` needs ``--video``)."""
-    sp.add_argument("--video", type=Path, metavar="FILE.mp4", required=required,
+    sp.add_argument("--video", type=path_arg("--video"), metavar="FILE.mp4", required=required,
                     help="write an H.264 MP4 of the run (30 fps, offscreen; time, phase, hand "
                     "force, ZMP, support polygon and COG drawn in; needs "
                     'pip install "mpcpush[video]")')

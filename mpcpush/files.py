@@ -28,16 +28,13 @@ A job (walk, push) writes its results through an :class:`OutputDir`::
 from __future__ import annotations
 
 import contextlib
-import errno
-import fcntl
 import itertools
 import json
 import math
 import os
 import signal
-import socket
 import threading
-import time
+import zipfile
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from types import FrameType, TracebackType
@@ -46,13 +43,14 @@ from typing import Any
 import numpy as np
 
 from mpcpush.errors import ScenarioError
+from mpcpush.locks import LOCK, TMP_GLOB, DirLock, _why, make_directory, refuse_links, remove_temporaries
+
+__all__ = ["LOCK", "SUMMARY", "TMP_GLOB", "DirLock", "Interrupted", "OutputDir", "check_file_target",
+           "make_directory", "refuse_links", "remove_temporaries", "signals_interrupt", "write_file",
+           "write_npz_file"]
 
 SUMMARY = "summary.json"
 """The file written last: its presence means the run completed."""
-LOCK = ".mpcpush.lock"
-"""The lock file of a run directory (holds the running process's pid, host and start)."""
-TMP_GLOB = ".*.tmp-*"
-"""Temporary files of this module (removed on entry and on exit)."""
 
 _counter = itertools.count()
 
@@ -111,10 +109,6 @@ def _signals_blocked() -> Iterator[None]:
 # --- one file -----------------------------------------------------------------------------
 
 
-def _why(exc: OSError) -> str:
-    return exc.strerror or type(exc).__name__
-
-
 def check_file_target(path: str | os.PathLike[str], suffix: str, field: str = "--out") -> Path:
     """``path`` as the target of one output file, checked before any work: it must end in
     ``suffix``, its directory must exist and be writable, and it must not exist or be a
@@ -125,6 +119,9 @@ def check_file_target(path: str | os.PathLike[str], suffix: str, field: str = "-
         raise ScenarioError(field, str(p), "a path cannot hold a NUL character")
     if p.is_dir():
         raise ScenarioError(field, str(p), "is a directory; give a file name ending in " + suffix)
+    if p.is_symlink():
+        raise ScenarioError(field, str(p), "is a symbolic link; it is not written through "
+                            "(name the file itself)")
     if p.exists() and not p.is_file():
         raise ScenarioError(field, str(p), "exists and is not a regular file")
     if p.suffix != suffix:
@@ -153,6 +150,8 @@ def write_file(path: str | os.PathLike[str], write: Callable[[Path], Any]) -> Pa
     path = Path(path)
     tmp = _temp_name(path)
     try:
+        # created here, exclusively and not through a link: the writer opens our own file
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644))
         write(tmp)
         fd = os.open(tmp, os.O_RDONLY)
         try:
@@ -169,13 +168,37 @@ def write_file(path: str | os.PathLike[str], write: Callable[[Path], Any]) -> Pa
 
 
 def _npz_writer(arrays: Mapping[str, Any], compressed: bool) -> Callable[[Path], None]:
-    """A writer of ``arrays`` as ``.npz`` to exactly the path given (through a file object:
-    numpy appends ``.npz`` to a name without it)."""
-    save = np.savez_compressed if compressed else np.savez
+    """A writer of ``arrays`` as ``.npz`` to exactly the path given, one array after the other
+    (the arrays numpy's ``savez`` writes, the same file to ``numpy.load``). A mapping with
+    ``chunks(name)`` and ``shape(name)`` (a run's log, :class:`mpcpush.loop.log.LogArrays`)
+    is written a block of rows at a time: the whole log is never in memory."""
+    method = zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED
+    blocks = getattr(arrays, "chunks", None)
+
+    def member(zf: zipfile.ZipFile, name: str) -> None:
+        with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+            if blocks is None:
+                np.lib.format.write_array(f, np.asanyarray(arrays[name]), allow_pickle=True)
+                return
+            shape = tuple(getattr(arrays, "shape")(name))  # noqa: B009 (duck-typed mapping)
+            parts = iter(blocks(name))
+            first = np.asanyarray(next(parts, np.empty((0, *shape[1:]))))
+            if first.ndim == 0 or first.dtype.hasobject or len(first) == shape[0]:
+                rest = list(parts)  # one block: an added array, or a log shorter than a chunk
+                whole = np.concatenate([first, *rest]) if rest else first
+                np.lib.format.write_array(f, whole, allow_pickle=True)
+                return
+            header = {"descr": np.lib.format.dtype_to_descr(first.dtype), "fortran_order": False,
+                      "shape": shape}
+            np.lib.format.write_array_header_1_0(f, header)
+            f.write(np.ascontiguousarray(first).data)
+            for block in parts:
+                f.write(np.ascontiguousarray(block, dtype=first.dtype).data)
 
     def write(tmp: Path) -> None:
-        with open(tmp, "wb") as f:
-            save(f, **arrays)
+        with zipfile.ZipFile(tmp, "w", compression=method, allowZip64=True) as zf:
+            for name in arrays:
+                member(zf, name)
 
     return write
 
@@ -227,6 +250,7 @@ class OutputDir:
         self.complete = False
         self.stale_lock: int | None = None
         self._fd: int | None = None
+        self._dirlock = DirLock(self.path, field)
         self._signals: contextlib.ExitStack | None = None
 
     # --- entry: check, lock, clean ---------------------------------------------------------
@@ -238,67 +262,30 @@ class OutputDir:
         if self._fd is not None:
             raise RuntimeError("OutputDir is not reentrant")
         p = self.path
-        if "\0" in str(p):
-            raise self._error("a path cannot hold a NUL character")
-        if p.exists() and not p.is_dir():
-            raise self._error("exists and is not a directory")
-        try:
-            p.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise self._error(f"cannot be created ({_why(exc)})") from None
+        make_directory(p, self.field)
         self._lock()
         try:
-            for stale in p.glob(TMP_GLOB):
-                with contextlib.suppress(OSError):
-                    stale.unlink()
+            refuse_links(p, self.field)
+            remove_temporaries(p)
             with contextlib.suppress(FileNotFoundError):
                 (p / SUMMARY).unlink()
         except OSError as exc:
             self._unlock()
             raise self._error(f"cannot be cleaned ({_why(exc)})") from None
+        except ScenarioError:
+            self._unlock()
+            raise
         self._signals = contextlib.ExitStack()
         self._signals.enter_context(signals_interrupt())
         return self
 
     def _lock(self) -> None:
-        lock = self.path / LOCK
-        for _ in range(5):
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
-            except OSError as exc:
-                raise self._error(f"not writable ({_why(exc)})") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError as exc:
-                info = _read_lock(fd)
-                os.close(fd)
-                if exc.errno in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                    who = f"pid {info.get('pid', '?')} on {info.get('host', '?')}"
-                    raise self._error(f"in use by another run ({who}; lock {str(lock)!r})") from None
-                raise self._error(f"cannot be locked ({_why(exc)})") from None
-            try:  # the lock file may have been replaced between open and flock: retry
-                same = os.fstat(fd).st_ino == os.stat(lock).st_ino
-            except FileNotFoundError:
-                same = False
-            if not same:
-                os.close(fd)
-                continue
-            pid = _read_lock(fd).get("pid")
-            if isinstance(pid, int):  # left by a run that ended without releasing it (killed)
-                self.stale_lock = pid
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, json.dumps({"pid": os.getpid(), "host": socket.gethostname(),
-                                      "started": time.time()}).encode(), 0)
-            self._fd = fd
-            return
-        raise self._error("cannot be locked (the lock file keeps changing)")
+        self._dirlock.acquire()
+        self.stale_lock = self._dirlock.stale_lock
+        self._fd = self._dirlock.fd
 
     def _unlock(self) -> None:
-        if self._fd is None:
-            return
-        with contextlib.suppress(OSError):
-            os.unlink(self.path / LOCK)
-        os.close(self._fd)
+        self._dirlock.release()
         self._fd = None
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
@@ -307,9 +294,7 @@ class OutputDir:
             if self._signals is not None:
                 self._signals.close()
                 self._signals = None
-            for stale in self.path.glob(TMP_GLOB):
-                with contextlib.suppress(OSError):
-                    stale.unlink()
+            remove_temporaries(self.path)
             self._unlock()
         if isinstance(exc, Interrupted):
             exc.output_dir = self.path
@@ -328,6 +313,8 @@ class OutputDir:
             raise RuntimeError("write inside `with OutputDir(...)`")
         if self.complete:
             raise RuntimeError(f"{SUMMARY} is written last; {name!r} comes after it")
+        if self.file(name).is_symlink():  # made while the run ran: never written through
+            raise self._error(f"{name!r} became a symbolic link; not written through it")
         path = write_file(self.file(name), write)
         self.files[name] = path
         return path
@@ -361,11 +348,3 @@ class OutputDir:
         path = self.write_with(SUMMARY, lambda tmp: tmp.write_text(text, encoding="utf-8"))
         self.complete = True
         return path
-
-
-def _read_lock(fd: int) -> dict[str, Any]:
-    try:
-        info = json.loads(os.pread(fd, 4096, 0).decode() or "{}")
-    except (OSError, ValueError):
-        return {}
-    return info if isinstance(info, dict) else {}

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from mpcpush.api_checks import check_field_types
 from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
@@ -140,12 +141,19 @@ class PushOptions:
     continuous: ContinuousGait | None = None
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         given = ("friction", "duration", "hand_height", "position_step", "distance")
         positive_fields(self, {n: u for n, u in zip(given, ("-", "s", "m", "m", "m"), strict=True)
                                if getattr(self, n) is not None})
         if self.mass is not None and (isinstance(self.mass, bool) or not isinstance(self.mass, (int, float))
                                       or not (math.isfinite(self.mass) and self.mass >= 0.0)):
             raise ScenarioError("mass", self.mass, "must be >= 0 kg (0: no object)")
+        if self.mass is not None and self.mass > LIMITS.object_mass:
+            raise ScenarioError("mass", self.mass, f"must be <= {LIMITS.object_mass:g} kg "
+                                "(limits.object_mass)")
+        if isinstance(self.friction, (int, float)) and self.friction > LIMITS.friction:
+            raise ScenarioError("friction", self.friction, f"must be <= {LIMITS.friction:g} "
+                                "(limits.friction)")
         if not isinstance(self.robot, str) or not self.robot:
             raise ScenarioError("robot", self.robot, "expected a robot name or a .toml profile path")
         lo, hi = LIMITS.sim_duration

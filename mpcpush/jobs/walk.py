@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 import time
 import typing
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 import placo
 
+from mpcpush.api_checks import check_field_types, instance
 from mpcpush.control.feet import SwitchedFeet, TimelineFeet
 from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.walking import WalkingController
@@ -93,6 +95,7 @@ class WalkOptions:
     robot: str = "builtin"
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         most = LIMITS.max_walk_steps
         if isinstance(self.steps, bool) or not isinstance(self.steps, int) or not 1 <= self.steps <= most:
             raise ScenarioError("steps", self.steps, f"need 1 to {most} steps (limits.max_walk_steps)")
@@ -212,7 +215,11 @@ def walk(scenario: str | Path | Mapping[str, Any] | Scenario | None = None,
     called with the simulated time and the MuJoCo data after every control step; ``video``
     records the run's MP4 (``files["video"]``).
     """
-    options = (WalkOptions() if options is None else options).resolved()
+    options = WalkOptions() if options is None else options
+    instance("options", options, WalkOptions, "a WalkOptions (or None)")
+    instance("out", out, (str, os.PathLike, type(None)), "a directory path (or None)")
+    instance("hooks", hooks, tuple, "a tuple of callables hook(t, data)")
+    options = options.resolved()
     if options.viewer:
         check_display()
     sc, robot = prepare(scenario, options)
@@ -293,18 +300,20 @@ def write(result: WalkResult, out: OutputDir, plots: bool = True) -> dict[str, P
     arrays["zmp_ref"] = result.timeline.zmp_reference()(np.minimum(arrays["t"], plan.t[-1]))
     arrays["zmp_margin"] = result.zmp_margin
     steps = result.timeline.footsteps
-    files["log"] = out.write_npz("log.npz", {
-        **arrays, **result.contacts, **result.video_log, "joint_names": np.array(log.joint_names),
+    arrays.update(result.contacts)
+    arrays.update(result.video_log)  # the channels stay on disk: written a block at a time
+    files["log"] = out.write_npz("log.npz", arrays.with_extra({
+        "joint_names": np.array(log.joint_names),
         "plan_t": plan.t, "plan_com": plan.com, "plan_com_vel": plan.com_vel,
         "plan_zmp": plan.zmp, "plan_zmp_ref": plan.zmp_ref, "knots": result.timeline.knots,
         "footsteps": np.array([[s.x, s.y] for s in steps]),
         "footstep_sides": np.array([s.side for s in steps]),
-        "fell_at": math.nan if log.fell_at is None else log.fell_at})
+        "fell_at": math.nan if log.fell_at is None else log.fell_at}), compressed=True)
     if plots:
         from mpcpush.output.figures import save_figure  # matplotlib, ~1 s of start-up
         from mpcpush.output.figures.walk import walk_figure
 
-        files["plot"] = out.write_figure("walk.png", walk_figure(result, {**arrays, **result.contacts}),
+        files["plot"] = out.write_figure("walk.png", walk_figure(result, arrays),
                                            save_figure)
     files["summary"] = out.write_summary(result.summary.to_dict())
     return files

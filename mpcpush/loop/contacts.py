@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
-from mpcpush.loop.log import Channels
+from mpcpush.loop.log import Channels, LogArrays
 from mpcpush.models.profile import FOOT_FRAMES
 from mpcpush.scenario.gait import PhaseTimeline
 from mpcpush.scenario.types import Side
@@ -110,8 +110,9 @@ class ContactRecorder:
             row.append(np.concatenate([data.xpos[b], data.xquat[b]]))
         self.rows.add(*row)
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded channels, one row per control step."""
+    def arrays(self) -> LogArrays:
+        """The recorded channels, one row per control step (read from their spool on demand:
+        :class:`~mpcpush.loop.log.LogArrays`)."""
         return self.rows.arrays()
 
 

@@ -1,13 +1,14 @@
-"""Checks of a planner's options before any solve: the names of ``compare``, the types of a
-planner's constructor options, and the sizes a planner instance will work with (its horizons
-and constraint points held within :mod:`mpcpush.scenario.limits`).
+"""Checks of a planner's options before any solve: the names of ``compare`` and the sizes a
+planner instance will work with (its horizons and constraint points held within
+:mod:`mpcpush.scenario.limits`). The types of a planner's constructor options are checked by
+:func:`mpcpush.scenario.validation.check_option_types`, below the planners (``get_planner``
+calls it).
 """
 
 from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Mapping
 from dataclasses import fields, is_dataclass
 from typing import Any
 
@@ -31,21 +32,6 @@ def check_planner_names(names: Any, field: str = "planners") -> list[str]:
     for name in names:
         planner_class(name)  # PlannerNotFound for an unknown or unavailable name
     return list(names)
-
-
-def check_option_types(planner: str, options: Mapping[str, Any]) -> None:
-    """Types of a planner's constructor options: ``solver`` a name (or None), every other one
-    a finite real number. One ScenarioError names every bad ``planner.option``."""
-    c = Checker(f"{planner}.")
-    for key, value in options.items():
-        if not isinstance(key, str):
-            c.fail(str(key), value, "option names are strings")
-        elif key == "solver":
-            if value is not None and not isinstance(value, str):
-                c.fail(key, value, "expected a solver name")
-        else:
-            c.number(key, value)
-    c.done()
 
 
 def check_planner(pl: Any, dt: float, samples: int, planned_samples: int,

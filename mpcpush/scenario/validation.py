@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from mpcpush.errors import FieldError, ScenarioError
+from mpcpush.input_files import read_text
 from mpcpush.scenario.limits import LIMITS, Limits
 
 
@@ -209,26 +210,7 @@ def read_json(path: Path, field: str = "scenario", limits: Limits = LIMITS) -> A
     large, unreadable, not UTF-8, invalid JSON, nested too deep) is a ScenarioError naming the
     path."""
     name = str(path)
-    try:
-        st = path.stat()
-    except OSError as exc:
-        raise ScenarioError(field, name, exc.strerror or "cannot be read") from None
-    if path.is_dir():
-        raise ScenarioError(field, name, "is a directory, not a scenario file")
-    if not path.is_file():
-        raise ScenarioError(field, name, "not a regular file")
-    if st.st_size > limits.max_file_bytes:
-        raise ScenarioError(field, name, f"{st.st_size} bytes; a scenario file has at most "
-                            f"{limits.max_file_bytes} (limits.max_file_bytes)")
-    try:
-        data = path.read_bytes()[: limits.max_file_bytes + 1]
-    except OSError as exc:
-        raise ScenarioError(field, name, exc.strerror or "cannot be read") from None
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(field, name, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at "
-                            f"offset {exc.start})") from None
+    text = read_text(path, field, limits.max_file_bytes, "scenario file")
     try:
         raw = json.loads(text)
     except RecursionError:
@@ -246,3 +228,18 @@ def read_json(path: Path, field: str = "scenario", limits: Limits = LIMITS) -> A
 def show_list(values: Sequence[Any]) -> str:
     """``values`` as a comma-separated list of their reprs, for messages."""
     return ", ".join(repr(v) for v in values)
+
+
+def check_option_types(planner: str, options: Mapping[str, Any]) -> None:
+    """Types of a planner's constructor options: ``solver`` a name (or None), every other one
+    a finite real number. One ScenarioError names every bad ``planner.option``."""
+    c = Checker(f"{planner}.")
+    for key, value in options.items():
+        if not isinstance(key, str):
+            c.fail(str(key), value, "option names are strings")
+        elif key == "solver":
+            if value is not None and not isinstance(value, str):
+                c.fail(key, value, "expected a solver name")
+        else:
+            c.number(key, value)
+    c.done()
