@@ -289,7 +289,7 @@ def sweep_sizes(rng: random.Random, tmp: Path) -> Case:
     if kind == "samples":
         n = rng.choice([10**5, 10**6, 10**9, 2**63 - 1, 10_001, 10**6 + rng.randint(0, 99)])
         text = f'job = "push"\nsamples = {n}\n[axes]\nmass = {{min = 1, max = 30}}\n'
-    elif kind == "grid":  # beyond limits.max_sweep_runs (10 000), or a few runs
+    elif kind == "grid":  # beyond limits.max_sweep_runs (5 000), or a few runs
         big = rng.random() < 0.8
         axes = {"mass": [1 + k for k in range(rng.randint(101, 300) if big else rng.randint(1, 5))],
                 "friction": [round(0.05 + 0.004 * k, 3) for k in range(100 if big else 3)],

@@ -11,6 +11,7 @@ at 70 N) and 88 N for 30 kg (too heavy: it stays).
 
 from __future__ import annotations
 
+import contextvars
 import math
 import typing
 from collections.abc import Mapping
@@ -32,6 +33,11 @@ from mpcpush.scenario.model import positive_fields
 from mpcpush.sim.objects import PushedObject
 from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
 from mpcpush.solvers import planner_class
+
+_RESOLVING: contextvars.ContextVar[bool] = contextvars.ContextVar("resolving", default=False)
+"""Set while :meth:`PushOptions.resolved` copies checked options with the robot's values in
+(the copy's own ``__post_init__`` checks are skipped: the given values were checked, the
+robot's come from its validated profile)."""
 
 MODES = ("force", "position")
 GAITS = ("stop-and-push", "continuous")
@@ -141,6 +147,8 @@ class PushOptions:
     continuous: ContinuousGait | None = None
 
     def __post_init__(self) -> None:
+        if _RESOLVING.get():  # the copy resolved() makes of checked options: it checks the rest
+            return
         check_field_types(self)
         given = ("friction", "duration", "hand_height", "position_step", "distance")
         positive_fields(self, {n: u for n, u in zip(given, ("-", "s", "m", "m", "m"), strict=True)
@@ -178,11 +186,13 @@ class PushOptions:
         body = self.body  # RobotNotFound / ProfileError for a bad robot
         if body.arms is None:
             raise ScenarioError("robot", self.robot, "has no arms to push with (joints.left_arm)")
-        if self.resolved() is self:  # else the resolved options checked themselves
-            obj = self.object
-            if obj is not None:
-                obj.check(self.push_height)
-            self.check_reach()
+        # what depends on the robot's values, once, on the resolved options (a sweep builds
+        # thousands of these before its first run)
+        resolved = self.resolved()
+        obj = resolved.object
+        if obj is not None:
+            obj.check(resolved.push_height)
+        resolved.check_reach()
 
     @property
     def body(self) -> JobRobot:
@@ -214,7 +224,11 @@ class PushOptions:
             "loop": body.loop(self.loop), "continuous": continuous}
         out = self
         if any(getattr(self, k) is not v for k, v in values.items()):
-            out = replace(self, **values)
+            token = _RESOLVING.set(True)  # the given values are checked; the robot's are its own
+            try:
+                out = replace(self, **values)
+            finally:
+                _RESOLVING.reset(token)
             out.__dict__["_resolved"] = out
         self.__dict__["_resolved"] = out
         return out

@@ -141,6 +141,8 @@ def job_robot(robot: str | Path | RobotProfile = "builtin") -> JobRobot:
     if isinstance(robot, RobotProfile):
         return _load(robot)
     name = str(robot)
-    path = Path(name)
-    mtime = path.stat().st_mtime_ns if name.endswith(".toml") and path.is_file() else 0
-    return _cached(str(path.resolve()) if mtime else name, mtime)
+    if name.endswith(".toml"):  # a profile file: loaded again when it changes
+        path = Path(name)
+        if path.is_file():
+            return _cached(str(path.resolve()), path.stat().st_mtime_ns)
+    return _cached(name, 0)

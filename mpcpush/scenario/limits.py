@@ -87,10 +87,11 @@ class Limits:
     most five minutes (about 30 MB of log at 500 Hz, a minute or two of wall time)."""
     max_walk_steps: int = 100
     """Most steps of a generated walk (``walk --steps``): about 80 s of simulated walking."""
-    max_sweep_runs: int = 10_000
+    max_sweep_runs: int = 5_000
     """Most runs of a sweep (a grid's product of axis lengths, or ``samples``), checked before
-    the runs are expanded: validating one run takes about 0.3 ms (10 000: a few seconds), and
-    10 000 pushes of 12 s are about two days on two cores."""
+    the runs are expanded: every run is validated before the first starts, 0.3-0.7 ms each on
+    the 2-core reference machine (10 000 runs took 8.2 s at load 3 before the first run, 5 000
+    stay within 5 s), and 5 000 pushes of 12 s are about a day on two cores."""
     object_mass: float = 1000.0
     """Heaviest pushed object [kg] (a small car): far beyond what any humanoid moves (the
     bundled robots stop at about 30 kg), where MuJoCo's hand contacts still solve."""
