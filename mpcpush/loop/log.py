@@ -221,22 +221,28 @@ class Channels:
 class LogArrays(MutableMapping[str, np.ndarray]):
     """The arrays of a log as a mapping: a channel is read (a new array) each time it is asked
     for, so that only the channels in use are in memory; other arrays can be added (kept in
-    memory). :meth:`chunks` gives any array in blocks: ``mpcpush.files`` writes a
-    ``log.npz`` from it a block at a time. Pickled as a plain dict."""
+    memory), and the channels of other logs (:meth:`update` with a ``LogArrays``: the contact
+    recorder's, still on disk). :meth:`chunks` gives any array in blocks: ``mpcpush.files``
+    writes a ``log.npz`` from it a block at a time. Pickled as a plain dict."""
 
-    def __init__(self, rows: Channels, extra: Mapping[str, Any] | None = None) -> None:
-        self._rows = rows
+    def __init__(self, rows: Channels, extra: Mapping[str, Any] | None = None,
+                 more: tuple[Channels, ...] = ()) -> None:
+        self._sources = (rows, *more)
         self._extra: dict[str, Any] = dict(extra or {})
+
+    def _source(self, key: str) -> Channels | None:
+        return next((rows for rows in self._sources if key in rows), None)
 
     def __getitem__(self, key: str) -> np.ndarray:
         if key in self._extra:
             return self._extra[key]
-        if key in self._rows:
-            return self._rows[key]
-        raise KeyError(key)
+        rows = self._source(key)
+        if rows is None:
+            raise KeyError(key)
+        return rows[key]
 
     def __setitem__(self, key: str, value: Any) -> None:
-        if key in self._rows:
+        if self._source(key) is not None:
             raise ChannelError(f"LogArrays: {key!r} is a logged channel; it cannot be replaced")
         self._extra[key] = value
 
@@ -244,26 +250,47 @@ class LogArrays(MutableMapping[str, np.ndarray]):
         del self._extra[key]
 
     def __iter__(self) -> Iterator[str]:
-        yield from self._rows.names
+        for rows in self._sources:
+            yield from rows.names
         yield from self._extra
 
     def __len__(self) -> int:
-        return len(self._rows.names) + len(self._extra)
+        return sum(len(rows.names) for rows in self._sources) + len(self._extra)
+
+    def update(self, other: Any = (), /, **kwargs: Any) -> None:
+        """Add arrays; another ``LogArrays``'s channels join these ones unread (its added
+        arrays are copied in); a logged channel is not replaced (:class:`ChannelError`)."""
+        if isinstance(other, LogArrays):
+            for name in other:
+                if name in self:
+                    raise ChannelError(f"LogArrays: {name!r} is in both logs")
+            self._sources = (*self._sources, *other._sources)
+            self._extra.update(other._extra)
+            other = ()
+        super().update(other, **kwargs)
 
     def with_extra(self, extra: Mapping[str, Any]) -> LogArrays:
         """A new mapping of the same channels with these arrays added too (``extra`` last)."""
-        return LogArrays(self._rows, {**self._extra, **extra})
+        return LogArrays(self._sources[0], {**self._extra, **extra}, self._sources[1:])
 
     def chunks(self, key: str) -> Iterator[np.ndarray]:
         """The array ``key`` in blocks of rows (a whole added array as one block)."""
         if key in self._extra:
             yield np.asarray(self._extra[key])
-        else:
-            yield from self._rows.chunks(key)
+            return
+        rows = self._source(key)
+        if rows is None:
+            raise KeyError(key)
+        yield from rows.chunks(key)
 
     def shape(self, key: str) -> tuple[int, ...]:
         """The shape of array ``key`` (without reading it)."""
-        return np.shape(self._extra[key]) if key in self._extra else self._rows.shape(key)
+        if key in self._extra:
+            return np.shape(self._extra[key])
+        rows = self._source(key)
+        if rows is None:
+            raise KeyError(key)
+        return rows.shape(key)
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (dict, (list(self.items()),))
