@@ -80,10 +80,17 @@ def far_numbers(summary: Any, expected: Any, path: str = "") -> list[str]:
         return [d for i, (a, b) in enumerate(zip(summary, expected, strict=True))
                 for d in far_numbers(a, b, f"{path}[{i}]")]
     numbers = (int, float)
-    if isinstance(expected, numbers) and isinstance(summary, numbers) \
+    key = path.rsplit(".", 1)[-1]
+    if key in reference.UNCOMPARED:  # a number in the run (or null) in both
+        if (summary is None) == (expected is None) and (
+                summary is None or 0.0 <= summary <= reference.PUSH_DURATION):
+            return []
+    elif isinstance(expected, numbers) and isinstance(summary, numbers) \
             and not isinstance(expected, bool) and not isinstance(summary, bool):
-        if math.isclose(summary, expected, rel_tol=reference.SUMMARY_RTOL,
-                        abs_tol=reference.SUMMARY_ATOL) or (math.isnan(summary) and math.isnan(expected)):
+        rtol, atol = ((0.0, reference.TOLERANCE["N"]) if key in reference.PEAKS
+                      else (reference.SUMMARY_RTOL, reference.SUMMARY_ATOL))
+        if math.isclose(summary, expected, rel_tol=rtol, abs_tol=atol) \
+                or (math.isnan(summary) and math.isnan(expected)):
             return []
     elif summary == expected:
         return []

@@ -21,7 +21,7 @@ result = run_push(PushOptions(mass=5.0, duration=seconds))
 write_outputs(result, out)
 summary = json.loads((out / "summary.json").read_text())
 print(f"{summary['outcome']}: object moved {summary['object_displacement']:.3f} m, "
-      f"{len(summary['replan_times'])} replans, steps {summary['step_lengths']}")
+      f"{len(summary['replan_times'])} replans, measured steps {summary['step_lengths_measured_m']}")
 
 log = np.load(out / "log.npz")  # one row per control step
 t, force, pushing = log["t"], log["hand_force"], log["pushing"] > 0  # force: both hands [N]

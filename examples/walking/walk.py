@@ -18,7 +18,7 @@ s = result.summary
 print(f"{planner}: walked {s.distance:.3f} m of {s.planned_distance:.3f} m planned in {s.sim_time:.1f} s; "
       f"fell: {s.fell}")
 print(f"COG error max {1e3 * s.com_tracking_error_max:.1f} mm, min ZMP margin "
-      f"{1e3 * s.min_zmp_margin:.1f} mm, real-time factor {s.real_time_factor:.2f}")
+      f"{1e3 * s.zmp_margin_measured_min_m:.1f} mm, real-time factor {s.real_time_factor:.2f}")
 log = result.log  # one row per control step: log["t"], log["com"], log["zmp"], log["left_foot"], ...
 print(f"{len(log['t'])} log rows; channels: {', '.join(sorted(log.arrays())[:8])}, ...")
 for kind, path in result.files.items():

@@ -64,6 +64,15 @@ SUMMARY_RTOL = 1e-2
 """Relative tolerance of a summary number (and :data:`SUMMARY_ATOL` absolute): measured 3e-3
 at worst (the object's displacement, MuJoCo 4.0.1), 3e-4 with the other kernels."""
 SUMMARY_ATOL = 1e-3
+PEAKS = ("hand_force_peak_n", "hand_force_single_support_max_n", "wrist_force_single_support_max_n")
+"""Summary figures that are the largest sample of a contact force [N]: within ``TOLERANCE["N"]``
+absolute, not :data:`SUMMARY_RTOL`. The palm force chatters at ~53 Hz (0-32 N peak to peak in
+the default push), so which sample is the largest moves with the last bits: 36.3 N on the
+reference build, 39.3 N under CI's second-CPU kernels."""
+UNCOMPARED = ("hand_force_peak_t_s",)
+"""Summary figures not compared: the time of that largest sample (1.648 s on the reference
+build, 2.524 s under the second-CPU kernels: any row of the chatter); both must be numbers
+within the run or both null."""
 
 
 def tolerance(description: str) -> float:
