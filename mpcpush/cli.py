@@ -21,7 +21,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
-import qpsolvers
 
 from mpcpush.cli_flags import (
     add_robot_flag,
@@ -87,6 +86,8 @@ def cmd_planners(args: argparse.Namespace) -> int:
         state = "available" if not missing else f"missing {', '.join(missing)}"
         origin = "" if spec.source == "built-in" else f" [{spec.source}]"
         print(f"{name:12s} {state:12s} {spec.summary}{origin}")
+    import qpsolvers  # start-up cost (~0.06 s, scipy.sparse): only for this list
+
     print(f"QP solvers (qpsolvers): {', '.join(qpsolvers.available_solvers)}")
     return 0
 
@@ -246,7 +247,7 @@ def cmd_push(args: argparse.Namespace) -> int:
     falls, 3 if it does not track its plan, 4 if the simulation diverges)."""
     video = video_of(args)
     # mujoco reads MUJOCO_GL once, when imported: the jobs come after video_of chose it
-    from .cli_flags import check_rrd, push_options
+    from .cli_flags import check_rrd, push_options, wants_figures
     from .jobs.push import push_scene, run_push, write_outputs
 
     options = push_options(args)
@@ -259,7 +260,7 @@ def cmd_push(args: argparse.Namespace) -> int:
         video.check()  # likewise
     with OutputDir(args.out) as out:
         result = run_push(options, progress=not args.quiet, viewer=args.viewer, video=video)
-        written = write_outputs(result, out)
+        written = write_outputs(result, out, figures=wants_figures(args))
     if rrd is not None:
         from .output.rerun import write_rrd  # the rerun extra
 

@@ -89,6 +89,8 @@ def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
 
     values, table = _file(args, "walk")
     overrides = {**_common(args), "progress": not args.quiet, "viewer": args.viewer}
+    if args.figures is not None:
+        overrides["plots"] = wants_figures(args)
     scenario: Any = table.get("scenario")
     if args.scenario is not None:
         scenario = args.scenario
@@ -100,6 +102,16 @@ def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
         raise ScenarioError("--steps/--step-length", str(args.scenario or args.config),
                             "generate a walk only without a SCENARIO")
     return run_options("walk", values, overrides), scenario
+
+
+FIGURES = ("png", "none")
+"""The values of ``--figures``: the job's PNG figures (the default), or none."""
+
+
+def wants_figures(args: argparse.Namespace) -> bool:
+    """Whether ``push``/``walk`` write their figures: ``--figures png`` or not given (a walk's run
+    file may say ``plots = false``: :func:`walk_options`)."""
+    return args.figures != "none"
 
 
 def fixed(value: float, digits: int = 3) -> str:
@@ -158,6 +170,9 @@ def add_run_flags(sp: argparse.ArgumentParser) -> None:
                     "polygons, COG and plan over the simulated time; open with `rerun FILE.rrd`; "
                     'needs pip install "mpcpush[rerun]")')
     sp.add_argument("--viewer", action="store_true", help="show the run in MuJoCo's viewer")
+    sp.add_argument("--figures", choices=FIGURES,
+                    help="png: write the run's figures into --out (default; matplotlib, about 1.5 s "
+                    "of CPU after a 20 s push), none: only summary.json and log.npz")
     sp.add_argument("--quiet", action="store_true", help="no progress line on stderr")
     sp.add_argument("--out", type=Path, required=True, help="output directory")
     add_video_flags(sp)

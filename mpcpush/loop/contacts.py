@@ -35,7 +35,7 @@ from mpcpush.scenario.types import Side
 from mpcpush.sim.objects import OBJECT_BODY
 from mpcpush.sim.plant import foot_bodies
 from mpcpush.sim.scene import Scene
-from mpcpush.sim.sensors import PALM_GEOMS
+from mpcpush.sim.sensors import PALM_GEOMS, FloorWrenchSensor
 
 LOADED = 20.0
 """[N]: a sole whose normal floor force is at least this is loaded (carries the robot)."""
@@ -57,7 +57,15 @@ PHASE_KINDS = ("double", "single", "stop", "push")
 class ContactRecorder:
     """A hook recording :data:`CONTACT_CHANNELS` after every control step (module docstring)."""
 
-    def __init__(self, scene: Scene, capacity: int = 1024) -> None:
+    def __init__(self, scene: Scene, capacity: int = 1024, fast: bool = True) -> None:
+        """Args:
+            scene: the simulated scene.
+            capacity: rows allocated up front (more are added as needed).
+            fast: read the sole forces from the scene's foot contact sensors and write each row
+                in place (:meth:`_record`); ``False``, or a scene without those sensors: one
+                pass over every contact in Python (:meth:`_record_loop`). Both give the same
+                bits.
+        """
         model = scene.model
         self.model = model
         self.floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
@@ -78,6 +86,20 @@ class ContactRecorder:
         self.rows = Channels(shapes, capacity)
         self._f6 = np.zeros(6)
         self._quat = np.zeros(4)
+        # the fast path: the sole forces from the scene's per-foot <contact> sensors (the same
+        # sums in C, equal bit for bit: tests/test_contact_recorder.py), the palms' contacts
+        # found by their geom pair
+        sensors = FloorWrenchSensor.foot_sensors(model, foot_bodies(scene))
+        self.fast = fast and None not in sensors
+        self._sole_adr = [int(model.sensor_adr[i]) + 1 for i in sensors if i is not None]  # after "found"
+        self._palm_pairs: dict[tuple[int, int], tuple[int, float]] = {}
+        for palm, slot in self._palm_slot.items():  # the force on the object, as in _record_loop
+            for geom in self._object_geom:
+                self._palm_pairs[palm, geom] = (slot - 2, 1.0)
+                self._palm_pairs[geom, palm] = (slot - 2, -1.0)
+        self._data: mujoco.MjData | None = None
+        self._views: tuple[list[np.ndarray], list[tuple[np.ndarray, np.ndarray]],
+                           tuple[np.ndarray, np.ndarray] | None] | None = None
 
     def _pose(self, pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
         mujoco.mju_mat2Quat(self._quat, mat)
@@ -85,6 +107,63 @@ class ContactRecorder:
 
     def __call__(self, t: float, data: mujoco.MjData) -> None:
         """Record the row of the control step that has just ended."""
+        if self.fast:
+            self._record(data)
+        else:
+            self._record_loop(data)
+
+    def _record(self, data: mujoco.MjData) -> None:
+        """The row written in place: the sole forces copied from the foot contact sensors,
+        the poses from MuJoCo's buffers (views bound on the first call), the palm forces
+        summed over the palm-object contacts alone, as :meth:`_record_loop` sums them."""
+        if data is not self._data:
+            self._data, self._views = data, self._bind(data)
+        assert self._views is not None
+        soles, sites, obj = self._views
+        n, buffers = self.rows.append()
+        buffers[0][n] = soles[0]
+        buffers[1][n] = soles[1]
+        for (pos, mat), buffer in zip(sites, buffers[2:4], strict=True):
+            row = buffer[n]
+            row[:3] = pos
+            mujoco.mju_mat2Quat(self._quat, mat)
+            row[3:] = self._quat
+        k = 4
+        if self.hands:
+            contact, pairs = data.contact, self._palm_pairs
+            hits = [(i, pairs[key]) for i, key in
+                    enumerate(zip(contact.geom1.tolist(), contact.geom2.tolist(), strict=True))
+                    if key in pairs]
+            palms = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+            if hits:
+                model, f6, frames = self.model, self._f6, contact.frame
+                for i, (slot, sign) in hits:
+                    mujoco.mj_contactForce(model, data, i, f6)
+                    fn, f1, f2 = f6.tolist()[:3]
+                    r0, r1, r2, r3, r4, r5, r6, r7, r8 = frames[i].tolist()  # rows: normal, tangents
+                    acc = palms[slot]  # += sign * frame^T f, as numpy computes it
+                    acc[0] += sign * (r0 * fn + r3 * f1 + r6 * f2)
+                    acc[1] += sign * (r1 * fn + r4 * f1 + r7 * f2)
+                    acc[2] += sign * (r2 * fn + r5 * f1 + r8 * f2)
+            buffers[4][n] = palms[0]
+            buffers[5][n] = palms[1]
+            k = 6
+        if obj is not None:
+            row = buffers[k][n]
+            row[:3] = obj[0]
+            row[3:] = obj[1]
+
+    def _bind(self, data: mujoco.MjData) -> tuple[list[np.ndarray], list[tuple[np.ndarray, np.ndarray]],
+                                                  tuple[np.ndarray, np.ndarray] | None]:
+        """Views on ``data``'s buffers (their memory is fixed): the sole force sensors, the sole
+        sites' positions and rotations, the object's position and quaternion."""
+        soles = [data.sensordata[a:a + 3] for a in self._sole_adr]
+        sites = [(data.site_xpos[s], data.site_xmat[s]) for s in self._sites]
+        b = self.object_body
+        return soles, sites, (data.xpos[b], data.xquat[b]) if b >= 0 else None
+
+    def _record_loop(self, data: mujoco.MjData) -> None:
+        """The row from one pass over every contact in Python (any scene)."""
         model, f6, floor = self.model, self._f6, self.floor
         forces = np.zeros((4, 3))
         contact = data.contact

@@ -120,15 +120,28 @@ class Channels:
         self._added = [b for name, b in zip(self.names, self._buffers, strict=True)
                        if name not in self._derived]
 
+    def _grow(self) -> None:
+        self._buffers = [np.concatenate([b, np.empty_like(b)]) for b in self._buffers]
+        self._bind()
+
     def add(self, *values: Any) -> None:
         """Append one row: one value per channel that is not derived, in :attr:`names` order."""
         n = self._size
         if n == len(self._buffers[0]):
-            self._buffers = [np.concatenate([b, np.empty_like(b)]) for b in self._buffers]
-            self._bind()
+            self._grow()
         for buffer, value in zip(self._added, values, strict=True):
             buffer[n] = value
         self._size = n + 1
+
+    def append(self) -> tuple[int, list[np.ndarray]]:
+        """Append one row that the caller writes in place: its index and every channel's buffer,
+        in :attr:`names` order (``buffers[k][n] = ...``; valid until the next append, which may
+        grow them). Every channel of the row must be written."""
+        n = self._size
+        if n == len(self._buffers[0]):
+            self._grow()
+        self._size = n + 1
+        return n, self._buffers
 
     def fill(self, name: str, rows: Any) -> None:
         """Write every row of the derived channel ``name`` at once (after the last :meth:`add`)."""

@@ -189,5 +189,6 @@ def run_recorded(loop: ClosedLoop, controller: Controller, duration: float, labe
             line.close()
         if handle is not None:
             handle.close()
-    recording.film(log.arrays(), sole, progress)
+    if video is not None:  # the overlays read the log: copied only for a video
+        recording.film(log.arrays(), sole, progress)
     return log, recording

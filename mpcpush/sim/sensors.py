@@ -164,24 +164,24 @@ class FloorWrenchSensor:
     def _sensors(model: mujoco.MjModel, root_body: int,
                  feet: tuple[str, str]) -> tuple[int | None, int | None, int | None]:
         """Sensor ids of the robot and of each foot, ``None`` where the scene has none that fits."""
-        contact, condata = mujoco.mjtSensor.mjSENS_CONTACT, mujoco.mjtConDataField
+        condata = mujoco.mjtConDataField
         bits = [1 << int(f) for f in (condata.mjCONDATA_FOUND, condata.mjCONDATA_FORCE,
                                       condata.mjCONDATA_TORQUE, condata.mjCONDATA_POS)]
-        floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        robot = _floor_sensor(model, FLOOR_CONTACT, sum(bits), mujoco.mjtObj.mjOBJ_XBODY, root_body)
+        left, right = FloorWrenchSensor.foot_sensors(model, feet)
+        return robot, left, right
 
-        def find(name: str, spec: int, objtype: int, objid: int) -> int | None:
-            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-            ok = (i >= 0 and model.sensor_type[i] == contact and int(model.sensor_intprm[i, 0]) == spec
-                  and int(model.sensor_intprm[i, 1]) == 3  # reduce="netforce"
-                  and model.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_GEOM and model.sensor_objid[i] == floor
-                  and model.sensor_reftype[i] == objtype and model.sensor_refid[i] == objid)
-            return i if ok else None
-
-        robot = find(FLOOR_CONTACT, sum(bits), mujoco.mjtObj.mjOBJ_XBODY, root_body)
-        soles = [find(FOOT_CONTACT.format(frame=frame), bits[0] + bits[1], mujoco.mjtObj.mjOBJ_BODY,
-                      mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body))
-                 for frame, body in zip(FOOT_FRAMES, feet, strict=True)]
-        return robot, soles[0], soles[1]
+    @staticmethod
+    def foot_sensors(model: mujoco.MjModel, feet: tuple[str, str]) -> tuple[int | None, int | None]:
+        """Sensor ids of the left and right foot's :data:`~models.mjcf.FOOT_CONTACT` sensors
+        (``found force``: the floor's net force on the foot body, world axes, after the count),
+        ``None`` where the scene has none that fits."""
+        condata = mujoco.mjtConDataField
+        spec = (1 << int(condata.mjCONDATA_FOUND)) + (1 << int(condata.mjCONDATA_FORCE))
+        left, right = (_floor_sensor(model, FOOT_CONTACT.format(frame=frame), spec, mujoco.mjtObj.mjOBJ_BODY,
+                                     mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body))
+                       for frame, body in zip(FOOT_FRAMES, feet, strict=True))
+        return left, right
 
     @classmethod
     def present(cls, model: mujoco.MjModel, root_body: int, feet: tuple[str, str]) -> bool:
@@ -204,6 +204,19 @@ class FloorWrenchSensor:
         sy = py * fz - pz * fy + tx
         return FloorReaction(force, floor_zmp(sx, sy, fz, n), s[left + 3] if s[left] else 0.0,
                              s[right + 3] if s[right] else 0.0, n)
+
+
+def _floor_sensor(model: mujoco.MjModel, name: str, spec: int, objtype: int, objid: int) -> int | None:
+    """The id of the ``<contact>`` sensor ``name`` if it is the floor's (``geom1``) against
+    the object ``objtype``/``objid`` with the data fields ``spec`` and ``reduce="netforce"``."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    ok = (i >= 0 and model.sensor_type[i] == mujoco.mjtSensor.mjSENS_CONTACT
+          and int(model.sensor_intprm[i, 0]) == spec
+          and int(model.sensor_intprm[i, 1]) == 3  # reduce="netforce"
+          and model.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_GEOM and model.sensor_objid[i] == floor
+          and model.sensor_reftype[i] == objtype and model.sensor_refid[i] == objid)
+    return i if ok else None
 
 
 def floor_sensor(model: mujoco.MjModel, root_body: int,
