@@ -55,6 +55,8 @@ from mpcpush.control.pushing import PushingController
 from mpcpush.control.scripted import ScriptedController
 from mpcpush.control.walking import WalkingController
 from mpcpush.loop.closed_loop import ClosedLoop, LoopOptions
+from mpcpush.loop.contacts import ContactRecorder
+from mpcpush.loop.log import Channels
 from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.scenario.model import load_scenario
 from mpcpush.sim.fall import FallDetector
@@ -72,6 +74,8 @@ PARTS: dict[str, tuple[type, str]] = {
     "floor_contact_loop": (FloorContactSensor, "measure"),
     "hand_sensors": (HandForceSensor, "measure"),
     "fall_check": (FallDetector, "check"),
+    "contact_recorder": (ContactRecorder, "__call__"),
+    "log_row": (Channels, "add"),
 }
 """Timed methods of the loop, by part name (patched on the class during a run)."""
 NATIVE = ("mj_step", "ik")
@@ -195,6 +199,11 @@ class RunCost:
         return self.sim_time / self.wall_time if self.wall_time > 0 else float("nan")
 
     @property
+    def floor_us(self) -> float:
+        """The tick's floor: ``mj_step`` and the IK step per tick, as they run in the loop [µs]."""
+        return sum(self.per_tick_mean_us.get(k, 0.0) for k in NATIVE)
+
+    @property
     def glue_share(self) -> float:
         """Share of the mean tick outside ``mj_step`` and the IK step [%]."""
         native = sum(self.per_tick_mean_us.get(k, 0.0) for k in NATIVE)
@@ -205,7 +214,9 @@ class RunCost:
                 "setup_time_s": self.setup_time, "cpu_time_s": self.cpu_time,
                 "real_time_factor": self.real_time_factor,
                 "cpu_real_time_factor": self.sim_time / self.cpu_time if self.cpu_time > 0 else None,
-                "glue_share_pct": self.glue_share, "ticks": self.ticks, "fell": self.fell,
+                "glue_share_pct": self.glue_share, "floor_us": self.floor_us,
+                "tick_over_floor": self.tick.mean_us / self.floor_us if self.floor_us > 0 else None,
+                "ticks": self.ticks, "fell": self.fell,
                 "tick": self.tick, "parts": self.parts, "per_tick_mean_us": self.per_tick_mean_us,
                 **self.extra}
 
@@ -286,7 +297,7 @@ def push_run(duration: float) -> RunCost:
 
 
 PART_ORDER = ("controller", "stabilizer", "ik", "feedforward", "floor_sensors", "floor_contact_loop",
-              "hand_sensors", "fall_check", "mj_step", "other")
+              "hand_sensors", "fall_check", "contact_recorder", "log_row", "mj_step", "other")
 
 
 def part_rows(run: RunCost) -> list[dict[str, Any]]:
@@ -317,7 +328,9 @@ t_cli, c_cli = time.perf_counter(), time.process_time()
 __import__(f"mpcpush.jobs.{kind}")
 t_imp, c_imp = time.perf_counter(), time.process_time()
 import importlib
-figures = importlib.import_module(f"mpcpush.output.figures.{kind}")  # matplotlib: the outputs import it
+pictures = "none" not in argv  # --figures none: matplotlib is never imported
+if pictures:
+    figures = importlib.import_module(f"mpcpush.output.figures.{kind}")  # matplotlib: the outputs import it
 t_fig, c_fig = time.perf_counter(), time.process_time()
 import mpcpush.loop.closed_loop as harness
 from mpcpush.files import OutputDir
@@ -333,7 +346,8 @@ def timed(cls, name, key):
     setattr(cls, name, wrapper)
 timed(OutputDir, "write_npz", "npz"); timed(OutputDir, "write_figure", "figures")
 timed(OutputDir, "write_summary", "summary_json")
-timed(figures, "push_figures" if kind == "push" else "walk_figure", "build")
+if pictures:
+    timed(figures, "push_figures" if kind == "push" else "walk_figure", "build")
 loop = {}
 start = WholeBody.start
 def start_and_mark(self, refs):
@@ -356,6 +370,7 @@ t_end, c_end = time.perf_counter(), time.process_time()
 import numpy as np
 w, c = np.diff(walls) / 1e3, np.diff(cpus) / 1e3
 print(json.dumps({"exit": code, "wall": t_end - t_start, "cpu": c_end - c_start,
+                  "matplotlib": "matplotlib" in sys.modules,
                   "import_cli": [t_cli - t_start, c_cli - c_start],
                   "import_jobs": [t_imp - t_cli, c_imp - c_cli],
                   "import_figures": [t_fig - t_imp, c_fig - c_imp],
@@ -397,12 +412,17 @@ def job_child(kind: str, tree: Path, args: Sequence[str]) -> dict[str, Any]:
 
 
 def job_rounds(jobs: dict[str, list[str]], trees: dict[str, Path], rounds: int) -> dict[str, Any]:
-    """``rounds`` rounds; in each, every job on every tree in turn (so the load hits them alike)."""
-    runs: dict[str, dict[str, list[dict[str, Any]]]] = {j: {r: [] for r in trees} for j in jobs}
+    """``rounds`` rounds; in each, every job on every tree in turn (so the load hits them alike).
+
+    A job is named by its command and flags (``push --figures none``: the command ``push``);
+    a job with flags runs on the working tree only (a revision before may not have them)."""
+    def on(job: str) -> dict[str, Path]:
+        return {k: v for k, v in trees.items() if k == "after" or " " not in job}
+    runs: dict[str, dict[str, list[dict[str, Any]]]] = {j: {r: [] for r in on(j)} for j in jobs}
     for _ in range(rounds):
         for job, args in jobs.items():
-            for label, tree in trees.items():
-                runs[job][label].append(job_child(job, tree, args))
+            for label, tree in on(job).items():
+                runs[job][label].append(job_child(job.split()[0], tree, args))
     return runs
 
 
@@ -426,6 +446,9 @@ def job_row(job: str, label: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
         "tick_wall_p50": med([r["tick_wall"][0] for r in runs]),
         "tick_wall_p99": med([r["tick_wall"][1] for r in runs]),
         "outside_cpu_s": med(out_cpu), "outside_wall_s": med(out_wall),
+        "outside_wall_pct": med([100 * o / r["process_wall"] for o, r in zip(out_wall, runs, strict=True)]),
+        "outside_cpu_pct": med([100 * o / r["process_cpu"] for o, r in zip(out_cpu, runs, strict=True)]),
+        "matplotlib_imported": any(r.get("matplotlib", True) for r in runs),
         "imports_cpu_s": med([r["import_cli"][1] + r["import_jobs"][1] for r in runs]),
         "figure_imports_cpu_s": med([r["import_figures"][1] for r in runs]),
         "npz_cpu_s": med([r["spent"]["npz"][1] for r in runs]),
@@ -444,7 +467,8 @@ JOB_COLUMNS = [
     Column("tick_wall_p99", "tick wall p99 µs", "{:.0f}")]
 OUTSIDE_COLUMNS = [
     Column("job", "job"), Column("tree", "tree"), Column("outside_cpu_s", "outside the loop CPU s", "{:.2f}"),
-    Column("outside_wall_s", "wall s", "{:.2f}"), Column("imports_cpu_s", "imports s", "{:.2f}"),
+    Column("outside_wall_s", "wall s", "{:.2f}"), Column("outside_wall_pct", "% of the wall time", "{:.1f}"),
+    Column("outside_cpu_pct", "% of the CPU time", "{:.1f}"), Column("imports_cpu_s", "imports s", "{:.2f}"),
     Column("figure_imports_cpu_s", "matplotlib import s", "{:.2f}"),
     Column("rest_cpu_s", "startup, setup, IK, summary s", "{:.2f}"),
     Column("npz_cpu_s", "log.npz s", "{:.3f}"),
@@ -510,7 +534,9 @@ RUN_COLUMNS = [Column("name", "run"), Column("sim_time_s", "sim s", "{:.2f}"),
                Column("wall_time_s", "loop wall s", "{:.2f}"), Column("setup_time_s", "setup s", "{:.2f}"),
                Column("real_time_factor", "RTF (wall, instrumented)", "{:.2f}"),
                Column("cpu_real_time_factor", "RTF (CPU)", "{:.2f}"),
-               Column("glue_share_pct", "glue %", "{:.0f}"), Column("ticks", "ticks"),
+               Column("glue_share_pct", "glue %", "{:.0f}"),
+               Column("floor_us", "floor (mj_step + IK) µs/tick", "{:.1f}"),
+               Column("tick_over_floor", "tick / floor", "{:.2f}"), Column("ticks", "ticks"),
                Column("fell", "fell", "{}")]
 
 
@@ -549,7 +575,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     trees = {"after": BENCH_DIR.parent}
     if args.before:
         trees = {"before": revision_tree(args.before), **trees}
-    jobs = {"push": ["--duration", "0.5"]} if args.quick else {"push": [], "walk": []}
+    jobs = ({"push": ["--duration", "0.5"], "push --figures none": ["--duration", "0.5", "--figures", "none"]}
+            if args.quick else {"push": [], "push --figures none": ["--figures", "none"], "walk": [],
+                                "walk --figures none": ["--figures", "none"]})
     runs = job_rounds(jobs, trees, rounds)
     job_rows = [job_row(job, label, r) for job, by_tree in runs.items() for label, r in by_tree.items()]
     print(f"jobs (fresh processes, {rounds} round(s), medians):\n{table(job_rows, JOB_COLUMNS)}\n")

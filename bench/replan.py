@@ -51,6 +51,8 @@ from common import (
 )
 from common import machine as machine_report
 from common import write_json as write_results
+from loop_replan import COLUMNS as LOOP_COLUMNS
+from loop_replan import in_loop, table_rows
 from scipy.linalg import lapack
 
 from mpcpush.lipm.spline import FloatArray, PiecewisePolynomial
@@ -59,6 +61,7 @@ from mpcpush.planning.interface import PlanningProblem
 from mpcpush.planning.scenario_plan import initial_state, problem_at
 from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.scenario.model import load_scenario
+from mpcpush.solvers import available_planners
 from mpcpush.solvers.analytic import (
     MAP_SECTIONS,
     AnalyticPlanner,
@@ -369,6 +372,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, nargs="+", default=None, help=f"horizons (default {HORIZONS})")
     p.add_argument("--before", default=None, help="git revision whose analytic module is timed too")
+    p.add_argument("--loop-planners", nargs="*", default=None,
+                   help="planners whose replans are timed in the default push (loop_replan.py; "
+                   "default every available one, quick: analytic; none: skip)")
+    p.add_argument("--loop-duration", type=float, default=None,
+                   help="simulated seconds of those pushes (default 20, quick 5)")
     args = p.parse_args(argv)
     horizons = args.steps or ((3, 10) if args.quick else HORIZONS)
     before = load_revision(args.before) if args.before else None
@@ -385,6 +393,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(table(flats, AGREE), "\n")
     for k, v in res["targets"].items():
         print(f"{k}: {v:.3g}" if isinstance(v, float) else f"{k}: {v}")
+    names = args.loop_planners if args.loop_planners is not None else (
+        ["analytic"] if args.quick else available_planners())
+    micro = replan_case(3)
+    loop = [in_loop(name, args.loop_duration or (5.0 if args.quick else 20.0), budget, micro)
+            for name in names]
+    res["in_loop"] = loop
+    if loop:
+        print(f"\nreplans in the default push (in the loop) and warm (the same problems), against "
+              f"the 3-step micro-benchmark:\n{table(table_rows(loop), LOOP_COLUMNS)}\n")
     payload = write_results(args.out, NAME, args, res, info)
     if len(rows) > 1:
         plot(rows, args.out)

@@ -12,7 +12,7 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "bench"
 
 EXPECTED = {
-    "replan": {"horizons", "targets", "paper_us"},
+    "replan": {"horizons", "targets", "paper_us", "in_loop"},
     "planners": {"rows", "tick_limit"},
     "peer_placo": {"rows", "targets"},
     "closed_loop": {"runs", "parts", "push_status", "rates"},
@@ -50,6 +50,9 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
             assert max(a["unknowns_solve"], a["unknowns_inv"]) <= 1e-9 * max(a["unknowns_scale"], 1.0)
             assert a["com"] < 1e-9
             assert {"banded", "dense_solve", "dense_inv", "rhs", "solve", "trajectory"} <= h["times"].keys()
+        (loop,) = data["results"]["in_loop"]  # the analytic planner's replans in a 5 s push
+        assert loop["replans"]
+        assert {"loop_replan_us", "warm_connect_us", "loop_over_micro_connect"} <= loop.keys()
     if name == "planners":
         assert {r["planner"] for r in data["results"]["rows"]} >= {"analytic"}
     if name == "closed_loop":

@@ -170,3 +170,20 @@ def test_all_errors_of_a_scenario_on_one_line(tmp_path: Path) -> None:
     for part in ("foot=None: expected an object", "footsteps[1].x=1e+300: must be in [-1000, 1000] m",
                  "timing.double_support=1e-07: shorter than 4 dt = 0.02 s"):
         assert part in line
+
+
+def test_figures_none_writes_the_summary_and_the_log_only(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture) -> None:
+    """`push --figures none`: summary.json and log.npz, no PNG, each file reported; `walk`'s
+    flag sets its options' ``plots``."""
+    from mpcpush.cli import parser
+    from mpcpush.cli_flags import walk_options
+
+    out = tmp_path / "run"
+    assert main(["push", "--duration", "0.5", "--figures", "none", "--quiet", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["log.npz", "summary.json"]
+    wrote = [line for line in capsys.readouterr().out.splitlines() if line.startswith("wrote ")]
+    assert len(wrote) == 2
+    for flag, plots in (([], True), (["--figures", "png"], True), (["--figures", "none"], False)):
+        options, _ = walk_options(parser().parse_args(["walk", "--out", "x", *flag]))
+        assert options.plots is plots
