@@ -32,7 +32,7 @@ import numpy as np
 from .humanoid import humanoid_mjcf
 from .mjcf import ROOT_JOINT, TRACK_CAMERA, SceneOptions, scene_mjcf, track_camera
 from .profile import FOOT_FRAMES, HAND_FRAMES, LinkFrame, ProfileError, RobotProfile
-from .source import resolve, urdf_info, urdf_text
+from .source import check_mjcf_files, resolve, urdf_info, urdf_text
 
 SOLE_GEOMS = ("left_sole", "right_sole")
 PALM_GEOMS = ("left_palm", "right_palm")
@@ -66,11 +66,39 @@ def _offset(pos: np.ndarray, quat: np.ndarray, local: Sequence[float]) -> np.nda
     return pos + out
 
 
+_GEOM_TAG = re.compile(r"<(?:visual|collision)\b[^>]*>")
+_NAME = re.compile(r"""\sname\s*=\s*("[^"]*"|'[^']*')""")
+
+
+def unique_geom_names(text: str) -> str:
+    """The URDF ``text`` with the ``name`` of every ``<visual>`` or ``<collision>`` element that
+    repeats an earlier one's removed: MuJoCo makes such a geom unnamed anyway, but prints a
+    ``WARNING: Geom with duplicate name`` line on stderr for each (a visual and a collision of
+    one link often share their name)."""
+    seen: set[str] = set()
+
+    def tag(m: re.Match[str]) -> str:
+        name = _NAME.search(m.group(0))
+        if name is None:
+            return m.group(0)
+        if name.group(1) in seen:
+            return m.group(0)[:name.start()] + m.group(0)[name.end():]
+        seen.add(name.group(1))
+        return m.group(0)
+
+    return _GEOM_TAG.sub(tag, text)
+
+
 def _parse(profile: RobotProfile) -> mujoco.MjSpec:
     if profile.model.mjcf:
         urdf_text(profile)  # the names are checked against the URDF placo loads
-        return mujoco.MjSpec.from_file(str(resolve(profile.model.mjcf, profile, "model.mjcf")))
-    text = urdf_text(profile)
+        path = resolve(profile.model.mjcf, profile, "model.mjcf")
+        check_mjcf_files(path)  # kind, size, UTF-8, no DTD; included and asset files regular
+        try:
+            return mujoco.MjSpec.from_file(str(path))
+        except ValueError as exc:
+            raise ProfileError("model.mjcf", profile.model.mjcf, f"MuJoCo cannot load it: {exc}") from None
+    text = unique_geom_names(urdf_text(profile))
     start = text.index(">", text.index("<robot")) + 1
     try:
         return mujoco.MjSpec.from_string(text[:start] + _COMPILER + text[start:])
@@ -84,6 +112,10 @@ def robot_spec(profile: RobotProfile) -> mujoco.MjSpec:
         raise ProfileError("model", "builtin", "the built-in robot has its own MJCF (scene_spec)")
     spec = _parse(profile)
     root = spec.worldbody.first_body()
+    if root is None:
+        key = "model.mjcf" if profile.model.mjcf else "model.urdf"
+        raise ProfileError(key, profile.model.mjcf or profile.model.urdf, "MuJoCo finds no body in it: "
+                           "not a robot model")
     free = [j for j in root.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
     if free:
         free[0].name = ROOT_JOINT

@@ -12,7 +12,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from mpcpush.errors import PlannerNotFound, ScenarioError
+from mpcpush.errors import PlannerNotFound, ScenarioError, show
+from mpcpush.scenario.validation import check_option_types
 
 from .plugins import entry_point_specs, register_planner, session_specs, unregister_planner
 from .registry import REGISTRY, PlannerSpec
@@ -39,6 +40,8 @@ def available_planners() -> list[str]:
 
 def planner_class(name: str) -> type:
     """The Planner class registered as ``name``."""
+    if not isinstance(name, str):
+        raise PlannerNotFound(show(name), planner_names())
     spec = specs().get(name)
     if spec is None:
         raise PlannerNotFound(name, planner_names())
@@ -57,6 +60,7 @@ def planner_class(name: str) -> type:
 def get_planner(name: str, **options: Any) -> Any:
     """A new planner instance; ``options`` go to its constructor (see the README table)."""
     cls = planner_class(name)
+    check_option_types(name, options)
     try:
         return cls(**options)
     except TypeError as exc:

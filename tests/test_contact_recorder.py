@@ -40,7 +40,7 @@ def test_push_records_the_loops_bits() -> None:
     """The default push with the object: soles loaded, palms in contact, the object moving."""
     options = PushOptions(duration=PUSH_S).resolved()
     closed, controller = push_loop(options)
-    # capacity 16: the rows grow by doubling during the run, as the jobs' recorders may
+    # capacity 16: the rows go to the spool in chunks of 16 during the run (Channels.append)
     fast, loop = both(closed.plant.scene, 16)
     log = closed.run(controller, options.duration, [fast, loop])
     b = assert_same(fast, loop)

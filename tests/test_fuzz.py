@@ -15,7 +15,6 @@ import copy
 import io
 import json
 import math
-import os
 from collections import Counter
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import save_fuzz_counts
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -43,9 +43,7 @@ TERMINAL_M = 1e-2  # terminal tolerance of every planner [m] (receding-horizon o
 @pytest.fixture(scope="module", autouse=True)
 def _write_counts() -> Iterator[None]:
     yield
-    path = os.environ.get("MPCPUSH_FUZZ_COUNTS")
-    if path:
-        Path(path).write_text(json.dumps(dict(sorted(COUNTS.items())), indent=2))
+    save_fuzz_counts(COUNTS)
 
 
 # --- values a hostile or careless user gives -----------------------------------------------
@@ -350,11 +348,14 @@ def _cli_example(tmp: Path, data: st.DataObject) -> None:
             rc = exc.code if isinstance(exc.code, int) else 2
     lines = [line for line in err.getvalue().splitlines()
              if not line.startswith("compare: ")]  # compare's progress lines, one per planner
-    assert rc in (0, 1, 2), (argv, rc, err.getvalue())
+    assert rc in (0, 1, 2, 3), (argv, rc, err.getvalue())
     assert "Traceback" not in err.getvalue()
     if rc == 2:
         assert len(lines) == 1 and lines[0].startswith("mpcpush: error: "), (argv, lines)
         COUNTS["cli: clean error"] += 1
+    elif rc in (1, 3) and cmd == "plan":  # the plan leaves the support or misses its reference
+        assert len(lines) == 1 and lines[0].startswith("mpcpush: plan failed: "), (argv, lines)
+        COUNTS["cli: failed plan"] += 1
     else:
         assert not lines, (argv, lines)
         COUNTS["cli: ran"] += 1

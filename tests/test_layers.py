@@ -27,7 +27,8 @@ ROOTS = {"mpcpush": PACKAGE, "mpcpush.solvers": Path(mpcpush.solvers.__file__).r
 """Where each part of the package lives: solvers/ and models/ are mapped into it (package-dir)."""
 
 LAYERS = (
-    ("mpcpush.errors", "mpcpush.files", "mpcpush.examples"),
+    ("mpcpush.errors", "mpcpush.files", "mpcpush.examples", "mpcpush.locks", "mpcpush.input_files",
+     "mpcpush.api_checks"),
     ("mpcpush.lipm",),
     ("mpcpush.scenario",),
     ("mpcpush.planning",),
@@ -47,7 +48,8 @@ LAYERS = (
 ``mpcpush`` alone is the package's ``__init__``, the public API of the planning half). The
 planners' base class and plan checks are below the planners, the plan of a scenario (which
 looks planners up by name) above them."""
-PLANNING_HALF = ("mpcpush.errors", "mpcpush.files", "mpcpush.examples", "mpcpush.lipm",
+PLANNING_HALF = ("mpcpush.errors", "mpcpush.files", "mpcpush.examples", "mpcpush.locks",
+                 "mpcpush.input_files", "mpcpush.api_checks", "mpcpush.lipm",
                  "mpcpush.scenario", "mpcpush.planning", "mpcpush.solvers")
 """The planning half: modules that know no robot, no simulation, no job."""
 

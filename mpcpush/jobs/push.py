@@ -13,12 +13,14 @@ if one was asked: :class:`~mpcpush.output.recording.Video`); :func:`write_output
 from __future__ import annotations
 
 import typing
+from collections.abc import Mapping, MutableMapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from mpcpush.api_checks import instance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
 from mpcpush.files import OutputDir
@@ -43,7 +45,7 @@ from mpcpush.jobs.push_options import (
 )
 from mpcpush.loop.closed_loop import ClosedLoop, Hook
 from mpcpush.loop.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
-from mpcpush.loop.log import RunLog
+from mpcpush.loop.log import LogArrays, RunLog
 from mpcpush.models.profile import HAND_FRAMES
 from mpcpush.output.recording import Video, run_recorded
 from mpcpush.sim.scene import Scene
@@ -71,13 +73,14 @@ class PushResult:
     """
 
     summary: dict[str, Any]
-    arrays: dict[str, np.ndarray]
+    arrays: MutableMapping[str, np.ndarray]
     video_log: dict[str, np.ndarray] = field(default_factory=dict)
     video: Path | None = None
 
 
 def _summary(options: PushOptions, ctl: PushingController | ContinuousPushingController,
-             arrays: dict[str, np.ndarray], log: RunLog, effective: dict[str, Any]) -> dict[str, Any]:
+             arrays: Mapping[str, np.ndarray], log: RunLog,
+             effective: dict[str, Any]) -> dict[str, Any]:
     sim_time = float(log.sim_time)
     feet = 0.5 * (arrays["left_foot"][:, 0] + arrays["right_foot"][:, 0])
     replans = ctl.replans
@@ -139,6 +142,10 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     simulated time and the MuJoCo data after every control step; ``video`` records the run's MP4
     (checked before simulating). The qpos at the video rate are recorded in any case.
     """
+    instance("options", options, PushOptions, "a PushOptions")
+    for name, flag in (("progress", progress), ("viewer", viewer)):
+        instance(name, flag, bool, "true or false")
+    instance("hooks", hooks, tuple, "a tuple of callables hook(t, data)")
     if viewer:
         check_display()  # before anything is built or simulated
     if video is not None:
@@ -153,7 +160,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     arrays = log.arrays()
     arrays["zmp_margin"] = loaded_support_margin(arrays, *options.body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])
-    arrays |= contacts.arrays()
+    arrays.update(contacts.arrays())
     plans = list(zip(ctl.starts, ctl.timelines, strict=True))
     arrays["footsteps_planned"] = planned_footsteps(timeline_footsteps(plans, log.sim_time))
     arrays["phase_schedule"] = phase_schedule(plans, log.sim_time)
@@ -205,7 +212,9 @@ def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool
     if not isinstance(out, OutputDir):
         with OutputDir(out) as opened:
             return write_outputs(result, opened, figures)
-    paths = [out.write_npz("log.npz", {**result.arrays, **result.video_log})]
+    log = result.arrays.with_extra(result.video_log) if isinstance(result.arrays, LogArrays) \
+        else {**result.arrays, **result.video_log}
+    paths = [out.write_npz("log.npz", log, compressed=True)]  # a block of rows at a time
     if figures:
         box = object_box(PushOptions.from_dict(result.summary["options"]))
         paths += [out.write_figure(f"{name}.png", fig, save_figure)

@@ -11,12 +11,14 @@ at 70 N) and 88 N for 30 kg (too heavy: it stays).
 
 from __future__ import annotations
 
+import contextvars
 import math
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from mpcpush.api_checks import check_field_types
 from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
@@ -31,6 +33,11 @@ from mpcpush.scenario.model import positive_fields
 from mpcpush.sim.objects import PushedObject
 from mpcpush.sim.perturbations import ObjectForce, ObjectHold, PelvisPush
 from mpcpush.solvers import planner_class
+
+_RESOLVING: contextvars.ContextVar[bool] = contextvars.ContextVar("resolving", default=False)
+"""Set while :meth:`PushOptions.resolved` copies checked options with the robot's values in
+(the copy's own ``__post_init__`` checks are skipped: the given values were checked, the
+robot's come from its validated profile)."""
 
 MODES = ("force", "position")
 GAITS = ("stop-and-push", "continuous")
@@ -140,12 +147,21 @@ class PushOptions:
     continuous: ContinuousGait | None = None
 
     def __post_init__(self) -> None:
+        if _RESOLVING.get():  # the copy resolved() makes of checked options: it checks the rest
+            return
+        check_field_types(self)
         given = ("friction", "duration", "hand_height", "position_step", "distance")
         positive_fields(self, {n: u for n, u in zip(given, ("-", "s", "m", "m", "m"), strict=True)
                                if getattr(self, n) is not None})
         if self.mass is not None and (isinstance(self.mass, bool) or not isinstance(self.mass, (int, float))
                                       or not (math.isfinite(self.mass) and self.mass >= 0.0)):
             raise ScenarioError("mass", self.mass, "must be >= 0 kg (0: no object)")
+        if self.mass is not None and self.mass > LIMITS.object_mass:
+            raise ScenarioError("mass", self.mass, f"must be <= {LIMITS.object_mass:g} kg "
+                                "(limits.object_mass)")
+        if isinstance(self.friction, (int, float)) and self.friction > LIMITS.friction:
+            raise ScenarioError("friction", self.friction, f"must be <= {LIMITS.friction:g} "
+                                "(limits.friction)")
         if not isinstance(self.robot, str) or not self.robot:
             raise ScenarioError("robot", self.robot, "expected a robot name or a .toml profile path")
         lo, hi = LIMITS.sim_duration
@@ -170,11 +186,13 @@ class PushOptions:
         body = self.body  # RobotNotFound / ProfileError for a bad robot
         if body.arms is None:
             raise ScenarioError("robot", self.robot, "has no arms to push with (joints.left_arm)")
-        if self.resolved() is self:  # else the resolved options checked themselves
-            obj = self.object
-            if obj is not None:
-                obj.check(self.push_height)
-            self.check_reach()
+        # what depends on the robot's values, once, on the resolved options (a sweep builds
+        # thousands of these before its first run)
+        resolved = self.resolved()
+        obj = resolved.object
+        if obj is not None:
+            obj.check(resolved.push_height)
+        resolved.check_reach()
 
     @property
     def body(self) -> JobRobot:
@@ -206,7 +224,11 @@ class PushOptions:
             "loop": body.loop(self.loop), "continuous": continuous}
         out = self
         if any(getattr(self, k) is not v for k, v in values.items()):
-            out = replace(self, **values)
+            token = _RESOLVING.set(True)  # the given values are checked; the robot's are its own
+            try:
+                out = replace(self, **values)
+            finally:
+                _RESOLVING.reset(token)
             out.__dict__["_resolved"] = out
         self.__dict__["_resolved"] = out
         return out

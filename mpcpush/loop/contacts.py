@@ -28,7 +28,7 @@ from collections.abc import Mapping, Sequence
 import mujoco
 import numpy as np
 
-from mpcpush.loop.log import Channels
+from mpcpush.loop.log import Channels, LogArrays
 from mpcpush.models.profile import FOOT_FRAMES
 from mpcpush.scenario.gait import PhaseTimeline
 from mpcpush.scenario.types import Side
@@ -60,7 +60,8 @@ class ContactRecorder:
     def __init__(self, scene: Scene, capacity: int = 1024, fast: bool = True) -> None:
         """Args:
             scene: the simulated scene.
-            capacity: rows allocated up front (more are added as needed).
+            capacity: rows kept in memory before they go to the log's spool
+                (:class:`~mpcpush.loop.log.Channels`).
             fast: read the sole forces from the scene's foot contact sensors and write each row
                 in place (:meth:`_record`); ``False``, or a scene without those sensors: one
                 pass over every contact in Python (:meth:`_record_loop`). Both give the same
@@ -189,8 +190,9 @@ class ContactRecorder:
             row.append(np.concatenate([data.xpos[b], data.xquat[b]]))
         self.rows.add(*row)
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded channels, one row per control step."""
+    def arrays(self) -> LogArrays:
+        """The recorded channels, one row per control step (read from their spool on demand:
+        :class:`~mpcpush.loop.log.LogArrays`)."""
         return self.rows.arrays()
 
 

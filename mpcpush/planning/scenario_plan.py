@@ -30,7 +30,7 @@ from mpcpush.lipm.spline import PiecewisePolynomial
 from mpcpush.lipm.trajectory import ConnectedTrajectory, Trajectory, state_at
 from mpcpush.planning.checks import check_plan
 from mpcpush.planning.interface import Plan, PlanningProblem
-from mpcpush.planning.options import check_option_types, check_planner
+from mpcpush.planning.options import check_planner
 from mpcpush.planning.planner import Planner
 from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.scenario.model import Scenario, load_scenario
@@ -84,8 +84,7 @@ def planner_for(planner: Any, options: Mapping[str, Any]) -> Planner:
     if not isinstance(planner, str):
         raise ScenarioError("planner", planner, "expected a registry name (mpcpush planners) "
                             "or a Planner instance")
-    check_option_types(planner, options)
-    try:
+    try:  # get_planner checks the options' types (check_option_types)
         return get_planner(planner, **options)
     except ScenarioError as exc:  # the options' own checks: name them `planner.option`
         raise ScenarioError.of([e if e.field.startswith(planner) else

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from mpcpush.input_files import MAX_TEXT_BYTES
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -56,8 +58,9 @@ class Limits:
     """Most replans of a scenario."""
     max_disturbances: int = 20
     """Most disturbances of a scenario."""
-    max_file_bytes: int = 1_000_000
-    """Largest scenario file [bytes] (the bundled ones are under 2 kB)."""
+    max_file_bytes: int = MAX_TEXT_BYTES
+    """Largest scenario file [bytes] (the bundled ones are under 2 kB): the size of every text
+    input (:data:`mpcpush.input_files.MAX_TEXT_BYTES`)."""
     max_json_depth: int = 32
     """Deepest nesting of objects and lists in a scenario (the contract needs 4)."""
 
@@ -84,6 +87,19 @@ class Limits:
     most five minutes (about 30 MB of log at 500 Hz, a minute or two of wall time)."""
     max_walk_steps: int = 100
     """Most steps of a generated walk (``walk --steps``): about 80 s of simulated walking."""
+    max_sweep_runs: int = 5_000
+    """Most runs of a sweep (a grid's product of axis lengths, or ``samples``), checked before
+    the runs are expanded: every run is validated before the first starts, 0.3-0.7 ms each on
+    the 2-core reference machine (10 000 runs took 8.2 s at load 3 before the first run, 5 000
+    stay within 5 s), and 5 000 pushes of 12 s are about a day on two cores."""
+    object_mass: float = 1000.0
+    """Heaviest pushed object [kg] (a small car): far beyond what any humanoid moves (the
+    bundled robots stop at about 30 kg), where MuJoCo's hand contacts still solve."""
+    friction: float = 5.0
+    """Largest object-floor friction coefficient [-] (rubber on dry concrete is about 1)."""
+    max_force: float = 5000.0
+    """Largest external force of a disturbance, hold or pelvis push [N]: about five times the
+    weight of a 100 kg robot."""
     control_dt: tuple[float, float] = (5e-4, 0.01)
     """Whole-body control period [s]: 2 kHz (the IK dominates the cost of a step) to 100 Hz
     (slower, the stabiliser cannot act within a 0.1 s double support)."""

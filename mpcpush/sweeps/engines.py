@@ -37,6 +37,7 @@ from mpcpush.jobs.provenance import versions
 from mpcpush.jobs.push import PushOptions, run_push, write_outputs
 from mpcpush.jobs.walk import WalkOptions, walk
 from mpcpush.solvers.plugins import Registration, apply
+from mpcpush.sweeps.workers import clean_sys_path, worker_env
 
 BLAS_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 """Set in every worker's environment before it starts."""
@@ -113,12 +114,16 @@ def execute(task: Task) -> Record:
 
 @contextlib.contextmanager
 def blas_env() -> Iterator[None]:
-    """:data:`BLAS_ENV` in ``os.environ`` inside the block (the workers started in it
-    inherit it); the previous values come back after it."""
-    previous = {k: os.environ.get(k) for k in BLAS_ENV}
-    os.environ.update(BLAS_ENV)
+    """:data:`BLAS_ENV` and :func:`~mpcpush.sweeps.workers.worker_env` in ``os.environ``,
+    and :func:`~mpcpush.sweeps.workers.clean_sys_path` as ``sys.path``, inside the block:
+    the workers started in it inherit them (a clean import path, never the working directory);
+    the previous values come back after it."""
+    env = {**BLAS_ENV, **worker_env()}
+    previous = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
     try:
-        yield
+        with clean_sys_path():
+            yield
     finally:
         for k, v in previous.items():
             if v is None:
@@ -304,11 +309,15 @@ class RayEngine(Engine):
             return
         t0 = time.perf_counter()
         started = not ray.is_initialized()
+        # an empty working_dir: Ray then puts neither the working directory nor the script's
+        # folder on the workers' sys.path (nothing found there is imported by a worker)
+        empty = tempfile.TemporaryDirectory(prefix="mpcpush-ray-")
         try:
             if started:
                 local = {} if self.address else {"num_cpus": self.workers, "include_dashboard": False}
                 try:
-                    ray.init(address=self.address, runtime_env={"env_vars": dict(BLAS_ENV)},
+                    ray.init(address=self.address,
+                             runtime_env={"env_vars": dict(BLAS_ENV), "working_dir": empty.name},
                              log_to_driver=False, logging_level=logging.WARNING, **local)
                 except (ConnectionError, RuntimeError, ValueError) as exc:
                     raise ScenarioError("--address", self.address,
@@ -316,7 +325,11 @@ class RayEngine(Engine):
             capacity = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
             options = {"num_cpus": 1, "max_retries": 0}
             remote = ray.remote(**options)(execute)
-            ray.get([ray.remote(**options)(_warm).remote() for _ in range(min(capacity, len(pending)))])
+            try:
+                ray.get([ray.remote(**options)(_warm).remote() for _ in range(min(capacity, len(pending)))])
+            except Exception as exc:  # a worker that cannot import mpcpush (not installed there)
+                text = " ".join(str(exc).split())[:300]
+                raise ScenarioError("--engine", "ray", f"Ray workers cannot load mpcpush: {text}") from None
             self.startup_s = time.perf_counter() - t0
             flight: dict[Any, tuple[Task, float]] = {}
             try:
@@ -347,6 +360,7 @@ class RayEngine(Engine):
         finally:
             if started:
                 ray.shutdown()
+            empty.cleanup()
 
 
 def reachable(address: str, timeout: float = 5.0) -> None:

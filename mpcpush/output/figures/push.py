@@ -23,6 +23,7 @@ from mpcpush.lipm.support import double_support_polygon
 from mpcpush.loop.contacts import loaded, single_support
 from mpcpush.output.figures import NAMES, new_figure
 from mpcpush.output.figures.marks import COLORS, events, fall, finish, shade, sole, spans, window
+from mpcpush.output.figures.rows import plotted_rows
 from mpcpush.scenario.gait import PHASES
 from mpcpush.scenario.types import BUILTIN_SOLE, Side
 from mpcpush.sim.measurement import LOADED as CONTACT
@@ -40,7 +41,9 @@ def push_figures(arrays: Arrays, summary: Mapping[str, Any],
                  box: tuple[float, float] | None = None) -> dict[str, Figure]:
     """The figures of a push by file name: ``positions`` (Figs 7 and 9), ``force``, ``zmp``
     (Figs 8 and 10, x and y), ``cog`` and ``top`` (the view from above; ``box``: the pushed
-    object's depth and width [m], drawn where it was at each push)."""
+    object's depth and width [m], drawn where it was at each push). A long log is drawn at
+    evenly spaced rows (:func:`~mpcpush.output.figures.rows.plotted_rows`)."""
+    arrays = plotted_rows(arrays)
     return {"positions": positions_figure(arrays, summary), "force": force_figure(arrays, summary),
             "zmp": zmp_figure(arrays, summary), "cog": cog_figure(arrays, summary),
             "top": top_view(arrays, summary, box)}

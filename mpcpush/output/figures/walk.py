@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 from mpcpush.loop.contacts import single_support
 from mpcpush.output.figures import NAMES, new_figure
 from mpcpush.output.figures.marks import COLORS, events, fall, finish, shade, sole, spans
+from mpcpush.output.figures.rows import plotted_rows
 from mpcpush.scenario.gait import FootstepTimeline
 from mpcpush.scenario.model import Scenario
 
@@ -81,8 +82,10 @@ def walk_figure(result: WalkRun, arrays: Mapping[str, np.ndarray]) -> Figure:
     contact channels; else the planned ones), the scenario's replans and disturbances and the
     fall marked; the footprints and paths from above.
 
-    ``arrays`` are the logged channels (``zmp_plan``: the plan's ZMP at the log times).
+    ``arrays`` are the logged channels (``zmp_plan``: the plan's ZMP at the log times); a long
+    log is drawn at evenly spaced rows (:func:`~mpcpush.output.figures.rows.plotted_rows`).
     """
+    arrays = plotted_rows(arrays)
     t = arrays["t"]
     s = result.summary
     if "left_sole_force" in arrays:
