@@ -376,7 +376,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                    help="planners whose replans are timed in the default push (loop_replan.py; "
                    "default every available one, quick: analytic; none: skip)")
     p.add_argument("--loop-duration", type=float, default=None,
-                   help="simulated seconds of those pushes (default 20, quick 5)")
+                   help="simulated seconds of those pushes (default 20, quick 4: the first replan at 3.7 s)")
     args = p.parse_args(argv)
     horizons = args.steps or ((3, 10) if args.quick else HORIZONS)
     before = load_revision(args.before) if args.before else None
@@ -396,7 +396,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     names = args.loop_planners if args.loop_planners is not None else (
         ["analytic"] if args.quick else available_planners())
     micro = replan_case(3)
-    loop = [in_loop(name, args.loop_duration or (5.0 if args.quick else 20.0), budget, micro)
+    loop = [in_loop(name, args.loop_duration or (4.0 if args.quick else 20.0), budget, micro)
             for name in names]
     res["in_loop"] = loop
     if loop:

@@ -55,7 +55,7 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
             assert max(a["unknowns_solve"], a["unknowns_inv"]) <= 1e-9 * max(a["unknowns_scale"], 1.0)
             assert a["com"] < 1e-9
             assert {"banded", "dense_solve", "dense_inv", "rhs", "solve", "trajectory"} <= h["times"].keys()
-        (loop,) = data["results"]["in_loop"]  # the analytic planner's replans in a 5 s push
+        (loop,) = data["results"]["in_loop"]  # the analytic planner's replan in a 4 s push
         assert loop["replans"]
         assert {"loop_replan_us", "warm_connect_us", "loop_over_micro_connect"} <= loop.keys()
     if name == "planners":
