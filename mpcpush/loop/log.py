@@ -185,6 +185,19 @@ class Channels:
         """The shape of channel ``key``'s array: (rows, *row shape)."""
         return (self._size, *self._buffers[self.names.index(key)].shape[1:])
 
+    def append(self) -> tuple[int, list[np.ndarray]]:
+        """Append one row that the caller writes in place: its index in the chunk buffers and
+        every channel's buffer, in :attr:`names` order (``buffers[k][n] = ...``; valid until
+        the next append, which may send the chunk to the spool). Every channel of the row must
+        be written."""
+        n = self._fill
+        if n == len(self._buffers[0]):
+            self._flush()
+            n = 0
+        self._fill = n + 1
+        self._size += 1
+        return n, self._buffers
+
     def fill(self, name: str, rows: Any) -> None:
         """Write every row of the derived channel ``name`` at once (after the last :meth:`add`)."""
         if name not in self._derived:
