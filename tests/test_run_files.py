@@ -4,6 +4,7 @@ summary.json), flags over the file, ``--force``, ``--version``, unknown flags, t
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -145,3 +146,23 @@ def test_control_rate_help_lists_every_rate(capsys: pytest.CaptureFixture) -> No
     with pytest.raises(SystemExit):
         main(["push", "--help"])
     assert "166.667" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("make", "reason"), [
+    (lambda p: os.mkfifo(p), "FIFO"),
+    (lambda p: p.mkdir(), "directory"),
+    (lambda p: p.write_text("a = " + "[" * 100_000), "TOML"),
+    (lambda p: p.write_bytes(b"mass = 3\n# \xff\xfe\n"), "UTF-8"),
+    (lambda p: p.write_text("# " + "x" * 1_100_000), "bytes"),
+])
+def test_hostile_run_file_is_one_line_at_once(tmp_path: Path, capsys: pytest.CaptureFixture,
+                                              make, reason: str) -> None:
+    """A run file read as every input file is: a FIFO does not hang, a directory, TOML nested
+    100 000 deep, bytes that are not UTF-8 and a file over the 1 MB cap are each one line
+    naming the file, exit 2, nothing written."""
+    run = tmp_path / "run.toml"
+    make(run)
+    assert main(["push", "--config", str(run), "--out", str(tmp_path / "out")]) == 2
+    line = one_error(capsys)
+    assert "--config" in line and str(run) in line and reason in line, line
+    assert not (tmp_path / "out").exists()

@@ -17,14 +17,14 @@ the command line override the file (:func:`run_options`, the ``overrides`` by op
 
 from __future__ import annotations
 
-import json
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from mpcpush.errors import MpcpushError, ScenarioError
+from mpcpush.input_files import parse_toml, read_text
 from mpcpush.jobs.provenance import options_to_dict
+from mpcpush.scenario.validation import read_json
 from mpcpush.sweeps.options import (
     BUILD_ERRORS,
     JobKind,
@@ -36,11 +36,6 @@ from mpcpush.sweeps.options import (
     job_kinds,
     option_type,
 )
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - the tomli backport (a dependency on 3.10 only)
-    import tomli as tomllib
 
 INPUTS = ("scenario",)
 """Keys of a run file besides the options: a walk's scenario (a file, a bundled example name,
@@ -54,15 +49,15 @@ class RunFileError(MpcpushError, ValueError):
 def read_run_file(path: str | Path) -> dict[str, Any]:
     """The table of a ``.toml`` or ``.json`` run file (a ``summary.json``: its ``options``)."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise RunFileError(f"--config {str(path)!r}: no such file")
-    try:
-        text = path.read_text()
-        raw = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        kind = "JSON" if path.suffix.lower() == ".json" else "TOML"
-        raise RunFileError(f"--config {str(path)!r}: invalid {kind}: "
-                           f"{' '.join(str(exc).split())}") from None
+    try:  # read as every input file is (mpcpush.input_files): regular, size-capped, UTF-8
+        if path.suffix.lower() == ".json":
+            raw: Any = read_json(path, "--config")
+        else:
+            raw = parse_toml(read_text(path, "--config", what="run file"), "--config", str(path))
+    except ScenarioError as exc:
+        raise RunFileError(f"--config {str(path)!r}: {exc.reason}") from None
     if not isinstance(raw, dict):
         raise RunFileError(f"--config {str(path)!r}: expected a table of options")
     if isinstance(raw.get("options"), dict) and "outcome" in raw:  # a run's summary.json
