@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from mpcpush.jobs.push import PushOptions, push_scene
 from mpcpush.jobs.robot import job_robot
 from mpcpush.jobs.walk import WalkOptions, walk_scene
 from mpcpush.output.recording import VIDEO_LOG, Video, film, scene_digest
+from mpcpush.scenario.validation import read_json
 from mpcpush.sim.scene import Scene
 
 
@@ -53,10 +53,7 @@ def render_directory(run_dir: str | Path, video: Video, progress: bool = False) 
         if not path.is_file():
             raise ScenarioError("run_dir", str(run_dir), f"no {name}: not an output directory "
                                 "of mpcpush push or walk")
-    try:
-        summary = json.loads(files["summary.json"].read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ScenarioError("run_dir", str(run_dir), f"summary.json is not JSON ({exc})") from None
+    summary = read_json(files["summary.json"], "run_dir")  # as every input file: capped, UTF-8
     with np.load(files["log.npz"]) as npz:
         missing = [k for k in VIDEO_LOG if k not in npz]
         if missing:
