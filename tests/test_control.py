@@ -142,3 +142,47 @@ def test_hand_backs_off_to_zero_force_when_the_force_ramps_down() -> None:
         arm.step(f, fd)
         f = max(0.0, k * arm.x)
     assert f < 0.1 and abs(arm.travel) < 2e-5
+
+
+def test_short_push_amounts_accumulate_into_a_step() -> None:
+    """Issue 23: a push amount under min_step takes no step and is not discarded: the next
+    push counts from the same origin (the impedance is not reset to zero travel), so 12 mm then
+    10 mm more give a 22 mm step; after the step the count starts again from zero (1e-12).
+    The controller is driven without a simulator: the hands' travel is set, then replan."""
+    import ideal_push as ip
+
+    from mpcpush.control.pushing import PushingController, PushingSetup
+    from mpcpush.lipm.model import omega
+    from mpcpush.solvers import get_planner
+
+    setup = PushingSetup(ip.NEAR_FACE, robot_mass=58.0, timing=PushingTiming(min_step=0.02))
+    ctl = PushingController(get_planner("analytic"), setup, ip.start_pose(), ip.DT,
+                            omega(ip.COM_HEIGHT))
+    force = np.array([70.0, 0.0, 0.0])
+
+    def push(travel: float) -> float:
+        """Start the current cycle's pushing (after the transfer), put the hands ``travel``
+        ahead of where the phase started, end the phase; returns the push amount."""
+        c = ctl.cycles[-1]
+        start = ctl.contact
+        ctl._hand_step(c.push_begin, force)  # the transfer: not pushing yet
+        ctl._hand_step(c.push_begin + setup.timing.transfer + 1e-3, force)  # the push begins
+        ctl.impedance.x = ctl.hand_x = start + travel
+        ctl.replan(c.push_end)
+        return ctl.push_amounts[-1]
+
+    origin = ctl.impedance.x_start
+    assert push(0.012) == pytest.approx(0.012, abs=1e-12)
+    assert ctl.cycles[-1].step_length == 0.0  # under min_step: no step...
+    assert ctl.origin == origin  # ...and the amount carries over
+    assert push(0.010) == pytest.approx(0.022, abs=1e-12)  # accumulated: the step is taken
+    assert ctl.cycles[-1].step_length == pytest.approx(0.022, abs=1e-12)
+    assert ctl.origin is None
+    assert push(0.005) == pytest.approx(0.005, abs=1e-12)  # counted afresh after the step
+    assert ctl.cycles[-1].step_length == 0.0
+    # the push cap (0.17 m) counts from the kept origin: the accumulated travel stays within it
+    c = ctl.cycles[-1]
+    ctl._hand_step(c.push_begin, force)
+    ctl._hand_step(c.push_begin + setup.timing.transfer + 1e-3, force)
+    assert ctl.impedance.upper == pytest.approx(ctl.impedance.x_start + 0.17, abs=1e-12)
+    assert ctl.impedance.travel == pytest.approx(0.005, abs=1e-4)  # one period of eq (4) on

@@ -1,7 +1,8 @@
 """The paper's rules of pushing, checked on the log of runs (never on the summary's figures).
 
 Section III: the robot steps *without pushing*; the planned ZMP is inside the support; the
-soles stay where they land; a too-heavy object takes no step and the robot does not creep.
+soles stay where they land; a too-heavy object takes no step and the robot does not creep; a
+slowly moving one is followed (push amounts under min_step accumulate into a step).
 Contact states are measured as ``docs/metrics.md`` defines them (a sole is loaded from 20 N of
 normal force, the hand force is the contact solver's palm-object force). The
 default set uses the two short runs of ``conftest.py`` (5 kg over two cycles, 30 kg over one);
@@ -199,6 +200,27 @@ def test_rules_hold_from_no_object_to_40_kg(mass, friction):
     assert landing_error(a) <= 0.015
     if mass * friction * 9.81 > 70.0:
         assert touchdowns(a) == []
+
+
+@pytest.mark.slow
+def test_a_slowly_moving_heavy_object_is_followed():
+    """Issue 23: 22 kg at mu = 0.3 (mu m g = 64.7 N < f_xd = 70 N) creeps a few mm per push;
+    the push amounts accumulate until they reach min_step (0.02 m), so in 40 s the robot takes
+    at least two measured steps of >= 0.02 m (3 of 24-27 mm measured), does not fall, keeps the
+    palms off on one foot, and its steps add up to the object's displacement within 2 cm (76.8
+    vs 75.3 mm measured); from the log arrays."""
+    result = run_push(PushOptions(mass=22.0, friction=0.3, duration=40.0))
+    a = result.arrays
+    t = a["t"]
+    assert t[-1] == pytest.approx(40.0, abs=0.01)  # the log ends at a fall
+    assert a["base_tilt"].max() < 0.7 and a["com"][:, 2].min() > 0.6  # no fall
+    steps = [s["step_length_m"] for s in touchdowns(a) if s["step_length_m"] >= 0.02]
+    assert len(steps) >= 2
+    assert max(steps) <= 0.17 + 1e-3
+    one = on_one_foot(a)
+    assert one.any() and palm_force(a)[one].max() < NO_CONTACT
+    moved = float(a["object_pos"][-1, 0] - a["object_pos"][0, 0])
+    assert moved == pytest.approx(sum(steps), abs=0.02)
 
 
 @pytest.mark.slow

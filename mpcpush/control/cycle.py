@@ -16,8 +16,10 @@ pushing phase (``push`` = Tp, double support, the hands push by impedance):
     8. ``force_ramp``: force and lean back to zero.
 
 A push amount ``d`` with ``|d| < min_step`` takes no step: the stepping phase is skipped and
-the cycle is a pushing phase only (an object too heavy to move); a negative push amount (the
-object pushed the yielding hands back, eq 3) is a backward step.
+the cycle is a pushing phase only (an object too heavy or too slow to move; the controller
+carries ``d`` over into the next push amount,
+:class:`~mpcpush.control.pushing.PushingController`); a negative push amount (the object
+pushed the yielding hands back, eq 3) is a backward step.
 
 Timing against the paper (Tp = 2.7 s, Ts = 0.8 s): the pushing phase lasts Tp and each step
 Ts, except the first step of a stepping phase, whose double support is ``release`` = 0.4 s

@@ -59,10 +59,12 @@ class ArmImpedance:
       occupy in this phase (the caller derives it from the shoulder and chest positions): the
       only hard limit of eq (3), reached only when the object drives the hand into the chest or
       escapes beyond the arm;
-    - the push cap: the forward travel in one pushing phase, ``x_H - x_start``, is at most
-      ``max_push`` (0.17 m). The cap limits the hand travel, not only the step derived from it,
-      so that the step (the push amount, eq 4's hand travel) and the hands stay together: after
-      the step the hands are where they were at the start of the phase relative to the feet.
+    - the push cap: the forward travel ``x_H - x_start`` is at most ``max_push`` (0.17 m),
+      counted from the phase start or from the ``origin`` given to :meth:`reset` (the start
+      of an earlier phase whose short travel carries over, no step taken since). The cap
+      limits the hand travel, not only the step derived from it, so that the step (the push
+      amount, eq 4's hand travel) and the hands stay together: after the step the hands are
+      where they were at the start of the phase relative to the feet.
 
     Args:
         params: target impedance.
@@ -79,16 +81,23 @@ class ArmImpedance:
         self.dt = dt
         self.reset(x0, reach)
 
-    def reset(self, x0: float, reach: tuple[float, float] = (-math.inf, math.inf)) -> None:
-        """Start a pushing phase at rest at ``x0`` [m], the hand frame limited to ``reach``."""
+    def reset(self, x0: float, reach: tuple[float, float] = (-math.inf, math.inf),
+              origin: float | None = None) -> None:
+        """Start a pushing phase at rest at ``x0`` [m], the hand frame limited to ``reach``.
+
+        ``origin`` [m] is where the travel (the push amount) and the push cap count from:
+        ``x0`` by default; the start of an earlier phase to carry its travel over (a push
+        too short for a step accumulates into the next one, the feet having stayed).
+        """
         lower, upper = (float(r) for r in reach)
         if math.isnan(lower) or math.isnan(upper) or not lower <= x0 <= upper:
             raise ScenarioError("impedance.reach", reach, f"must hold the start x0 = {x0!r} m")
-        self.x_start = float(x0)
+        self.x_start = float(x0) if origin is None else float(origin)
         self.x = float(x0)
         self.x_prev = float(x0)
         self.lower = lower
-        self.upper = min(upper, self.x_start + self.params.max_push)
+        # never below the start: a carried-over origin never puts the hand beyond the cap
+        self.upper = max(min(upper, self.x_start + self.params.max_push), self.x)
 
     def limit(self, lower: float, upper: float) -> None:
         """Move the hard limits to ``[lower, upper]`` [m] without the push cap: for a gait whose

@@ -178,7 +178,11 @@ class PushingController(Controller):
       reach (:attr:`PushingSetup.hand_reach`); the forward hand travel, capped at ``max_push``, is
       the push amount and the next step (negative: the object pushed the hands back).
 
-    A cycle without a step (an object too heavy to move) keeps the hands on the object.
+    A cycle without a step (a push amount under ``min_step``: an object too heavy or too slow)
+    keeps the hands on the object, where they are, and its push amount accumulates: the next
+    push counts from the same origin (the hands' start after the last step, the feet having
+    stayed), under the same cap, so a slowly moving object is stepped after once it has moved
+    ``min_step``.
     """
 
     channels: ClassVar[Mapping[str, tuple[int, ...]]] = {
@@ -203,6 +207,9 @@ class PushingController(Controller):
         self.impedance = ArmImpedance(setup.impedance, dt, self.x_contact)
         self.hand_x = self.x_contact
         self.contact = self.x_contact  # hand target x at the last push end (touching the object)
+        # where the push amount counts from: the hands' start after the last step (None: the
+        # next pushing phase's start); a push too short for a step carries over to the next
+        self.origin: float | None = None
         self.dt = dt
         self.pieces: list[Trajectory] = []
         self.starts: list[float] = []  # connection time of each piece
@@ -244,6 +251,10 @@ class PushingController(Controller):
         cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
         amount = min(max(amount, -cap), cap)
+        # no step (|amount| < min_step): the feet stay, the amount accumulates into the next
+        # push, counted from the same hand position (the impedance's origin is kept)
+        short = s.mode == "force" and abs(amount) < s.timing.min_step
+        self.origin = self.impedance.x_start if short else None
         # the hand target at the push end carries the arm's compression under the force left
         # then (15-20 N); the hands come back to it, so that the step equals the object's motion
         self.contact = self.hand_x
@@ -309,7 +320,7 @@ class PushingController(Controller):
         if pushing and not self._pushing:
             mid = 0.5 * (cycle.left[0] + cycle.right[0])
             lower, upper = s.hand_reach
-            self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean))
+            self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
         self._pushing = pushing
         contact = 1.0
         if pushing:
