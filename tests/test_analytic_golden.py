@@ -8,8 +8,8 @@ from kicked states (54 connections; the states are stored too), as computed by
 ``AnalyticPlanner.trajectory`` at 36cd0d9: ``P``, ``Q``, the particular and the ZMP
 coefficients. Stored data is compared within tolerances written in each test, never bit for
 bit: another CPU, numpy build or LAPACK kernel gives other last bits (the coefficients of the
-hyperbolic terms reach 2.6e5, so an ulp of them is ~5e-11). Bit-for-bit equality is asserted
-only between two computations of this process (a replan and its repetition).
+hyperbolic terms reach 2.6e5, so an ulp of them is ~5e-11). That a replan repeats its own bits
+in one process is tested without stored data: tests/test_analytic_repeat.py.
 """
 
 from __future__ import annotations
@@ -80,14 +80,11 @@ def assert_close_to_stored(key: str, name: str, value: np.ndarray) -> None:
 @pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
 def test_banded_connection_equals_the_stored_one(key: str, problem: PlanningProblem) -> None:
     """With the solution map disabled (``map_sections=0``) a replan gives the stored P, Q and
-    particular coefficients within COEFF_RTOL, and its repetition the same bits as the first."""
-    planner = AnalyticPlanner(map_sections=0)
-    first = planner.trajectory(problem)
-    traj = planner.trajectory(problem)
+    particular coefficients within COEFF_RTOL (its repetition's bits:
+    tests/test_analytic_repeat.py)."""
+    traj = AnalyticPlanner(map_sections=0).trajectory(problem)
     for name in ("P", "Q"):
-        np.testing.assert_array_equal(getattr(traj, name), getattr(first, name))  # same process
         assert_close_to_stored(key, name, getattr(traj, name))
-    np.testing.assert_array_equal(traj.particular.coeffs, first.particular.coeffs)
     assert_close_to_stored(key, "particular", traj.particular.coeffs)
 
 

@@ -10,10 +10,10 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
+from hang_guard import hang_guard
 from test_robot_profiles import USER_TOML
 from test_security import MARKER_MODULE, ONE_RUN, assert_one_line, mpcpush_script, run_cli
 
@@ -104,11 +104,10 @@ def test_model_files_that_are_fifos_are_refused_at_once(tmp_path, case) -> None:
         mjcf = f'<mujoco><compiler meshdir="{tmp_path}"/><asset><mesh file="part.stl"/></asset></mujoco>'
     else:
         mjcf = f'<mujoco><asset><texture type="cube" fileleft="{fifo}"/></asset></mujoco>'
-    t0 = time.monotonic()
-    rc, err = push(tmp_path, "--robot", str(profile(tmp_path, urdf, mjcf)))
+    with hang_guard():  # MuJoCo or placo opening the FIFO would block forever
+        rc, err = push(tmp_path, "--robot", str(profile(tmp_path, urdf, mjcf)))
     assert rc == 2
     assert_one_line(err, "model.", f"names {str(fifo)!r}, which is a FIFO")
-    assert time.monotonic() - t0 < 5.0
 
 
 @pytest.mark.parametrize("mjcf", ["<robot/>", "<mujoco><worldbody/></mujoco>"])

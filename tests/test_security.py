@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hang_guard import hang_guard
 
 from mpcpush.cli import main
 from mpcpush.errors import MpcpushError, ScenarioError
@@ -229,12 +230,11 @@ def special_files(tmp_path) -> dict[str, Path]:
 def test_special_profile_files_are_one_line(special_files, kind, reason) -> None:
     """A robot profile that is not a small regular UTF-8 file: exit 2 naming it, at once (a FIFO
     is opened without blocking)."""
-    t0 = time.monotonic()
-    rc, err = run_cli("push", "--robot", str(special_files[kind]), "--quiet", "--out",
-                      str(special_files["dir"].parent / "out"))
+    with hang_guard():  # a FIFO opened for a blocking read would never return
+        rc, err = run_cli("push", "--robot", str(special_files[kind]), "--quiet", "--out",
+                          str(special_files["dir"].parent / "out"))
     assert rc == 2
     assert_one_line(err, "robot=", reason)
-    assert time.monotonic() - t0 < 5.0
 
 
 @pytest.mark.parametrize("command", ["plan", "sweep"])
@@ -332,14 +332,17 @@ def test_huge_scenario_timing_is_one_line(tmp_path) -> None:
     {"job": "push", "axes": {"mass": list(range(1, 101)), "friction": [0.05 * k for k in range(1, 11)],
                              "duration": [1.0 + k for k in range(11)]}},
 ])
-def test_sweep_size_capped_before_expansion(spec) -> None:
-    """A sweep beyond limits.max_sweep_runs is refused at once, its size computed, not expanded."""
-    from mpcpush.sweeps.spec import SweepSpecError, load_sweep
+def test_sweep_size_capped_before_expansion(spec, monkeypatch) -> None:
+    """A sweep beyond limits.max_sweep_runs is refused, its size computed, never expanded (the
+    expansion into runs is not called)."""
+    from mpcpush.sweeps import spec as sweep_spec
 
-    t0 = time.monotonic()
-    with pytest.raises(SweepSpecError, match=r"limits\.max_sweep_runs"):
-        load_sweep(spec)
-    assert time.monotonic() - t0 < 1.0
+    def expanded(*args, **kwargs):
+        raise AssertionError("the runs were expanded before the size was checked")
+
+    monkeypatch.setattr(sweep_spec, "_runs", expanded)
+    with pytest.raises(sweep_spec.SweepSpecError, match=r"limits\.max_sweep_runs"):
+        sweep_spec.load_sweep(spec)
 
 
 def test_sweep_job_of_the_wrong_type_is_an_error() -> None:
