@@ -11,16 +11,26 @@ wall times: they must be equal). Each round first measures how many cores the ma
 (two pure-Python loops at once against one: 2.0 on two idle cores), the ceiling of any speed-up
 on a shared machine.
 
+With ``--before REV`` every round also runs git revision REV's own ``bench/sweep.py`` (its tree
+from ``git archive``, in a child process with that tree first on ``PYTHONPATH``) on the local
+engines, one round each, right after this tree's: the ``× before`` column is this tree's
+runs/min over REV's on the same engine, medians of the per-round ratios.
+
 Run ``python bench/sweep.py [--runs 8] [--duration 6] [--rounds 2] [--engines local1,local2,ray]
-[--quick] [--out DIR]``.
+[--before REV] [--quick] [--out DIR]``.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import json
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 from common import Column, header, machine, parser, report, table, write_json
@@ -80,13 +90,28 @@ def one(name: str, sweep: Any) -> dict[str, Any]:
             "outcomes": dict(rep.outcomes), "rows": comparable(rep.rows)}
 
 
+def one_before(tree: Any, name: str, runs: int, duration: float) -> dict[str, Any]:
+    """One round of revision ``tree``'s own ``bench/sweep.py`` on engine ``name`` (a child
+    process); its row."""
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-before-") as out:
+        env = dict(os.environ, PYTHONPATH=str(tree))
+        subprocess.run([sys.executable, str(tree / "bench" / "sweep.py"), "--runs", str(runs),
+                        "--duration", str(duration), "--rounds", "1", "--engines", name,
+                        "--out", out], env=env, cwd=tempfile.gettempdir(), check=True,
+                       capture_output=True, text=True)
+        payload = json.loads((Path(out) / f"{NAME}.json").read_text())
+    row: dict[str, Any] = payload["results"]["rows"][0]
+    return row
+
+
 COLUMNS = [Column("engine", "engine"), Column("workers", "workers"), Column("runs", "runs"),
            Column("startup_s", "startup s", "{:.1f}"), Column("wall_s", "wall s", "{:.1f}"),
            Column("runs_per_min", "runs/min", "{:.1f}"),
            Column("runs_per_min_with_startup", "runs/min with startup", "{:.1f}"),
            Column("run_wall_median_s", "run wall p50 s", "{:.2f}"),
            Column("run_cpu_median_s", "run CPU p50 s", "{:.2f}"),
-           Column("speedup", "× local1", "{:.2f}")]
+           Column("speedup", "× local1", "{:.2f}"),
+           Column("vs_before", "× before", "{:.2f}")]
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -95,6 +120,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--duration", type=float, default=6.0, help="simulated time per run [s] (default 6)")
     p.add_argument("--rounds", type=int, default=2, help="rounds of every engine (default 2)")
     p.add_argument("--engines", default="local1,local2,ray", help="comma-separated: local1, local2, ray")
+    p.add_argument("--before", default=None, help="git revision whose sweep runs interleaved (local engines)")
     args = p.parse_args(argv)
     if args.quick:
         args.runs, args.duration, args.rounds, args.engines = 2, 0.5, 1, "local1"
@@ -103,6 +129,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     header("Sweep throughput (mpcpush sweep)", info)
     sweep = load_sweep(spec(args.runs, args.duration))
     samples: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    if args.before:
+        from closed_loop import revision_tree  # here: spawned workers re-import this script
+
+        tree = revision_tree(args.before)
+    else:
+        tree = None
+    before: dict[str, list[dict[str, Any]]] = {n: [] for n in names if tree and n != "ray"}
     capacity = []
     for k in range(args.rounds):
         capacity.append(parallel_capacity(2_000_000 if args.quick else 20_000_000))
@@ -111,6 +144,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             samples[name].append(one(name, sweep))
             s = samples[name][-1]
             print(f"  round {k + 1} {name}: {s['wall_s']:.1f} s ({s['startup_s']:.1f} s startup)", flush=True)
+            if name in before:
+                before[name].append(one_before(tree, name, args.runs, args.duration))
+                b = before[name][-1]
+                print(f"  round {k + 1} {name} at {args.before}: {b['runs_per_min']:.1f} runs/min",
+                      flush=True)
     rows = []
     for name in names:
         rs = samples[name]
@@ -122,6 +160,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     base = next((r["runs_per_min"] for r in rows if r["engine"] == "local1"), None)
     for r in rows:
         r["speedup"] = r["runs_per_min"] / base if base else None
+    for name, bs in before.items():
+        r = next(r for r in rows if r["engine"] == name)
+        r["vs_before"] = statistics.median(a["runs_per_min"] / b["runs_per_min"]
+                                           for a, b in zip(samples[name], bs, strict=True))
+    rows += [{"engine": f"{name} at {args.before}", "workers": bs[0]["workers"], "runs": bs[0]["runs"],
+              **{key: statistics.median(b[key] for b in bs) for key in
+                 ("wall_s", "startup_s", "runs_per_min", "runs_per_min_with_startup",
+                  "run_wall_median_s", "run_cpu_median_s")}} for name, bs in before.items()]
     reference = samples[names[0]][0]["rows"]
     equal = all(s["rows"] == reference for rs in samples.values() for s in rs)
     print(table(rows, COLUMNS))

@@ -28,7 +28,15 @@ T = TypeVar("T")
 
 
 def versions() -> dict[str, str | None]:
-    """Python and the installed version of each of :data:`PACKAGES` (``None`` if absent)."""
+    """Python and the installed version of each of :data:`PACKAGES` (``None`` if absent), a new
+    dict each call."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict[str, str | None]:
+    """:func:`versions`, looked up once per process: reading the 12 packages' metadata costs
+    ~0.1 s, paid by every run of a sweep's worker before (``bench/sweep.py``)."""
     out: dict[str, str | None] = {"python": platform.python_version(), "platform": sys.platform}
     for name in PACKAGES:
         try:
