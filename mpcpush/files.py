@@ -51,6 +51,10 @@ __all__ = ["LOCK", "SUMMARY", "TMP_GLOB", "DirLock", "Interrupted", "OutputDir",
 
 SUMMARY = "summary.json"
 """The file written last: its presence means the run completed."""
+NPZ_LEVEL = 1
+"""zlib level of a compressed ``.npz``: the log's floats compress little at any level (a 20 s
+push's log: 7.02 MB at 1, 7.00 MB at numpy's default 6) and level 1 costs two thirds of the
+CPU time (0.21 s against 0.32 s, bench/README.md section 7); the arrays read back the same."""
 
 _counter = itertools.count()
 
@@ -196,7 +200,8 @@ def _npz_writer(arrays: Mapping[str, Any], compressed: bool) -> Callable[[Path],
                 f.write(np.ascontiguousarray(block, dtype=first.dtype).data)
 
     def write(tmp: Path) -> None:
-        with zipfile.ZipFile(tmp, "w", compression=method, allowZip64=True) as zf:
+        level = NPZ_LEVEL if compressed else None
+        with zipfile.ZipFile(tmp, "w", compression=method, compresslevel=level, allowZip64=True) as zf:
             for name in arrays:
                 member(zf, name)
 

@@ -119,6 +119,57 @@ def test_same_table_on_one_worker(small, tmp_path) -> None:
     assert comparable(one.rows) == comparable(report.rows)
 
 
+def test_reused_worker_gives_a_fresh_process_run(small, tmp_path) -> None:
+    """A run that a worker ran after another one (the same pid in run.json: the jobs imported,
+    the robot's models built and its caches warm from the earlier run) writes the log.npz of
+    the same run in a fresh process, every array bit for bit, and the same summary figures."""
+    import subprocess
+    import sys
+
+    spec, out, _, _ = small
+    seen: set[int] = set()
+    reused = []
+    for run in spec.runs:
+        pid = json.loads((run_directory(out, run) / "run.json").read_text())["pid"]
+        if pid in seen:
+            reused.append(run)
+        seen.add(pid)
+    assert reused, "4 runs on 2 workers: some worker ran two"
+    run = reused[-1]
+    code = ("import json, sys; from pathlib import Path; from mpcpush.sweeps.engines import run_job; "
+            "run_job('push', json.loads(sys.argv[1]), {}, Path(sys.argv[2]), False)")
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    done = subprocess.run([sys.executable, "-c", code, json.dumps(dict(run.options)), str(fresh)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    ours, theirs = np.load(run_directory(out, run) / "log.npz"), np.load(fresh / "log.npz")
+    assert ours.files == theirs.files
+    for name in ours.files:
+        a, b = ours[name], theirs[name]
+        assert a.dtype == b.dtype and a.shape == b.shape, name
+        assert a.tobytes() == b.tobytes(), name  # bit for bit, NaNs and signed zeros included
+    mine = json.loads((run_directory(out, run) / "summary.json").read_text())
+    other = json.loads((fresh / "summary.json").read_text())
+    varying = {"wall_time", "real_time_factor", "plan_solve_s", "replan_times_us"}
+    assert {k: v for k, v in mine.items() if k not in varying} == \
+        {k: v for k, v in other.items() if k not in varying}
+
+
+def test_versions_are_a_new_dict_each_call() -> None:
+    """The package versions, looked up once per process for every run of a worker, are the
+    installed ones, and a caller changing its dict changes no later run's."""
+    from importlib import metadata
+
+    from mpcpush.jobs.provenance import versions
+
+    first = versions()
+    first["numpy"] = "changed"
+    again = versions()
+    assert again["numpy"] == metadata.version("numpy") and again["mujoco"] == metadata.version("mujoco")
+    assert again is not versions()
+
+
 def test_figures_written(small) -> None:
     """The outcome map and the speed plot are written for a push sweep over mass."""
     _, out, report, _ = small
