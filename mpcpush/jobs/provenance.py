@@ -36,7 +36,7 @@ def versions() -> dict[str, str | None]:
 @functools.cache
 def _versions() -> dict[str, str | None]:
     """:func:`versions`, looked up once per process: reading the 12 packages' metadata costs
-    ~0.1 s, paid by every run of a sweep's worker before (``bench/sweep.py``)."""
+    ~30 ms, paid twice by every run of a sweep's worker before (its record and its summary)."""
     out: dict[str, str | None] = {"python": platform.python_version(), "platform": sys.platform}
     for name in PACKAGES:
         try:
