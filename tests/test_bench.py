@@ -19,6 +19,7 @@ EXPECTED = {
     "push_cases": {"cases"},
     "robots": {"rows"},
     "placo_walk": {"rows", "runs", "target"},
+    "plan_sampling": {"rows", "logs_differ"},
 }
 
 
@@ -35,7 +36,7 @@ def run_quick(name: str, out: Path) -> dict:
     return written
 
 
-SLOW = {"closed_loop", "push_cases", "planners", "robots", "placo_walk"}
+SLOW = {"closed_loop", "push_cases", "planners", "robots", "placo_walk", "plan_sampling"}
 """Benchmarks whose quick run simulates or solves for seconds: behind ``slow`` (CI runs them)."""
 
 
@@ -50,7 +51,7 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
     assert data["args"]["quick"] is True
     assert EXPECTED[name] <= data["results"].keys()
     assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases", "robots",
-                                                                          "placo_walk")
+                                                                          "placo_walk", "plan_sampling")
     if name == "replan":
         for h in data["results"]["horizons"]:
             a = h["agreement"]
@@ -60,6 +61,8 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
         (loop,) = data["results"]["in_loop"]  # the analytic planner's replan in a 4 s push
         assert loop["replans"]
         assert {"loop_replan_us", "warm_connect_us", "loop_over_micro_connect"} <= loop.keys()
+    if name == "plan_sampling":  # the push's logs with the whole-grid and the block references
+        assert data["results"]["logs_differ"] == []
     if name == "planners":
         assert {r["planner"] for r in data["results"]["rows"]} >= {"analytic"}
     if name == "closed_loop":

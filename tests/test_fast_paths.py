@@ -89,6 +89,32 @@ def test_plan_reference_interpolates_like_the_arrays(plan: mpcpush.Plan) -> None
             np.testing.assert_array_equal(got, want)
 
 
+def test_plan_reference_blocks_are_the_whole_grid(plan: mpcpush.Plan, three_steps: dict) -> None:
+    """Sampled a block at a time, as the steps reach them (in order, then jumps), every grid point of
+    a plan and of a replanned piece starting at 1.23 s holds the bits of the whole grid's
+    evaluation (what PlanReference computed at once before), the block edges included."""
+    from mpcpush.control.plan_reference import BLOCK
+    from mpcpush.lipm.trajectory import state_at
+
+    sc = mpcpush.load_scenario(three_steps)
+    timeline = FootstepTimeline.from_scenario(sc)
+    kicked = state_at(plan.trajectory, 1.23).kicked((0.05, 0.0))
+    piece = mpcpush.get_planner("analytic").trajectory(mpcpush.problem_at(sc, timeline, kicked))
+    for traj in (plan.trajectory, piece):
+        ref = PlanReference(traj, 0.002)
+        assert ref._last > 2 * BLOCK
+        order = [*range(ref._last + 1), *RNG.integers(0, ref._last + 1, 40).tolist()]  # then jumps
+        for k in order:
+            j, *rows = ref._rows(k)
+            for got, whole in zip(rows, (ref.com, ref.com_vel, ref.zmp), strict=True):
+                assert got[j] == whole[k].tolist()
+        for k in (BLOCK - 1, 2 * BLOCK - 1):  # interpolation across a block edge
+            t = ref.t0 + (k + 0.5) * ref.dt
+            i, a = ref._index(t)
+            assert i == k and 0.0 < a < 1.0
+            np.testing.assert_array_equal(ref.sample(t)[0], (1.0 - a) * ref.com[k] + a * ref.com[k + 1])
+
+
 def test_stabilizer_command_is_the_clipped_dcm_formula() -> None:
     """The per-axis command equals ``c_ref + clip(-k (xi - xi_ref))`` on arrays, bitwise."""
     stab = DCMStabilizer(0.55, DCMGains(k=1.5, max_offset=0.05))
