@@ -6,7 +6,7 @@ sampled a block of :data:`BLOCK` points at a time, when a step first needs one: 
 longer evaluates the whole new plan at once (2.2 ms of the default push's 4.5 ms analytic
 replan, bench/README.md section 6), and the part of a plan that the next replan replaces is
 never evaluated. The trajectory's evaluation is elementwise, so a block holds the bits the
-whole grid's evaluation gives (``tests/test_plan_reference.py``). After the plan ends the COG
+whole grid's evaluation gives (``tests/test_fast_paths.py``). After the plan ends the COG
 is held at its final position with zero velocity.
 """
 
