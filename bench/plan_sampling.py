@@ -33,8 +33,13 @@ NAME = "plan_sampling"
 
 def old_class(rev: str) -> Any:
     """``PlanReference`` of revision ``rev`` (its module file, loaded under another name)."""
-    text = subprocess.run(["git", "show", f"{rev}:mpcpush/control/plan_reference.py"], cwd=BENCH_DIR.parent,
-                          capture_output=True, text=True, check=True).stdout
+    text = subprocess.run(
+        ["git", "show", f"{rev}:mpcpush/control/plan_reference.py"],
+        cwd=BENCH_DIR.parent,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     path = Path(tempfile.mkdtemp(prefix="plan_reference_")) / "plan_reference_before.py"
     path.write_text(text)
     spec = importlib.util.spec_from_file_location("plan_reference_before", path)
@@ -67,8 +72,15 @@ def push_with(cls: Any, duration: float) -> tuple[dict[str, np.ndarray], list[tu
 def logs_equal(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> list[str]:
     """Names of the arrays that differ (dtype, shape or any bit)."""
     names = sorted(set(a) | set(b))
-    return [n for n in names if n not in a or n not in b or a[n].dtype != b[n].dtype
-            or a[n].shape != b[n].shape or a[n].tobytes() != b[n].tobytes()]
+    return [
+        n
+        for n in names
+        if n not in a
+        or n not in b
+        or a[n].dtype != b[n].dtype
+        or a[n].shape != b[n].shape
+        or a[n].tobytes() != b[n].tobytes()
+    ]
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -98,22 +110,41 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             for t in steps:
                 ref.sample(t)
 
-        candidates = {"first_before": lambda: first(before), "first_after": lambda: first(PlanReference),
-                      "every_before": lambda: every(before), "every_after": lambda: every(PlanReference)}
+        candidates = {
+            "first_before": lambda: first(before),
+            "first_after": lambda: first(PlanReference),
+            "every_before": lambda: every(before),
+            "every_after": lambda: every(PlanReference),
+        }
         res = time_interleaved(candidates, budget_s=budget)
-        rows.append({"piece": k, "t0": piece.t0, "grid": round((piece.tf - piece.t0) / dt) + 1,
-                     "steps": len(steps), **{f"{n}_us": res[n].median_us for n in res},
-                     "first_ratio": res["first_before"].median_us / res["first_after"].median_us,
-                     "every_ratio": res["every_before"].median_us / res["every_after"].median_us})
-    columns = [Column("piece", "piece"), Column("t0", "from s", "{:.2f}"), Column("grid", "grid points"),
-               Column("steps", "steps sampled"),
-               Column("first_before_us", "made + first: before µs", "{:.0f}"),
-               Column("first_after_us", "blocks µs", "{:.0f}"), Column("first_ratio", "×", "{:.1f}"),
-               Column("every_before_us", "every step: before µs", "{:.0f}"),
-               Column("every_after_us", "blocks µs", "{:.0f}"), Column("every_ratio", "×", "{:.2f}")]
+        rows.append(
+            {
+                "piece": k,
+                "t0": piece.t0,
+                "grid": round((piece.tf - piece.t0) / dt) + 1,
+                "steps": len(steps),
+                **{f"{n}_us": res[n].median_us for n in res},
+                "first_ratio": res["first_before"].median_us / res["first_after"].median_us,
+                "every_ratio": res["every_before"].median_us / res["every_after"].median_us,
+            }
+        )
+    columns = [
+        Column("piece", "piece"),
+        Column("t0", "from s", "{:.2f}"),
+        Column("grid", "grid points"),
+        Column("steps", "steps sampled"),
+        Column("first_before_us", "made + first: before µs", "{:.0f}"),
+        Column("first_after_us", "blocks µs", "{:.0f}"),
+        Column("first_ratio", "×", "{:.1f}"),
+        Column("every_before_us", "every step: before µs", "{:.0f}"),
+        Column("every_after_us", "blocks µs", "{:.0f}"),
+        Column("every_ratio", "×", "{:.2f}"),
+    ]
     print(table(rows, columns))
-    print(f"\nthe {args.duration:g} s push's logs with either class: "
-          + ("equal, every array bit for bit" if not differ else f"DIFFER in {differ}"))
+    print(
+        f"\nthe {args.duration:g} s push's logs with either class: "
+        + ("equal, every array bit for bit" if not differ else f"DIFFER in {differ}")
+    )
     payload = write_json(args.out, NAME, args, {"rows": rows, "logs_differ": differ}, info)
     report(args.out / f"{NAME}.json")
     return payload
