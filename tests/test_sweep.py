@@ -321,7 +321,10 @@ def test_cli_killed_and_resumed(tmp_path) -> None:
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "the same command resumes" in err
-    assert group_members(proc.pid) == []
+    # the workers are killed and joined before the exit; multiprocessing's resource tracker
+    # (same group) ends when its pipe from the sweep closes, just after: a process still there
+    # after 20 s was left behind
+    assert wait_for_empty_group(proc.pid, 20.0) == []
     first = {p.parent.name: os.stat(p) for p in out.glob("runs/*/summary.json")}
     assert 1 <= len(first) < 4
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -331,6 +334,16 @@ def test_cli_killed_and_resumed(tmp_path) -> None:
         now = os.stat(out / "runs" / rid / "summary.json")
         assert (now.st_ino, now.st_mtime_ns) == (st.st_ino, st.st_mtime_ns)
     assert len(read_table(out / "results.csv")) == len(list((out / "runs").iterdir())) == 4
+
+
+def wait_for_empty_group(pgid: int, patience: float) -> list[int]:
+    """The live members of process group ``pgid`` once it is empty, or after ``patience`` [s]."""
+    import time
+
+    end = time.monotonic() + patience
+    while (members := group_members(pgid)) and time.monotonic() < end:
+        time.sleep(0.05)
+    return members
 
 
 def group_members(pgid: int) -> list[int]:
