@@ -29,6 +29,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from mpcpush.control.balance import ForceBalance
 from mpcpush.control.cycle import (
     PushingCycle,
     PushingTiming,
@@ -38,6 +39,7 @@ from mpcpush.control.cycle import (
     pushing_cycle,
 )
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk
+from mpcpush.control.force_plan import ForceError, ForcePlan, planned_force, recontact_x
 from mpcpush.control.hands import PALM_FORWARD, HandTargets
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.interface import Controller, References, Replan
@@ -45,6 +47,7 @@ from mpcpush.control.lean import lean_offset
 from mpcpush.control.plan_reference import PlanReference
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
+from mpcpush.lipm.support import double_support_polygon
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
@@ -85,6 +88,8 @@ class PushingSetup:
         robot_mass: the robot's mass [kg] (eq 1).
         sole: the robot's sole length (x) and width (y) [m] (support polygons, lean cap).
         palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
+        force_plan: planned re-contact and eq (1) with the measured force
+            (:mod:`mpcpush.control.force_plan`; ``ForcePlan(enabled=False)``: the paper's plan).
 
     The robot's numbers default to the built-in robot's; the pushing job passes its robot
     profile's (:meth:`~mpcpush.jobs.push_options.PushOptions.setup`).
@@ -111,6 +116,7 @@ class PushingSetup:
     robot_mass: float = field(default_factory=lambda: humanoid.humanoid_description().total_mass())
     sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     palm_reach: float = field(default_factory=lambda: humanoid.humanoid_profile().palm_reach)
+    force_plan: ForcePlan = field(default_factory=ForcePlan)
 
     def __post_init__(self) -> None:
         positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
@@ -219,6 +225,11 @@ class PushingController(Controller):
         self.push_amounts: list[float] = []
         self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
         self._pushing = False
+        plan = setup.force_plan
+        self.balance = ForceBalance(setup.hand_height, setup.robot_mass, plan.margin)
+        self.force_error = ForceError(plan, self.balance, dt)
+        self.hand_measured: float | None = None  # the hand frames' mean x, last measured
+        self.recontact = self.x_contact  # where the transfer brings the hands back
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -229,8 +240,16 @@ class PushingController(Controller):
         first = not self.cycles
         left, right = self.feet_xy if first else (self.cycles[-1].left, self.cycles[-1].right)
         t0 = state.t + s.approach if first else state.t
-        cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, self.lean,
-                              s.impedance.desired_force, s.timing, *s.sole)
+        lean, desired = self.lean, s.impedance.desired_force
+        if s.force_plan.enabled and s.mode == "force":
+            support = double_support_polygon(left, right, *s.sole)
+            middle = 0.5 * (np.asarray(left, dtype=float) + np.asarray(right, dtype=float))
+            felt = self.force_error.mean()
+            expected, desired = planned_force(desired if first or felt is None else felt,
+                                              desired, self.balance, support, middle)
+            lean = self.lean = self.balance.shift_per_newton * expected
+        cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, lean, desired, s.timing,
+                              *s.sole)
         timeline = plan_timeline(cycle, state)
         problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal, timeline)
         wall = time.perf_counter()
@@ -258,6 +277,8 @@ class PushingController(Controller):
         # the hand target at the push end carries the arm's compression under the force left
         # then (15-20 N); the hands come back to it, so that the step equals the object's motion
         self.contact = self.hand_x
+        self.recontact = recontact_x(self.hand_x, self.hand_measured, s.force_plan.standoff) \
+            if s.force_plan.enabled else self.hand_x
         self.push_amounts.append(amount)
         old = self.pieces[-1]
         solve = self._new_cycle(state_at(old, t), amount)
@@ -290,6 +311,8 @@ class PushingController(Controller):
 
     def step(self, m: Measurement) -> References:
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
+        if m.left_hand is not None and m.right_hand is not None:
+            self.hand_measured = 0.5 * (float(m.left_hand[0]) + float(m.right_hand[0]))
         if m.t >= self.cycles[-1].push_end:
             self.replan(self.cycles[-1].push_end)
         return self._references(m.t, m.hand_force)
@@ -299,6 +322,11 @@ class PushingController(Controller):
         com, com_vel, zmp = self.reference.sample(t)
         feet = self.feet_schedule(t)
         desired, contact = self._hand_step(t, force)
+        if force is not None and self.setup.force_plan.enabled and self.setup.mode == "force":
+            cycle = self.cycles[-1]
+            self.force_error.update(float(force[0]), self._pushing and desired >= cycle.full_force > 0.0)
+            expected = float(cycle.lean_at(np.array([t]))[0]) / self.balance.shift_per_newton
+            com = com + np.array([self.force_error.lean(expected), 0.0])
         hands = self.hands(t, self.hand_x)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
@@ -320,7 +348,12 @@ class PushingController(Controller):
         if pushing and not self._pushing:
             mid = 0.5 * (cycle.left[0] + cycle.right[0])
             lower, upper = s.hand_reach
-            self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
+            if s.force_plan.enabled and cycle.step_length != 0.0:  # planned re-contact
+                origin = self.contact if self.origin is None else self.origin
+                self.impedance.reset(self.hand_x, (mid + lower, mid + upper + self.lean), origin)
+            else:
+                self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
+            self.force_error.restart_mean()
         self._pushing = pushing
         contact = 1.0
         if pushing:
@@ -335,5 +368,9 @@ class PushingController(Controller):
                 contact = 1.0 - min_jerk((t - cycle.timeline.t0) / s.back_off_time)
             else:  # transfer: back onto the object
                 contact = min_jerk((t - cycle.push_begin) / s.timing.transfer)
-            self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
+            if t < cycle.push_begin or not s.force_plan.enabled:
+                self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
+            else:  # to the planned re-contact point (the contact target without the force plan)
+                back = self.contact - s.back_off_gap
+                self.hand_x = back + (self.recontact - back) * contact
         return desired, contact

@@ -21,6 +21,7 @@ from typing import Any
 from mpcpush.api_checks import check_field_types
 from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
+from mpcpush.control.force_plan import ForcePlan
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.control.pushing import PushingSetup
 from mpcpush.errors import ScenarioError
@@ -125,6 +126,8 @@ class PushOptions:
         continuous: the continuous gait's parameters (used with ``gait="continuous"``; by
             default, with that gait, scaled to the robot by :meth:`ContinuousGait.for_robot`:
             its push cap, leg reach, sole width and step timing); a given one is used as it is.
+        force_plan: the stop-and-push gait's planned re-contact and lean for the measured force
+            (:mod:`mpcpush.control.force_plan`; ``ForcePlan(enabled=False)``: the paper's plan).
     """
 
     mass: float | None = None
@@ -145,6 +148,7 @@ class PushOptions:
     robot: str = "builtin"
     gait: str = "stop-and-push"
     continuous: ContinuousGait | None = None
+    force_plan: ForcePlan = field(default_factory=ForcePlan)
 
     def __post_init__(self) -> None:
         if _RESOLVING.get():  # the copy resolved() makes of checked options: it checks the rest
@@ -313,7 +317,8 @@ class PushOptions:
                             hand_y=body.profile.push.hand_y, hand_reach=self.hand_reach(),
                             position_step=typing.cast(float, r.position_step),
                             step_height=body.profile.walk.step_height, robot_mass=body.mass,
-                            sole=body.sole, palm_reach=body.profile.palm_reach)
+                            sole=body.sole, palm_reach=body.profile.palm_reach,
+                            force_plan=self.force_plan)
 
     def perturbations(self) -> list[ObjectForce | ObjectHold | PelvisPush]:
         """What the plant applies during the run."""

@@ -1,0 +1,144 @@
+"""The hand force in the stop-and-push plan: planned re-contact and eq (1) with the measured force.
+
+The paper plans each cycle's lean (eq 1) for the desired force ``f_xd`` and brings the hands
+back onto the object, after the steps, to where they left it. Measured on the built-in robot,
+both leave the real ZMP to the stabiliser (``docs/pushing.md``): the hands came back at
+0.2 m/s into a target the arms had compressed under the force left at the push end and hit a
+15 kg object at 82 N with no force planned (the plan's ZMP shifted by eq 1 for that force 28 mm
+behind the heels), and a 5 kg object, which the hands push at 15 N, was leaned for 48 N.
+:class:`ForcePlan` makes both part of the plan:
+
+- **planned re-contact** (:func:`recontact_x`): in the transfer the hands return to ``standoff``
+  short of where they *measured* the object's face at the push end (the hand frame then), not
+  to the compressed target; the impedance (eq 4) starts there, so the palms close the gap under
+  the cycle's desired-force ramp (0 to ``f_xd`` in ``force_ramp``: the force profile of
+  :func:`~mpcpush.control.cycle.pushing_cycle`) at ``f_xd(t) / c`` and the contact force
+  rises along it; the push amount still counts from the target at the push end, so the steps
+  stay equal to the object's motion;
+- **eq (1) with the measured force** (:func:`planned_force`): each replan leans the next push for
+  the force the hands measured while holding ``f_xd`` in the last one (its mean, a low-pass of
+  the 53 Hz palm chatter), kept within what the support carries
+  (:class:`~mpcpush.control.balance.ForceBalance`): the lean may not exceed the force whose loss
+  keeps the real ZMP ``margin`` behind the toes, and must be at least the one for which
+  ``f_xd`` (an object that sticks, eq 3 driving the force to ``f_xd``) keeps it ``margin`` in
+  front of the heels; when no lean satisfies both, ``f_xd`` is lowered to what the support
+  carries;
+- **the force error in the stabiliser** (:meth:`ForceError.lean`): while pushing, the COG
+  reference moves by eq (1)'s shift of the difference between the low-passed measured force
+  and the force the plan leans for (forward when the hands feel more), bounded by ``max_error_lean``:
+  the steady real ZMP then stays where the plan put it whatever the object does (the approach
+  of mc_rtc's stabiliser with external contacts).
+
+For the built-in robot (58 kg, hands at 0.95 m, 0.22 m soles, margin 0.03 m: 1.67 mm/N, 48 N
+each way), the first push leans for min(70, 48) = 48 N (0.08 m, the former fixed cap) and the
+later ones for the measured force within [70 - 48, 48] = [22, 48] N.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpcpush.control.balance import ForceBalance
+from mpcpush.errors import ScenarioError
+from mpcpush.lipm.support import SupportPolygon
+
+
+@dataclass(frozen=True)
+class ForcePlan:
+    """What :mod:`mpcpush.control.force_plan` does; ``enabled = False`` is the paper's plan (a
+    lean for ``f_xd`` capped at ``margin`` inside the toes, re-contact at the push end's target).
+
+    Attributes:
+        enabled: plan the re-contact, lean for the measured force, correct the force error.
+        standoff: how far short of the measured contact the hands return in the transfer [m].
+        margin: distance the real ZMP keeps from the support's edges whether the hand force
+            vanishes or grows to ``f_xd`` [m] (eq 1, :class:`ForceBalance`).
+        filter_time: time constant of the measured force's low-pass [s].
+        max_error_lean: bound of the COG reference's correction for the force error [m].
+    """
+
+    enabled: bool = True
+    standoff: float = 0.005
+    margin: float = 0.03
+    filter_time: float = 0.1
+    max_error_lean: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("standoff", "margin", "max_error_lean"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ScenarioError(f"force_plan.{name}", v, "must be >= 0 m")
+        if not (math.isfinite(self.filter_time) and self.filter_time > 0.0):
+            raise ScenarioError("force_plan.filter_time", self.filter_time, "must be > 0 s")
+
+
+def recontact_x(target: float, measured: float | None, standoff: float) -> float:
+    """Where the hands return in the transfer [m]: ``standoff`` short of the hand frame measured
+    at the push end (``measured``; the target ``target`` when not measured), never beyond the
+    target (the arms' compression under the force left at the push end)."""
+    contact = target if measured is None else min(target, measured)
+    return contact - standoff
+
+
+def planned_force(measured: float, desired: float, balance: ForceBalance,
+                  support: SupportPolygon, zmp: np.ndarray) -> tuple[float, float]:
+    """The force the next push leans for and its desired force ``(f_e, f_xd)`` [N].
+
+    ``measured`` is the force the hands felt holding ``desired`` in the last push (``desired``
+    before any push), ``support`` the pushing phase's double support, ``zmp`` the plan's real
+    ZMP there (the middle of the feet). ``f_e`` is ``measured`` clipped to
+    ``[desired - R, F]`` with ``F`` = :meth:`ForceBalance.lean_limit` (the force whose loss
+    keeps the ZMP ``margin`` behind the front edge) and ``R`` the rear room
+    (:meth:`ForceBalance.push_limit` minus the expected force); when ``desired - R > F`` the
+    desired force is lowered to ``F + R`` and ``f_e = F``.
+    """
+    front = balance.lean_limit(support, zmp)
+    rear = balance.push_limit(support, zmp, 0.0)
+    force = min(desired, front + rear)
+    expected = min(max(measured, force - rear, 0.0), front)
+    return expected, force
+
+
+class ForceError:
+    """The low-passed measured hand force and the COG correction for its error (eq 1)."""
+
+    def __init__(self, plan: ForcePlan, balance: ForceBalance, dt: float) -> None:
+        """Args:
+            plan: the filter's time constant and the correction's bound.
+            balance: eq (1)'s shift per newton.
+            dt: control period [s].
+        """
+        self.plan, self.balance = plan, balance
+        self.alpha = dt / (plan.filter_time + dt)
+        self.value: float | None = None
+        self._sum, self._count = 0.0, 0
+
+    def update(self, force: float, holding: bool) -> float:
+        """Filter one measured force along x [N]; ``holding``: the desired force is at its full
+        value (counted in :meth:`mean`). Returns the filtered force [N]."""
+        self.value = force if self.value is None else self.value + self.alpha * (force - self.value)
+        if holding:
+            self._sum += force
+            self._count += 1
+        return self.value
+
+    def mean(self) -> float | None:
+        """The mean measured force while holding since the last :meth:`restart_mean` [N] (``None``:
+        no sample)."""
+        return self._sum / self._count if self._count else None
+
+    def restart_mean(self) -> None:
+        """Start a new :meth:`mean` (a new push; the filter runs on)."""
+        self._sum, self._count = 0.0, 0
+
+    def lean(self, expected: float) -> float:
+        """The COG shift [m] for the filtered force minus ``expected`` (the force the plan leans
+        for now) [N], eq (1), within ``max_error_lean``; 0 before any sample."""
+        if self.value is None:
+            return 0.0
+        shift = self.balance.shift_per_newton * (self.value - expected)
+        bound = self.plan.max_error_lean
+        return min(max(shift, -bound), bound)
