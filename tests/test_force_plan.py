@@ -172,3 +172,37 @@ def test_heavy_recontact_without_impact(enabled):
         assert mine["zmp_margin_planned_measured_force_min_m"] >= 0.0
     else:
         assert force[begin:end].max() > 1.15 * 70.0
+
+
+def test_planners_carry_the_lean_for_the_measured_force():
+    """A cycle after a 0.15 m step leaning for 22 N (what the 5 kg push leans for after its first
+    push) planned by the analytic connection, ``lmpc`` and ``herdt`` from the same state: in the
+    hold their ZMP is at the feet's middle plus eq (1)'s lean within 0.5 mm, their COG within
+    0.5 mm of each other, and every plan's ZMP stays 25 mm inside the support moved by the lean."""
+    from mpcpush.control.cycle import PushingTiming, cycle_problem, planned_zmp_margin, pushing_cycle
+    from mpcpush.lipm.model import LIPMState, omega
+    from mpcpush.lipm.trajectory import state_at
+    from mpcpush.solvers import get_planner
+
+    rate, timing = omega(0.744), PushingTiming(transfer=0.4, min_step=0.02)
+    balance = _balance()
+    first = pushing_cycle(1.0, *FEET, (0.0, 0.0), 0.0, balance.shift_per_newton * 48.0, 70.0,
+                          timing, *SOLE)
+    start = LIPMState.make(0.0, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+    state = state_at(get_planner("analytic").trajectory(cycle_problem(first, start, rate, 0.01)),
+                     first.push_end)
+    lean = balance.shift_per_newton * 22.0
+    cycle = pushing_cycle(first.push_end, first.left, first.right,
+                          (float(state.zmp[0]), float(state.zmp[1])), 0.15, lean, 70.0, timing, *SOLE)
+    problem = cycle_problem(cycle, state, rate, 0.01)
+    hold = np.linspace(cycle.push_begin + timing.transfer + timing.force_ramp + 0.5,
+                       cycle.push_end - timing.force_ramp - 0.3, 20)
+    middle = 0.5 * (cycle.left[0] + cycle.right[0])
+    coms = []
+    for name in ("analytic", "lmpc", "herdt"):
+        plan = get_planner(name).trajectory(problem)
+        states = plan.evaluate(hold)
+        np.testing.assert_allclose(states.zmp(rate)[:, 0], middle + lean, atol=5e-4)
+        assert planned_zmp_margin(cycle, plan, cycle.timeline.t0, cycle.push_end) >= 0.025
+        coms.append(states.com)
+    assert max(float(np.abs(c - coms[0]).max()) for c in coms) <= 5e-4
