@@ -159,7 +159,7 @@ def test_heavy_recontact_without_impact(enabled):
     from mpcpush.jobs.push import PushOptions, run_push
 
     r = run_push(PushOptions(mass=15.0, duration=16.0, force_plan=ForcePlan(enabled=enabled)))
-    a, setup = r.arrays, r.summary["effective_options"]["setup"]
+    a = r.arrays
     force = np.linalg.norm(_palm(a), axis=1)
     begin, end = _recontact(a)
     one = (a["left_sole_force"][:, 2] < 20.0) | (a["right_sole_force"][:, 2] < 20.0)
