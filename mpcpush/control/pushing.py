@@ -145,7 +145,9 @@ class PushingSetup:
         between 0 (the object slid away from the palms stopped at the push cap) and ``f_xd``
         (an object that does not move): for the built-in robot, with f_xd = 70 N at 0.95 m,
         eq (1) asks 0.117 m, the sole reaches 0.11 m ahead of the feet's middle; 0.08 m leaves
-        the ZMP in [-0.037, 0.08] m."""
+        the ZMP in [-0.037, 0.08] m. With :attr:`force_plan` this is the first push's lean; the
+        later pushes lean for the force the last one measured
+        (:func:`~mpcpush.control.force_plan.planned_force`)."""
         full = lean_offset(self.impedance.desired_force, self.hand_height, self.robot_mass)
         return min(full, 0.5 * self.sole[0] - self.lean_margin)
 
@@ -325,8 +327,9 @@ class PushingController(Controller):
         if force is not None and self.setup.force_plan.enabled and self.setup.mode == "force":
             cycle = self.cycles[-1]
             self.force_error.update(float(force[0]), self._pushing and desired >= cycle.full_force > 0.0)
-            expected = float(cycle.lean_at(np.array([t]))[0]) / self.balance.shift_per_newton
-            com = com + np.array([self.force_error.lean(expected), 0.0])
+            if self.setup.force_plan.max_error_lean > 0.0:  # the force error in the stabiliser
+                leaned_for = float(cycle.lean_at(np.array([t]))[0]) / self.balance.shift_per_newton
+                com = com + np.array([self.force_error.lean(leaned_for), 0.0])
         hands = self.hands(t, self.hand_x)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
