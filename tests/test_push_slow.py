@@ -55,8 +55,10 @@ def test_lighter_object_walks_faster(runs):
 def test_disturbance_shortens_steps_and_keeps_balance():
     """A 10 kg table held back by 30 N from 12 s to 20 s (the paper's experiment window): the
     push inside the window, and so the next steps, shrink to under half of the undisturbed
-    ones, then grow again; no fall, ZMP in the soles."""
-    s = run_push(PushOptions(mass=10.0, duration=24.0, disturbance=parse_disturbance("12:20:30"))).summary
+    ones, then grow again; no fall, ZMP in the soles. 27 s: the planned re-contact counts the
+    held pushes without the arms' compression (3 and 27 mm, no step after the first), so the
+    first push after the window ends at 24.4 s."""
+    s = run_push(PushOptions(mass=10.0, duration=27.0, disturbance=parse_disturbance("12:20:30"))).summary
     assert not s["fell"], s["fall_reason"]
     assert s["zmp_margin_measured_min_m"] > -ZMP_TOLERANCE
     pushes, ends = np.array(s["push_amounts"]), np.array(s["replan_times"])

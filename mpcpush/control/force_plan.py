@@ -58,6 +58,11 @@ class ForcePlan:
             vanishes or grows to ``f_xd`` [m] (eq 1, :class:`ForceBalance`).
         filter_time: time constant of the measured force's low-pass [s].
         max_error_lean: bound of the COG reference's correction for the force error [m].
+        release_share: the share of the expected force whose sudden loss the lean must survive
+            [-]: 1 (any force may vanish: an object sliding away) bounds the lean by the front
+            room alone; a smaller share lets a heavy object, which keeps the hand force at
+            ``f_xd`` whether it sticks or slides (eq 3), be leaned for up to ``1 / share`` times
+            that force (the measured force's dips are then what the margin must hold).
     """
 
     enabled: bool = True
@@ -65,12 +70,15 @@ class ForcePlan:
     margin: float = 0.03
     filter_time: float = 0.1
     max_error_lean: float = 0.0
+    release_share: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("standoff", "margin", "max_error_lean"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ScenarioError(f"force_plan.{name}", v, "must be >= 0 m")
+        if not (math.isfinite(self.release_share) and 0.0 < self.release_share <= 1.0):
+            raise ScenarioError("force_plan.release_share", self.release_share, "must be in (0, 1]")
         if not (math.isfinite(self.filter_time) and self.filter_time > 0.0):
             raise ScenarioError("force_plan.filter_time", self.filter_time, "must be > 0 s")
 
@@ -84,7 +92,8 @@ def recontact_x(target: float, measured: float | None, standoff: float) -> float
 
 
 def planned_force(measured: float, desired: float, balance: ForceBalance,
-                  support: SupportPolygon, zmp: np.ndarray) -> tuple[float, float]:
+                  support: SupportPolygon, zmp: np.ndarray,
+                  release_share: float = 1.0) -> tuple[float, float]:
     """The force the next push leans for and its desired force ``(f_e, f_xd)`` [N].
 
     ``measured`` is the force the hands felt holding ``desired`` in the last push (``desired``
@@ -93,9 +102,10 @@ def planned_force(measured: float, desired: float, balance: ForceBalance,
     ``[desired - R, F]`` with ``F`` = :meth:`ForceBalance.lean_limit` (the force whose loss
     keeps the ZMP ``margin`` behind the front edge) and ``R`` the rear room
     (:meth:`ForceBalance.push_limit` minus the expected force); when ``desired - R > F`` the
-    desired force is lowered to ``F + R`` and ``f_e = F``.
+    desired force is lowered to ``F + R`` and ``f_e = F``. With ``release_share`` < 1 only that
+    share of ``f_e`` is assumed lost at once: ``F`` is divided by it (:class:`ForcePlan`).
     """
-    front = balance.lean_limit(support, zmp)
+    front = balance.lean_limit(support, zmp) / release_share
     rear = balance.push_limit(support, zmp, 0.0)
     force = min(desired, front + rear)
     expected = min(max(measured, force - rear, 0.0), front)

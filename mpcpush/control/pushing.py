@@ -228,6 +228,7 @@ class PushingController(Controller):
         self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
         self._pushing = False
         plan = setup.force_plan
+        self.force_planned = plan.enabled and setup.mode == "force"
         self.balance = ForceBalance(setup.hand_height, setup.robot_mass, plan.margin)
         self.force_error = ForceError(plan, self.balance, dt)
         self.hand_measured: float | None = None  # the hand frames' mean x, last measured
@@ -243,12 +244,13 @@ class PushingController(Controller):
         left, right = self.feet_xy if first else (self.cycles[-1].left, self.cycles[-1].right)
         t0 = state.t + s.approach if first else state.t
         lean, desired = self.lean, s.impedance.desired_force
-        if s.force_plan.enabled and s.mode == "force":
+        if self.force_planned:
             support = double_support_polygon(left, right, *s.sole)
             middle = 0.5 * (np.asarray(left, dtype=float) + np.asarray(right, dtype=float))
             felt = self.force_error.mean()
             expected, desired = planned_force(desired if first or felt is None else felt,
-                                              desired, self.balance, support, middle)
+                                              desired, self.balance, support, middle,
+                                              s.force_plan.release_share)
             lean = self.lean = self.balance.shift_per_newton * expected
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, lean, desired, s.timing,
                               *s.sole)
@@ -280,10 +282,12 @@ class PushingController(Controller):
         # then (15-20 N); the hands come back to it, so that the step equals the object's motion
         self.contact = self.hand_x
         self.recontact = recontact_x(self.hand_x, self.hand_measured, s.force_plan.standoff) \
-            if s.force_plan.enabled else self.hand_x
+            if self.force_planned else self.hand_x
         self.push_amounts.append(amount)
         old = self.pieces[-1]
         solve = self._new_cycle(state_at(old, t), amount)
+        cycle = self.cycles[-1]  # the re-contact within the arms' reach from the new stance
+        self.recontact = max(self.recontact, 0.5 * (cycle.left[0] + cycle.right[0]) + s.hand_reach[0])
         event = Replan.between(old, self.pieces[-1], t, solve, "push end", amount)
         self.replans.append(event)
         return event
@@ -324,7 +328,7 @@ class PushingController(Controller):
         com, com_vel, zmp = self.reference.sample(t)
         feet = self.feet_schedule(t)
         desired, contact = self._hand_step(t, force)
-        if force is not None and self.setup.force_plan.enabled and self.setup.mode == "force":
+        if force is not None and self.force_planned:
             cycle = self.cycles[-1]
             self.force_error.update(float(force[0]), self._pushing and desired >= cycle.full_force > 0.0)
             if self.setup.force_plan.max_error_lean > 0.0:  # the force error in the stabiliser
@@ -351,7 +355,7 @@ class PushingController(Controller):
         if pushing and not self._pushing:
             mid = 0.5 * (cycle.left[0] + cycle.right[0])
             lower, upper = s.hand_reach
-            if s.force_plan.enabled and cycle.step_length != 0.0:  # planned re-contact
+            if self.force_planned and cycle.step_length != 0.0:  # planned re-contact
                 origin = self.contact if self.origin is None else self.origin
                 self.impedance.reset(self.hand_x, (mid + lower, mid + upper + self.lean), origin)
             else:
@@ -371,7 +375,7 @@ class PushingController(Controller):
                 contact = 1.0 - min_jerk((t - cycle.timeline.t0) / s.back_off_time)
             else:  # transfer: back onto the object
                 contact = min_jerk((t - cycle.push_begin) / s.timing.transfer)
-            if t < cycle.push_begin or not s.force_plan.enabled:
+            if t < cycle.push_begin or not self.force_planned:
                 self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
             else:  # to the planned re-contact point (the contact target without the force plan)
                 back = self.contact - s.back_off_gap
