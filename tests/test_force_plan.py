@@ -59,6 +59,18 @@ def test_planned_force_follows_the_measured_force_inside_the_limits():
     assert force == pytest.approx(95.9, abs=0.1)
 
 
+def test_release_share_lets_a_heavy_push_lean_further():
+    """Assuming only a quarter of the force can vanish at once, the lean may be for 4 F (192 N on
+    the built-in robot): 125 N is leaned for in full, and the desired force is kept."""
+    support = double_support_polygon(*FEET, *SOLE)
+    front, _ = _limits()
+    expected, force = planned_force(125.0, 125.0, _balance(), support, np.zeros(2), 0.25)
+    assert (expected, force) == pytest.approx((125.0, 125.0))
+    assert planned_force(300.0, 300.0, _balance(), support, np.zeros(2), 0.25)[0] == pytest.approx(4 * front)
+    with pytest.raises(ScenarioError, match="release_share"):
+        ForcePlan(release_share=0.0)
+
+
 def test_recontact_point():
     assert recontact_x(0.40, 0.39, 0.005) == pytest.approx(0.385)
     assert recontact_x(0.40, 0.41, 0.005) == pytest.approx(0.395)  # never beyond the target
@@ -206,3 +218,27 @@ def test_planners_carry_the_lean_for_the_measured_force():
         assert planned_zmp_margin(cycle, plan, cycle.timeline.t0, cycle.push_end) >= 0.025
         coms.append(states.com)
     assert max(float(np.abs(c - coms[0]).max()) for c in coms) <= 5e-4
+
+
+def test_feedforward_carries_the_hand_force():
+    """J^T f in the static feed-forward (``wholebody/hand_wrench.py``): pushing 70 N forward, the
+    floor pushes the feet 70 N forward and still carries the weight (1e-6 N); the free-flyer rows
+    balance gravity plus the hands' J^T f / 2 (1e-9); the shoulders' torques change by more than
+    5 N m; without a force the torques are the gravity-only ones, bit for bit."""
+    from mpcpush.models.profile import HAND_FRAMES
+    from mpcpush.wholebody.feedforward import GravityFeedForward
+    from mpcpush.wholebody.robot import load_robot
+
+    robot = load_robot()
+    ff = GravityFeedForward(robot)
+    push = np.array([70.0, 0.0, 0.0])
+    pushed, plain = ff.solve(0.5, push), ff.solve(0.5)
+    assert pushed.left[0] + pushed.right[0] == pytest.approx(70.0, abs=1e-6)
+    assert pushed.left[2] + pushed.right[2] == pytest.approx(plain.left[2] + plain.right[2], abs=1e-6)
+    frames = ("left_foot", "right_foot", *HAND_FRAMES)
+    jac = {f: robot.frame_jacobian(f, "local_world_aligned") for f in frames}
+    rhs = robot.generalized_gravity()[:6] + sum(jac[h][:3, :6].T @ (push / 2) for h in HAND_FRAMES)
+    lhs = jac["left_foot"][:, :6].T @ pushed.left + jac["right_foot"][:, :6].T @ pushed.right
+    np.testing.assert_allclose(lhs, rhs, atol=1e-9)
+    assert np.abs(pushed.tau - plain.tau).max() > 5.0
+    assert np.array_equal(ff.torques(0.5), plain.tau)

@@ -58,6 +58,8 @@ class ForcePlan:
             vanishes or grows to ``f_xd`` [m] (eq 1, :class:`ForceBalance`).
         filter_time: time constant of the measured force's low-pass [s].
         max_error_lean: bound of the COG reference's correction for the force error [m].
+        feedforward: the static feed-forward carries the low-passed measured hand force
+            (J^T f, :mod:`~mpcpush.wholebody.hand_wrench`).
         release_share: the share of the expected force whose sudden loss the lean must survive
             [-]: 1 (any force may vanish: an object sliding away) bounds the lean by the front
             room alone; a smaller share lets a heavy object, which keeps the hand force at
@@ -71,6 +73,7 @@ class ForcePlan:
     filter_time: float = 0.1
     max_error_lean: float = 0.0
     release_share: float = 1.0
+    feedforward: bool = False
 
     def __post_init__(self) -> None:
         for name in ("standoff", "margin", "max_error_lean"):

@@ -41,6 +41,8 @@ class References:
             no hand tasks.
         phase: the gait phase (``"stop"``, ``"double"``, ``"single"``, ``"push"``).
         hand_weight: IK weight of the hand position tasks [-]; ``None`` keeps the IK's.
+        hand_force: the force the hands apply to the object (x, y, z) [N] for the static
+            feed-forward (:mod:`~mpcpush.wholebody.hand_wrench`); ``None``: gravity only.
     """
 
     t: float
@@ -51,6 +53,7 @@ class References:
     hands: Mapping[str, np.ndarray | None] | None = None
     phase: str = ""
     hand_weight: float | None = None
+    hand_force: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -343,7 +343,10 @@ class PushingController(Controller):
                     float(self._pushing), float(len(self.cycles) - 1), float(stage))
         s = self.setup
         weight = s.free_hand_weight + (s.hand_weight - s.free_hand_weight) * contact
-        return References(t, com, com_vel, zmp, feet, hands, phase, weight)
+        carried = None  # the feed-forward carries the low-passed measured push (J^T f)
+        if self.force_planned and s.force_plan.feedforward and self.force_error.value is not None:
+            carried = np.array([self.force_error.value, 0.0, 0.0])
+        return References(t, com, com_vel, zmp, feet, hands, phase, weight, carried)
 
     def _hand_step(self, t: float, force: np.ndarray | None) -> tuple[float, float]:
         """The hand target x of this step; returns the desired force [N] and how much the

@@ -110,10 +110,11 @@ class WholeBody:
             for frame, pose in refs.hands.items():
                 ik.set_hand(frame, pose)
 
-    def _joints(self, left_share: float, q: np.ndarray | None = None) -> JointCommand:
+    def _joints(self, left_share: float, q: np.ndarray | None = None,
+                hand_force: np.ndarray | None = None) -> JointCommand:
         tau = None
         if self.options.feedforward:
-            tau = self.feedforward.torques(min(max(float(left_share), 0.0), 1.0))
+            tau = self.feedforward.torques(min(max(float(left_share), 0.0), 1.0), hand_force)
         return JointCommand(self.ik.q if q is None else q, tau)
 
     def start(self, refs: References) -> JointCommand:
@@ -154,4 +155,5 @@ class WholeBody:
         feet = refs.feet if self.anchors is None else self.anchors.update(refs.feet, m)
         self._targets(com_cmd, refs, feet)
         q = self.ik.solve()
-        return Command(self._joints(refs.feet.left_share, q), np.array(com_cmd), np.array(drift))
+        return Command(self._joints(refs.feet.left_share, q, refs.hand_force), np.array(com_cmd),
+                       np.array(drift))

@@ -23,6 +23,7 @@ import placo
 
 from mpcpush.errors import ControlError
 from mpcpush.models.profile import FOOT_FRAMES
+from mpcpush.wholebody.hand_wrench import hand_generalized_force
 
 try:  # numpy's LAPACK gufunc behind np.linalg.solve, without its per-call checks (same bits)
     from numpy.linalg import _umath_linalg
@@ -71,20 +72,25 @@ class GravityFeedForward:
         self._a = np.empty((6, 12), order="F")
         self._weight = np.empty(12)
 
-    def solve(self, left_share: float) -> FootWrenches:
-        """Feed-forward torques with ``left_share`` [0, 1] of the support on the left foot."""
-        tau, wrench = self._solve(left_share)
+    def solve(self, left_share: float, hand_force: np.ndarray | None = None) -> FootWrenches:
+        """Feed-forward torques with ``left_share`` [0, 1] of the support on the left foot (and
+        ``hand_force``, the force the hands apply [N], if given)."""
+        tau, wrench = self._solve(left_share, hand_force)
         return FootWrenches(tau, wrench[:6], wrench[6:])
 
-    def torques(self, left_share: float) -> np.ndarray:
-        """Only the torques of :meth:`solve` (the control loop's call)."""
-        return self._solve(left_share)[0]
+    def torques(self, left_share: float, hand_force: np.ndarray | None = None) -> np.ndarray:
+        """Only the torques of :meth:`solve` (the control loop's call); with ``hand_force``,
+        the force the hands apply [N], carried too (:mod:`~mpcpush.wholebody.hand_wrench`)."""
+        return self._solve(left_share, hand_force)[0]
 
-    def _solve(self, left_share: float) -> tuple[np.ndarray, np.ndarray]:
+    def _solve(self, left_share: float, hand_force: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
         if not 0.0 <= left_share <= 1.0:
             raise ControlError(f"GravityFeedForward: left_share={left_share!r} is not in [0, 1]")
         robot, (left, right) = self.robot, self.feet
         g = robot.generalized_gravity()
+        if hand_force is not None:
+            g = g + hand_generalized_force(robot, hand_force)
         j_left = robot.frame_jacobian(left, "local_world_aligned")
         j_right = robot.frame_jacobian(right, "local_world_aligned")
         a, weight = self._a, self._weight
