@@ -18,6 +18,7 @@ EXPECTED = {
     "closed_loop": {"runs", "parts", "push_status", "rates"},
     "push_cases": {"cases"},
     "robots": {"rows"},
+    "heavy_push": {"cases"},
 }
 
 
@@ -34,7 +35,7 @@ def run_quick(name: str, out: Path) -> dict:
     return written
 
 
-SLOW = {"closed_loop", "push_cases", "planners", "robots"}
+SLOW = {"closed_loop", "push_cases", "planners", "robots", "heavy_push"}
 """Benchmarks whose quick run simulates or solves for seconds: behind ``slow`` (CI runs them)."""
 
 
@@ -48,7 +49,8 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
     assert {"cpu", "cores", "versions", "load_average"} <= data["machine"].keys()
     assert data["args"]["quick"] is True
     assert EXPECTED[name] <= data["results"].keys()
-    assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases", "robots")
+    assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases", "robots",
+                                                                           "heavy_push")
     if name == "replan":
         for h in data["results"]["horizons"]:
             a = h["agreement"]

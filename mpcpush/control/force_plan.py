@@ -58,6 +58,10 @@ class ForcePlan:
             vanishes or grows to ``f_xd`` [m] (eq 1, :class:`ForceBalance`).
         filter_time: time constant of the measured force's low-pass [s].
         max_error_lean: bound of the COG reference's correction for the force error [m].
+        measured_travel: the push amount is at most the palms' measured travel (the hand frames'
+            world x at this push end minus at the push end of the last step, or at the first
+            push's start): under a heavy load the arms' servos yield, and the hand *target*
+            travels 5 to 8 cm into an object that does not move (100 kg at 188 N).
         feedforward: the static feed-forward carries the low-passed measured hand force
             (J^T f, :mod:`~mpcpush.wholebody.hand_wrench`).
         release_share: the share of the expected force whose sudden loss the lean must survive
@@ -74,6 +78,7 @@ class ForcePlan:
     max_error_lean: float = 0.0
     release_share: float = 1.0
     feedforward: bool = False
+    measured_travel: bool = False
 
     def __post_init__(self) -> None:
         for name in ("standoff", "margin", "max_error_lean"):

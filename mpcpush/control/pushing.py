@@ -233,6 +233,7 @@ class PushingController(Controller):
         self.force_error = ForceError(plan, self.balance, dt)
         self.hand_measured: float | None = None  # the hand frames' mean x, last measured
         self.recontact = self.x_contact  # where the transfer brings the hands back
+        self.measured_origin: float | None = None  # measured hands where the push amount counts from
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -274,10 +275,15 @@ class PushingController(Controller):
         cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
         amount = min(max(amount, -cap), cap)
+        if self.force_planned and s.force_plan.measured_travel and self.measured_origin is not None \
+                and self.hand_measured is not None:
+            amount = min(amount, self.hand_measured - self.measured_origin)
         # no step (|amount| < min_step): the feet stay, the amount accumulates into the next
         # push, counted from the same hand position (the impedance's origin is kept)
         short = s.mode == "force" and abs(amount) < s.timing.min_step
         self.origin = self.impedance.x_start if short else None
+        if not short:
+            self.measured_origin = self.hand_measured
         # the hand target at the push end carries the arm's compression under the force left
         # then (15-20 N); the hands come back to it, so that the step equals the object's motion
         self.contact = self.hand_x
@@ -364,6 +370,8 @@ class PushingController(Controller):
             else:
                 self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
             self.force_error.restart_mean()
+            if self.measured_origin is None:  # the first push: the palms on the object
+                self.measured_origin = self.hand_measured
         self._pushing = pushing
         contact = 1.0
         if pushing:
