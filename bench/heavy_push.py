@@ -6,6 +6,7 @@ Each case is one :func:`mpcpush.jobs.push.run_push` at mu 0.3 of the given objec
 its margins), 30 s. Printed per case, measured from the log (docs/metrics.md's definitions,
 computed here from the arrays): fall, the object's x travel, the smallest margin of the measured
 ZMP in the soles in contact, the largest palm force in measured single support and overall,
+the largest joint torque over its limit (:class:`~mpcpush.loop.torques.PeakTorque`, from 0.1 s)
 and the lean's capacity (:func:`~mpcpush.jobs.heavy.capacity`). Cases run side by side in a
 process pool (``--workers``).
 
@@ -24,6 +25,7 @@ from common import Column, header, machine, parser, report, table, write_json
 from mpcpush.jobs.heavy import capacity, lean_into
 from mpcpush.jobs.metrics import loaded_support_margin, single_support
 from mpcpush.jobs.push import PushOptions, run_push
+from mpcpush.loop.torques import PeakTorque
 
 NAME = "heavy_push"
 CASES = ((40.0, 130.0), (48.0, 155.0), (58.0, 188.0), (100.0, 188.0))
@@ -34,7 +36,9 @@ def run_case(case: tuple[float, float, float]) -> dict[str, Any]:
     """One push of ``(mass, force, duration)``; the figures from its log."""
     mass, force, duration = case
     options = lean_into(PushOptions(mass=mass, duration=duration), force)
-    r = run_push(options)
+    torque = PeakTorque(start=0.1)
+    r = run_push(options, hooks=(torque,))
+    ratio, joint = torque.ratio()
     a, sole = r.arrays, r.summary["robot"]["sole"]
     palm = np.linalg.norm(a["left_palm_force"] + a["right_palm_force"], axis=1)
     one = single_support(a)
@@ -48,6 +52,7 @@ def run_case(case: tuple[float, float, float]) -> dict[str, Any]:
         "palm_peak": float(palm.max()),
         "capacity": f"{most:.0f} N (lean for {leaned:.0f} N)",
         "steps": len(r.summary["step_lengths_measured_m"]) // 2,
+        "torque": f"{ratio:.2f} ({joint})",
         "summary": r.summary,
     }
 
@@ -57,6 +62,7 @@ COLUMNS = [
     Column("steps", "cycles with steps"), Column("margin_mm", "measured ZMP margin [mm]", "{:.1f}"),
     Column("palm_one_foot", "palm force in single support [N]", "{:.1f}"),
     Column("palm_peak", "palm force peak [N]", "{:.0f}"), Column("capacity", "capacity (ZMP)"),
+    Column("torque", "peak torque / limit (joint)"),
 ]
 
 

@@ -40,21 +40,24 @@ def _figures(mass: float, force: float):
     from metrics_recompute import recompute
 
     from mpcpush.jobs.push import run_push
+    from mpcpush.loop.torques import PeakTorque
 
-    r = run_push(lean_into(PushOptions(mass=mass, duration=30.0), force))
+    torque = PeakTorque(start=0.1)
+    r = run_push(lean_into(PushOptions(mass=mass, duration=30.0), force), hooks=(torque,))
     a = r.arrays
     mine = recompute(r.summary, a)  # the tests' own code from the log (row loops, scipy's hull)
-    return r.summary, a, mine
+    return r.summary, a, mine, torque
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("mass", "force"), [(40.0, 130.0), (48.0, 155.0)])
 def test_heavy_object_moves_by_leaning(mass, force):
     """40 kg (118 N) and 48 kg (141 N, 0.25 of the robot's weight): >= 0.3 m in 30 s, no fall,
-    measured ZMP margin >= 5 mm, no palm force in measured single support, the lean planned for
-    the full force (eq 1 from the log's plan)."""
-    s, a, mine = _figures(mass, force)
+    measured ZMP margin >= 5 mm, no palm force in measured single support, every joint's peak
+    torque below its limit, the lean planned for the full force (eq 1 from the log's plan)."""
+    s, a, mine, torque = _figures(mass, force)
     assert not mine["fell"]
+    assert torque.ratio()[0] < 1.0  # no joint at its torque limit
     assert a["object_pos"][-1, 0] - a["object_pos"][0, 0] >= 0.3
     assert mine["zmp_margin_measured_min_m"] >= 0.005
     assert mine["hand_force_single_support_max_n"] <= 10.0
@@ -78,7 +81,7 @@ def test_heavy_object_moves_by_leaning(mass, force):
 @pytest.mark.slow
 def test_too_heavy_object_takes_no_step_and_the_robot_stands():
     """100 kg (294 N) beyond the lean's 240 N: no step, no fall, the object moves < 2 cm."""
-    s, a, mine = _figures(100.0, 188.0)
+    s, a, mine, _ = _figures(100.0, 188.0)
     assert not mine["fell"]
     assert s["step_lengths_measured_m"] == []
     assert abs(a["object_pos"][-1, 0] - a["object_pos"][0, 0]) < 0.02
