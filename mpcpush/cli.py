@@ -418,6 +418,10 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--force", type=float, metavar="N",
                     help="desired pushing force f_xd of eq (3) [N] (impedance.desired_force; "
                     "default: the robot's, builtin 70)")
+    sp.add_argument("--lean", action="store_true",
+                    help="lean into a heavy object: plan eq (1)'s full lean for --force (up to 4x what "
+                    "the paper's plan carries), 1.2 s force ramps, the object 0.36 m ahead unless "
+                    "--distance (docs/pushing.md, Heavy pushes by leaning)")
     sp.add_argument("--planner", help="registry name (default analytic; see `mpcpush planners`)")
     sp.add_argument("--mode", help="force (impedance, replanned steps) or position (fixed steps "
                     "planned in advance, the paper's Fig. 1 baseline) (default: force)")

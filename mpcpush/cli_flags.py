@@ -79,7 +79,12 @@ def push_options(args: argparse.Namespace) -> Any:
         if force is None:
             force = robot_profile(str(merged.get("robot", "builtin"))).push.desired_force
         overrides["hold"] = options_to_dict(parse_hold(args.hold, float(force)))
-    return run_options("push", values, overrides)
+    options = run_options("push", values, overrides)
+    if getattr(args, "lean", False):
+        from mpcpush.jobs.heavy import lean_into
+
+        options = lean_into(options, options.impedance_params.desired_force)
+    return options
 
 
 def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:
