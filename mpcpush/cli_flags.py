@@ -81,7 +81,7 @@ def push_options(args: argparse.Namespace) -> Any:
         overrides["hold"] = options_to_dict(parse_hold(args.hold, float(force)))
     options = run_options("push", values, overrides)
     if getattr(args, "lean", False):
-        from mpcpush.jobs.heavy import lean_into
+        from mpcpush.jobs.heavy import lean_into  # the jobs (mujoco): after video_of
 
         options = lean_into(options, options.impedance_params.desired_force)
     return options
