@@ -20,6 +20,7 @@ EXPECTED = {
     "robots": {"rows"},
     "placo_walk": {"rows", "runs", "target"},
     "plan_sampling": {"rows", "logs_differ"},
+    "heavy_push": {"cases"},
 }
 
 
@@ -36,7 +37,7 @@ def run_quick(name: str, out: Path) -> dict:
     return written
 
 
-SLOW = {"closed_loop", "push_cases", "planners", "robots", "placo_walk", "plan_sampling"}
+SLOW = {"closed_loop", "push_cases", "planners", "robots", "placo_walk", "plan_sampling", "heavy_push"}
 """Benchmarks whose quick run simulates or solves for seconds: behind ``slow`` (CI runs them)."""
 
 
@@ -51,7 +52,8 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
     assert data["args"]["quick"] is True
     assert EXPECTED[name] <= data["results"].keys()
     assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases", "robots",
-                                                                          "placo_walk", "plan_sampling")
+                                                                          "placo_walk", "plan_sampling",
+                                                                          "heavy_push")
     if name == "replan":
         for h in data["results"]["horizons"]:
             a = h["agreement"]

@@ -29,6 +29,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from mpcpush.control.balance import ForceBalance
 from mpcpush.control.cycle import (
     PushingCycle,
     PushingTiming,
@@ -38,6 +39,7 @@ from mpcpush.control.cycle import (
     pushing_cycle,
 )
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk
+from mpcpush.control.force_plan import ForceError, ForcePlan, planned_force, recontact_x
 from mpcpush.control.hands import PALM_FORWARD, HandTargets
 from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.interface import Controller, References, Replan
@@ -45,6 +47,7 @@ from mpcpush.control.lean import lean_offset
 from mpcpush.control.plan_reference import PlanReference
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
+from mpcpush.lipm.support import double_support_polygon
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
@@ -85,6 +88,8 @@ class PushingSetup:
         robot_mass: the robot's mass [kg] (eq 1).
         sole: the robot's sole length (x) and width (y) [m] (support polygons, lean cap).
         palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
+        force_plan: planned re-contact and eq (1) with the measured force
+            (:mod:`mpcpush.control.force_plan`; ``ForcePlan(enabled=False)``: the paper's plan).
 
     The robot's numbers default to the built-in robot's; the pushing job passes its robot
     profile's (:meth:`~mpcpush.jobs.push_options.PushOptions.setup`).
@@ -111,6 +116,7 @@ class PushingSetup:
     robot_mass: float = field(default_factory=lambda: humanoid.humanoid_description().total_mass())
     sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     palm_reach: float = field(default_factory=lambda: humanoid.humanoid_profile().palm_reach)
+    force_plan: ForcePlan = field(default_factory=ForcePlan)
 
     def __post_init__(self) -> None:
         positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
@@ -139,7 +145,9 @@ class PushingSetup:
         between 0 (the object slid away from the palms stopped at the push cap) and ``f_xd``
         (an object that does not move): for the built-in robot, with f_xd = 70 N at 0.95 m,
         eq (1) asks 0.117 m, the sole reaches 0.11 m ahead of the feet's middle; 0.08 m leaves
-        the ZMP in [-0.037, 0.08] m."""
+        the ZMP in [-0.037, 0.08] m. With :attr:`force_plan` this is the first push's lean; the
+        later pushes lean for the force the last one measured
+        (:func:`~mpcpush.control.force_plan.planned_force`)."""
         full = lean_offset(self.impedance.desired_force, self.hand_height, self.robot_mass)
         return min(full, 0.5 * self.sole[0] - self.lean_margin)
 
@@ -219,6 +227,13 @@ class PushingController(Controller):
         self.push_amounts: list[float] = []
         self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
         self._pushing = False
+        plan = setup.force_plan
+        self.force_planned = plan.enabled and setup.mode == "force"
+        self.balance = ForceBalance(setup.hand_height, setup.robot_mass, plan.margin)
+        self.force_error = ForceError(plan, self.balance, dt)
+        self.hand_measured: float | None = None  # the hand frames' mean x, last measured
+        self.recontact = self.x_contact  # where the transfer brings the hands back
+        self.measured_origin: float | None = None  # measured hands where the push amount counts from
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -229,8 +244,17 @@ class PushingController(Controller):
         first = not self.cycles
         left, right = self.feet_xy if first else (self.cycles[-1].left, self.cycles[-1].right)
         t0 = state.t + s.approach if first else state.t
-        cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, self.lean,
-                              s.impedance.desired_force, s.timing, *s.sole)
+        lean, desired = self.lean, s.impedance.desired_force
+        if self.force_planned:
+            support = double_support_polygon(left, right, *s.sole)
+            middle = 0.5 * (np.asarray(left, dtype=float) + np.asarray(right, dtype=float))
+            felt = self.force_error.mean()
+            expected, desired = planned_force(desired if first or felt is None else felt,
+                                              desired, self.balance, support, middle,
+                                              s.force_plan.release_share)
+            lean = self.lean = self.balance.shift_per_newton * expected
+        cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, lean, desired, s.timing,
+                              *s.sole)
         timeline = plan_timeline(cycle, state)
         problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal, timeline)
         wall = time.perf_counter()
@@ -251,16 +275,25 @@ class PushingController(Controller):
         cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
         amount = min(max(amount, -cap), cap)
+        if self.force_planned and s.force_plan.measured_travel and self.measured_origin is not None \
+                and self.hand_measured is not None:
+            amount = min(amount, self.hand_measured - self.measured_origin)
         # no step (|amount| < min_step): the feet stay, the amount accumulates into the next
         # push, counted from the same hand position (the impedance's origin is kept)
         short = s.mode == "force" and abs(amount) < s.timing.min_step
         self.origin = self.impedance.x_start if short else None
+        if not short:
+            self.measured_origin = self.hand_measured
         # the hand target at the push end carries the arm's compression under the force left
         # then (15-20 N); the hands come back to it, so that the step equals the object's motion
         self.contact = self.hand_x
+        self.recontact = recontact_x(self.hand_x, self.hand_measured, s.force_plan.standoff) \
+            if self.force_planned else self.hand_x
         self.push_amounts.append(amount)
         old = self.pieces[-1]
         solve = self._new_cycle(state_at(old, t), amount)
+        cycle = self.cycles[-1]  # the re-contact within the arms' reach from the new stance
+        self.recontact = max(self.recontact, 0.5 * (cycle.left[0] + cycle.right[0]) + s.hand_reach[0])
         event = Replan.between(old, self.pieces[-1], t, solve, "push end", amount)
         self.replans.append(event)
         return event
@@ -290,6 +323,8 @@ class PushingController(Controller):
 
     def step(self, m: Measurement) -> References:
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
+        if m.left_hand is not None and m.right_hand is not None:
+            self.hand_measured = 0.5 * (float(m.left_hand[0]) + float(m.right_hand[0]))
         if m.t >= self.cycles[-1].push_end:
             self.replan(self.cycles[-1].push_end)
         return self._references(m.t, m.hand_force)
@@ -299,6 +334,12 @@ class PushingController(Controller):
         com, com_vel, zmp = self.reference.sample(t)
         feet = self.feet_schedule(t)
         desired, contact = self._hand_step(t, force)
+        if force is not None and self.force_planned:
+            cycle = self.cycles[-1]
+            self.force_error.update(float(force[0]), self._pushing and desired >= cycle.full_force > 0.0)
+            if self.setup.force_plan.max_error_lean > 0.0:  # the force error in the stabiliser
+                leaned_for = float(cycle.lean_at(np.array([t]))[0]) / self.balance.shift_per_newton
+                com = com + np.array([self.force_error.lean(leaned_for), 0.0])
         hands = self.hands(t, self.hand_x)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
@@ -308,7 +349,10 @@ class PushingController(Controller):
                     float(self._pushing), float(len(self.cycles) - 1), float(stage))
         s = self.setup
         weight = s.free_hand_weight + (s.hand_weight - s.free_hand_weight) * contact
-        return References(t, com, com_vel, zmp, feet, hands, phase, weight)
+        carried = None  # the feed-forward carries the low-passed measured push (J^T f)
+        if self.force_planned and s.force_plan.feedforward and self.force_error.value is not None:
+            carried = np.array([self.force_error.value, 0.0, 0.0])
+        return References(t, com, com_vel, zmp, feet, hands, phase, weight, carried)
 
     def _hand_step(self, t: float, force: np.ndarray | None) -> tuple[float, float]:
         """The hand target x of this step; returns the desired force [N] and how much the
@@ -320,7 +364,14 @@ class PushingController(Controller):
         if pushing and not self._pushing:
             mid = 0.5 * (cycle.left[0] + cycle.right[0])
             lower, upper = s.hand_reach
-            self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
+            if self.force_planned and cycle.step_length != 0.0:  # planned re-contact
+                origin = self.contact if self.origin is None else self.origin
+                self.impedance.reset(self.hand_x, (mid + lower, mid + upper + self.lean), origin)
+            else:
+                self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
+            self.force_error.restart_mean()
+            if self.measured_origin is None:  # the first push: the palms on the object
+                self.measured_origin = self.hand_measured
         self._pushing = pushing
         contact = 1.0
         if pushing:
@@ -335,5 +386,9 @@ class PushingController(Controller):
                 contact = 1.0 - min_jerk((t - cycle.timeline.t0) / s.back_off_time)
             else:  # transfer: back onto the object
                 contact = min_jerk((t - cycle.push_begin) / s.timing.transfer)
-            self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
+            if t < cycle.push_begin or not self.force_planned:
+                self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
+            else:  # to the planned re-contact point (the contact target without the force plan)
+                back = self.contact - s.back_off_gap
+                self.hand_x = back + (self.recontact - back) * contact
         return desired, contact
