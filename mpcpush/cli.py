@@ -438,6 +438,12 @@ def parser() -> argparse.ArgumentParser:
                     help="a person holds the object between T0 and T1 [s]: it resists motion with "
                     "up to FMAX [N] (default: the desired pushing force, which stops the push) and "
                     "never pushes it toward the robot")
+    sp.add_argument("--goal", metavar="X,Y,YAW_DEG",
+                    help="steer the object's centre to (X, Y) [m] facing YAW_DEG [deg], world frame "
+                    "(stop-and-push, force mode; docs/steering.md)")
+    sp.add_argument("--path", metavar="FILE",
+                    help="steer the object's centre along waypoints = [[x, y], ...] [m] (TOML or "
+                    ".json; docs/steering.md)")
     add_run_flags(sp)
     sp = add("render", cmd_render)
     sp.add_argument("run_dir", type=path_arg("run_dir"), metavar="RUN_DIR",

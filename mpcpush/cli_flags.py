@@ -79,7 +79,24 @@ def push_options(args: argparse.Namespace) -> Any:
         if force is None:
             force = robot_profile(str(merged.get("robot", "builtin"))).push.desired_force
         overrides["hold"] = options_to_dict(parse_hold(args.hold, float(force)))
+    steer = steer_flags(args)
+    if steer is not None:
+        overrides["steer"] = steer
     return run_options("push", values, overrides)
+
+
+def steer_flags(args: argparse.Namespace) -> dict[str, Any] | None:
+    """The ``steer`` option of ``--goal`` / ``--path`` (docs/steering.md), ``None`` without."""
+    from mpcpush.control.steer_path import parse_goal, read_path_file
+
+    goal, path = getattr(args, "goal", None), getattr(args, "path", None)
+    if goal is not None and path is not None:
+        raise ScenarioError("goal", goal, "give --goal or --path, not both")
+    if goal is not None:
+        return {"goal": list(parse_goal(goal))}
+    if path is not None:
+        return {"path": [list(p) for p in read_path_file(path)]}
+    return None
 
 
 def walk_options(args: argparse.Namespace) -> tuple[Any, Any]:

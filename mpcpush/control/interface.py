@@ -41,6 +41,7 @@ class References:
             no hand tasks.
         phase: the gait phase (``"stop"``, ``"double"``, ``"single"``, ``"push"``).
         hand_weight: IK weight of the hand position tasks [-]; ``None`` keeps the IK's.
+        trunk_yaw: heading of the trunk orientation task [rad]; ``None`` keeps the IK's.
     """
 
     t: float
@@ -51,6 +52,7 @@ class References:
     hands: Mapping[str, np.ndarray | None] | None = None
     phase: str = ""
     hand_weight: float | None = None
+    trunk_yaw: float | None = None
 
 
 @dataclass(frozen=True)

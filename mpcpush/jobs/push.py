@@ -23,6 +23,7 @@ import numpy as np
 from mpcpush.api_checks import instance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
 from mpcpush.control.pushing import PushingController, StartPose
+from mpcpush.control.steering import SteeringController
 from mpcpush.files import OutputDir
 from mpcpush.jobs.metrics import (
     final_com_error,
@@ -43,6 +44,7 @@ from mpcpush.jobs.push_options import (
     parse_hold,
     parse_pelvis_push,
 )
+from mpcpush.jobs.steer_metrics import steering_figures
 from mpcpush.loop.closed_loop import ClosedLoop, Hook
 from mpcpush.loop.contacts import ContactRecorder, phase_schedule, planned_footsteps, timeline_footsteps
 from mpcpush.loop.log import LogArrays, RunLog
@@ -165,6 +167,9 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     arrays["footsteps_planned"] = planned_footsteps(timeline_footsteps(plans, log.sim_time))
     arrays["phase_schedule"] = phase_schedule(plans, log.sim_time)
     summary = _summary(options, ctl, arrays, log, _effective_options(options, ctl, loop))
+    if isinstance(ctl, SteeringController):
+        summary["steering"] = steering_figures(arrays, ctl.follower.path.points,
+                                               ctl.follower.path.end_yaw, *options.body.sole)
     return PushResult(summary, arrays, recording.arrays(), recording.path)
 
 
@@ -189,8 +194,13 @@ def push_loop(options: PushOptions) -> tuple[ClosedLoop, PushingController | Con
                      {f: robot.get_T_world_frame(f).copy() for f in HAND_FRAMES})
     planner, dt, w = get_planner(options.planner), loop.plant.dt_control, loop.body.omega
     gait = typing.cast(ContinuousGait, options.continuous)
-    ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
-           if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
+    ctl: PushingController | ContinuousPushingController
+    if options.steer is not None and options.object is not None:
+        loop.plant.per_hand = True  # the steering reads each hand's force and the object's yaw
+        ctl = SteeringController(planner, setup, pose, dt, w, options.steer, options.object.depth)
+    else:
+        ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
+               if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
     return loop, ctl
 
 
@@ -217,6 +227,10 @@ def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool
     paths = [out.write_npz("log.npz", log, compressed=True)]  # a block of rows at a time
     if figures:
         box = object_box(PushOptions.from_dict(result.summary["options"]))
-        paths += [out.write_figure(f"{name}.png", fig, save_figure)
-                  for name, fig in push_figures(result.arrays, result.summary, box).items()]
+        figures = push_figures(result.arrays, result.summary, box)
+        if "steer_path" in result.summary:  # a steering run's top view (docs/steering.md)
+            from mpcpush.output.figures.steer import steer_view
+
+            figures["steer"] = steer_view(result.arrays, result.summary, box)
+        paths += [out.write_figure(f"{name}.png", fig, save_figure) for name, fig in figures.items()]
     return [out.write_summary(result.summary), *paths]

@@ -23,6 +23,7 @@ from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.control.pushing import PushingSetup
+from mpcpush.control.steer_path import Steering
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict
 from mpcpush.jobs.reach import ArmReach
@@ -53,6 +54,10 @@ MIN_STEP = 0.02
 already moves the hand targets about 1.4 cm (the arm servos' and the contact's compliance)."""
 TIP_SAFETY = 1.25
 """Default box depth over the depth below which the push would tip it, ``2 mu h`` [-]."""
+STEER_PATCH = 5
+"""A steered box stands on a 5 x 5 contact patch (:attr:`PushedObject.patch`): with the box
+geom's own four corner contacts a one-handed push at 0.2 m from its centre turns it 0.8 rad per
+metre of hand travel, with the patch about twice that (docs/steering.md)."""
 ARM_REACH_USE = 0.95
 """Share of the arm length (shoulder to palm) the palms may use [-]."""
 CHEST_GAP = 0.05
@@ -125,6 +130,8 @@ class PushOptions:
         continuous: the continuous gait's parameters (used with ``gait="continuous"``; by
             default, with that gait, scaled to the robot by :meth:`ContinuousGait.for_robot`:
             its push cap, leg reach, sole width and step timing); a given one is used as it is.
+        steer: a goal pose or a path for the object (``--goal``, ``--path``;
+            :mod:`mpcpush.control.steering`, docs/steering.md); ``None`` pushes straight ahead.
     """
 
     mass: float | None = None
@@ -145,6 +152,7 @@ class PushOptions:
     robot: str = "builtin"
     gait: str = "stop-and-push"
     continuous: ContinuousGait | None = None
+    steer: Steering | None = None
 
     def __post_init__(self) -> None:
         if _RESOLVING.get():  # the copy resolved() makes of checked options: it checks the rest
@@ -193,6 +201,20 @@ class PushOptions:
         if obj is not None:
             obj.check(resolved.push_height)
         resolved.check_reach()
+        if self.steer is not None:
+            self.check_steer()
+
+    def check_steer(self) -> None:
+        """Refuse a steering run the stop-and-push steering cannot do (one line, exit 2): another
+        gait or mode, no object, a goal or path that needs a pull."""
+        steer = typing.cast(Steering, self.steer)
+        if self.gait != "stop-and-push" or self.mode != "force":
+            raise ScenarioError("goal" if steer.goal is not None else "path", steer.goal or "file",
+                                "steering needs the stop-and-push gait in force mode")
+        obj = self.object
+        if obj is None:
+            raise ScenarioError("mass", 0.0, "no object (mass 0) to steer")
+        steer.object_path((obj.near_face + 0.5 * obj.depth, 0.0, 0.0))
 
     @property
     def body(self) -> JobRobot:
@@ -269,7 +291,8 @@ class PushOptions:
             depth = max(PushedObject.depth, TIP_SAFETY * 2.0 * self.friction * self.push_height)
         p = self.body.profile.push
         return PushedObject(mass=mass, friction=self.friction, depth=depth, width=p.object_width,
-                            height=p.object_height, near_face=self.near_face)
+                            height=p.object_height, near_face=self.near_face,
+                            patch=0 if self.steer is None else STEER_PATCH)
 
     @property
     def lean(self) -> float:

@@ -44,6 +44,9 @@ CHANNELS = {
     # the pushing controller
     "hand_force": "hand force on the object from the wrist sensors, both hands (x, y, z) [N] "
                   "(the paper's f; f_x is its x)",
+    # the steering controller (mpcpush/control/steering.py)
+    "desired_force_lr": "desired force of the left and the right hand [N]",
+    "steer": "the path follower: cross-track error [m], heading error [rad], path left [m]",
     "desired_force": "desired pushing force f_xd of eq (3) [N]",
     "zmp_expected": "expected real ZMP: zmp_plan plus eq (1)'s shift for f_xd (x, y) [m]",
     "hand_target_x": "hand target along x from eq (4) [m]",

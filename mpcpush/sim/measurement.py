@@ -65,6 +65,9 @@ class Measurement(NamedTuple):
             (x, y, z) [N] (the paper's ``f``); ``None`` without wrist sensors.
         left_hand, right_hand: palm frame positions [m]; ``None`` without hand frames.
         object_pos: position of the pushed object [m]; ``None`` without an object.
+        hand_forces: each hand's force on the object (n_hands, 3), world [N]; only for
+            controllers that ask for it (``Plant.per_hand``), else ``None``.
+        object_quat: orientation of the pushed object (w, x, y, z); ``None`` without one.
     """
 
     t: float
@@ -79,6 +82,8 @@ class Measurement(NamedTuple):
     left_hand: np.ndarray | None = None
     right_hand: np.ndarray | None = None
     object_pos: np.ndarray | None = None
+    hand_forces: np.ndarray | None = None
+    object_quat: np.ndarray | None = None
 
 
 class JointCommand(NamedTuple):

@@ -19,6 +19,8 @@ from mpcpush.scenario.model import positive_fields
 
 OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"
+PATCH_RADIUS = 0.005
+"""Radius of the spheres of a contact patch (:attr:`PushedObject.patch`) [m]."""
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,11 @@ class PushedObject:
         width: extent along y [m].
         height: extent along z [m].
         near_face: x of the face the palms push, at the start [m].
+        patch: 0 (the box geom touches the floor: MuJoCo's box-plane contacts are its four
+            bottom corners) or n >= 2: the floor carries the box on an n x n grid of small
+            spheres spread over its bottom face, its friction distributed over the contact
+            patch (the friction torque a turning push meets, docs/steering.md); the box geom
+            is then raised by ``PATCH_RADIUS`` (its top stays at ``height``).
     """
 
     mass: float = 5.0
@@ -40,10 +47,14 @@ class PushedObject:
     width: float = 0.7
     height: float = 1.0
     near_face: float = 0.35
+    patch: int = 0
 
     def __post_init__(self) -> None:
         positive_fields(self, {"mass": "kg", "friction": "-", "depth": "m", "width": "m",
                                "height": "m"}, "object.")
+        if isinstance(self.patch, bool) or not isinstance(self.patch, int) or self.patch == 1 \
+                or not 0 <= self.patch <= 10:
+            raise ScenarioError("object.patch", self.patch, "expected 0 or a grid of 2 to 10 points a side")
         if not math.isfinite(self.near_face):
             raise ScenarioError("object.near_face", self.near_face, "must be finite [m]")
 
@@ -69,13 +80,25 @@ class PushedObject:
     def mjcf(self) -> str:
         """The ``<body>`` element of the box (free joint, explicit inertial, priority 1)."""
         d, w, h, m = self.depth, self.width, self.height, self.mass
+        friction = f'friction="{self.friction:.6g} 0.005 0.0001" priority="1"'
+        body, lift = "", 0.0
+        if self.patch:
+            r, n = PATCH_RADIUS, self.patch
+            lift = r  # the box geom's bottom 2 r above the floor, the spheres' bottoms on it
+            body = "".join(
+                f'<geom name="{OBJECT_GEOM}_patch{i}_{j}" type="sphere" size="{r:.6g}" '
+                f'pos="{(i / (n - 1) - 0.5) * (d - 2 * r):.6g} {(j / (n - 1) - 0.5) * (w - 2 * r):.6g} '
+                f'{-0.5 * h + r:.6g}" {friction} contype="1" conaffinity="1" mass="0" '
+                'rgba="0.3 0.3 0.3 1"/>' for i in range(n) for j in range(n))
+        raised = f'pos="0 0 {lift:.6g}" ' if lift else ""
         ixx, iyy, izz = (m / 12 * (w**2 + h**2), m / 12 * (d**2 + h**2), m / 12 * (d**2 + w**2))
         x = self.near_face + 0.5 * d
         return (
             f'<body name="{OBJECT_BODY}" pos="{x:.6g} 0 {0.5 * h:.6g}">'
             f'<freejoint name="{OBJECT_BODY}_joint"/>'
             f'<inertial pos="0 0 0" mass="{m:.6g}" diaginertia="{ixx:.6g} {iyy:.6g} {izz:.6g}"/>'
-            f'<geom name="{OBJECT_GEOM}" type="box" size="{0.5 * d:.6g} {0.5 * w:.6g} {0.5 * h:.6g}" '
-            f'friction="{self.friction:.6g} 0.005 0.0001" priority="1" contype="1" conaffinity="1" '
-            'rgba="0.6 0.45 0.3 1"/></body>'
+            f'<geom name="{OBJECT_GEOM}" type="box" size="{0.5 * d:.6g} {0.5 * w:.6g} '
+            f'{0.5 * h - lift:.6g}" {raised}'
+            f'{friction} contype="1" conaffinity="1" '
+            f'rgba="0.6 0.45 0.3 1"/>{body}</body>'
         )

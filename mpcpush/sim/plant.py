@@ -97,6 +97,7 @@ class Plant:
         self._floor: FloorReaction | None = None
         self._t0 = 0.0
         self.diverged_at: float | None = None
+        self.per_hand = False  # measure each hand's force and the object's orientation too
         self._io: _StepIO | None = None
 
     @property
@@ -142,7 +143,17 @@ class Plant:
             t, io.com.copy(), io.com_vel.copy(), float(io.root_pos[2]), tilt_angle(float(io.root_xmat[8])),
             sites[0], sites[1], self._floor, hand.measure(data) if hand is not None else None,
             sites[2] if io.hands else None, sites[3] if io.hands else None,
-            io.object_pos.copy() if io.object_pos is not None else None)
+            io.object_pos.copy() if io.object_pos is not None else None,
+            *self._steering_io(data, io))
+
+    def _steering_io(self, data: mujoco.MjData, io: _StepIO) -> tuple[np.ndarray | None, ...]:
+        """The measurement's per-hand forces and object orientation when :attr:`per_hand` is
+        set (a steering controller's), else none (the default measurement is unchanged)."""
+        if not self.per_hand:
+            return ()
+        hand = self.hand_sensor
+        return (hand.per_hand(data) if hand is not None else None,
+                io.object_quat.copy() if io.object_quat is not None else None)
 
     def _actuate_joints(self, command: JointCommand) -> np.ndarray:
         io = self._io
@@ -218,6 +229,7 @@ class _StepIO:
         self.hands = bool(plant._hands)
         self.sites = np.array([*plant.sole_sites, *plant._hands])
         self.object_pos = data.xpos[plant.object_body] if plant.object_body >= 0 else None
+        self.object_quat = data.xquat[plant.object_body] if plant.object_body >= 0 else None
         self.ctrl, self.qfrc = data.ctrl, data.qfrc_applied
         self.pin_q, self.actuators = _index(jmap.pin_q), _index(jmap.mj_actuator)
         self.pin_v, self.dofs = _index(jmap.pin_v), _index(jmap.mj_dof)

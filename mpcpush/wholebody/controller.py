@@ -106,6 +106,8 @@ class WholeBody:
         ik.set_feet(feet.left, feet.right)
         if refs.hand_weight is not None:
             ik.set_hand_weight(refs.hand_weight)
+        if refs.trunk_yaw is not None:
+            ik.set_trunk_yaw(refs.trunk_yaw)
         if refs.hands:
             for frame, pose in refs.hands.items():
                 ik.set_hand(frame, pose)

@@ -127,6 +127,11 @@ class WholeBodyIK:
         """Target of the whole-body COM in the world [m]."""
         self.com.target_world = np.array((x, y, z))
 
+    def set_trunk_yaw(self, yaw: float) -> None:
+        """Target of the trunk orientation task: upright, turned by ``yaw`` [rad] about z."""
+        c, s = float(np.cos(yaw)), float(np.sin(yaw))
+        self.trunk.R_world_frame = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
     def set_hand(self, frame: str, pose: np.ndarray | None) -> None:
         """Target pose (4x4) of hand ``frame``; ``None`` removes the hand task."""
         task = self._hands.get(frame)
