@@ -183,3 +183,26 @@ def test_cli_refuses_in_one_line_with_exit_2(tmp_path: Path, argv: list[str], wo
     lines = err.getvalue().strip().splitlines()
     assert rc == 2 and len(lines) == 1 and words in lines[0]
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def _agreement(planner: str, yaw_deg: float) -> float:
+    """Largest |COG - analytic COG| [m] of ``planner`` on the cycle turning by ``yaw_deg``,
+    outside the first and last 0.5 s (as `mpcpush compare`)."""
+    yaw = math.radians(yaw_deg)
+    start, goal = stance_footholds((0.0, 0.0), 0.0, 0.09), stance_footholds((0.15, 0.0), yaw, 0.09)
+    state = LIPMState.make(0.0, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+    cycle = turning_cycle(0.0, start, goal, "left", (0.0, 0.0), 0.08, yaw, 70.0,
+                          PushingTiming(transfer=0.4, min_step=0.02), *SOLE)
+    problem = cycle_problem(cycle, state, 3.2, 0.01, "dcm", plan_timeline(cycle, state))
+    t = np.arange(0.5, cycle.push_end - 0.5, 0.01)
+    ref = get_planner("analytic").trajectory(problem).evaluate(t).com
+    return float(np.abs(get_planner(planner).trajectory(problem).evaluate(t).com - ref).max())
+
+
+@pytest.mark.parametrize("planner", ["lmpc", "herdt"])
+def test_turning_cycle_cross_validates_like_a_straight_one(planner: str) -> None:
+    """On a 20 deg turning cycle lmpc and herdt (lmpc in stop-and-push: no free footholds)
+    agree with the analytic COG as on the straight cycle: within 1 mm of the straight cycle's
+    agreement (measured 9.2 vs 9.3 mm), and within 1 cm."""
+    turning, straight = _agreement(planner, 20.0), _agreement(planner, 0.0)
+    assert turning < 0.01 and abs(turning - straight) < 1e-3

@@ -308,10 +308,13 @@ class SteeringController(PushingController):
             if t < cycle.push_begin:  # back off, then over to the new contact points
                 contact = 1.0 - min_jerk((t - t0) / s.back_off_time)
                 move = min_jerk((t - t0 - s.back_off_time) / (cycle.push_begin - t0 - s.back_off_time))
+                # on the way, a further back_off_gap back (the object's corner may lie between)
+                between = heading(old_yaw + 0.5 * wrap(yaw - old_yaw))
+                clear = s.back_off_gap * math.sin(math.pi * move) * between
                 for k in range(2):
                     away = old[k] - s.back_off_gap * (1.0 - contact) * u_old
                     new = self.contacts[k] - s.back_off_gap * u
-                    self.targets[k] = away + move * (new - away)
+                    self.targets[k] = away + move * (new - away) - clear
                 self.palm_yaw = old_yaw + move * wrap(yaw - old_yaw)
             else:  # transfer: onto the object
                 contact = min_jerk((t - cycle.push_begin) / s.timing.transfer)

@@ -1,0 +1,99 @@
+"""Steering runs in closed loop (``-m slow``, docs/steering.md): the 5 kg box to (2.0 m, 1.0 m,
+90 deg) with the analytic and the lmpc planner, and the bundled S-shaped path. Every figure is
+recomputed here from the log (object pose, sole poses and forces, palm contact forces)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from mpcpush.control.steer_path import Steering, read_path_file
+from mpcpush.examples import EXAMPLES
+from mpcpush.jobs.push import PushOptions, run_push
+
+pytestmark = pytest.mark.slow
+
+LOADED_N = 20.0  # a sole carrying less is not loaded (docs/metrics.md)
+CONTACT_N = 1.0  # a sole carrying more belongs to the measured ZMP's support
+SOLE = (0.22, 0.12)
+
+
+def heading(quat: np.ndarray) -> np.ndarray:
+    """Yaw of (w, x, y, z) quaternions (N, 4) [rad]."""
+    w, x, y, z = quat.T
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def zmp_margin(a: dict) -> float:
+    """The smallest distance of the measured ZMP inside the hull of the rotated soles carrying
+    more than 1 N (after the first 10 ms), recomputed with scipy's hull."""
+    worst = math.inf
+    half = 0.5 * np.array(SOLE)
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * half
+    for k in range(5, len(a["t"]), 5):
+        pts = []
+        for side in ("left", "right"):
+            if a[f"{side}_force_z"][k] > CONTACT_N:
+                p = a[f"{side}_sole_pose"][k]
+                c, s = math.cos(heading(p[None, 3:])[0]), math.sin(heading(p[None, 3:])[0])
+                pts.append(local @ np.array([[c, s], [-s, c]]) + p[:2])
+        if not pts:
+            continue
+        hull = ConvexHull(np.vstack(pts))
+        worst = min(worst, float(-(hull.equations[:, :2] @ a["zmp"][k] + hull.equations[:, 2]).max()))
+    return worst
+
+
+def palms_in_single_support(a: dict) -> float:
+    """The largest palm contact force on the object while a sole carries < 20 N [N]."""
+    sole = [a[f"{side}_sole_force"][:, 2] for side in ("left", "right")]
+    single = (a["t"] > 0.01) & ((sole[0] < LOADED_N) | (sole[1] < LOADED_N))
+    palms = np.linalg.norm(a["left_palm_force"] + a["right_palm_force"], axis=1)
+    return float(palms[single].max()) if single.any() else 0.0
+
+
+@pytest.fixture(scope="module", params=["analytic", "lmpc"])
+def goal_run(request):
+    return run_push(PushOptions(mass=5.0, duration=100.0, planner=request.param,
+                                steer=Steering(goal=(2.0, 1.0, 90.0))))
+
+
+def test_goal_reached_within_5cm_and_5deg(goal_run):
+    """The box ends within 5 cm and 5 deg of (2.0, 1.0, 90 deg) (measured: analytic 3.4 cm,
+    2.4 deg; lmpc 3.8 cm, 2.5 deg), no fall, the run to its end (100 s <= 120 s)."""
+    a, s = goal_run.arrays, goal_run.summary
+    assert not s["fell"] and len(a["t"]) == round(100.0 / s["control_period"])
+    pose = a["object_pose"][-1]
+    assert math.hypot(pose[0] - 2.0, pose[1] - 1.0) <= 0.05
+    assert abs(math.degrees(heading(pose[None, 3:])[0]) - 90.0) <= 5.0
+
+
+def test_goal_run_keeps_the_paper_rules(goal_run):
+    """Measured ZMP inside the loaded rotated soles (margin >= 0; measured 31 and 36 mm),
+    palms <= 10 N on the box in single support (measured 0.0 N: no pushing on one foot)."""
+    a = goal_run.arrays
+    assert zmp_margin(a) >= 0.0
+    assert palms_in_single_support(a) <= 10.0
+
+
+def test_s_path_tracked_within_10cm():
+    """The bundled S (two opposite 45 deg turns on 1.5 m arcs) is tracked with the object's
+    centre at most 10 cm from the path, no fall, ZMP margin >= 0, palms <= 10 N in single
+    support."""
+    points = read_path_file(str(EXAMPLES / "s_path.toml"))
+    run = run_push(PushOptions(mass=5.0, duration=150.0, steer=Steering(path=points)))
+    a = run.arrays
+    assert not run.summary["fell"]
+    path = np.vstack([a["object_pose"][0, :2], points])
+    centre = a["object_pose"][::50, :2]
+    seg = np.diff(path, axis=0)
+    r = centre[:, None, :] - path[None, :-1]
+    u = np.clip(np.einsum("nkj,kj->nk", r, seg) / np.einsum("kj,kj->k", seg, seg), 0, 1)
+    dist = np.linalg.norm(r - u[..., None] * seg, axis=2).min(axis=1)
+    assert dist.max() <= 0.10
+    assert np.linalg.norm(a["object_pose"][-1, :2] - path[-1]) <= 0.10
+    assert zmp_margin(a) >= 0.0
+    assert palms_in_single_support(a) <= 10.0
