@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     from mpcpush.control.interface import Controller, FeetTarget, References, Replan
     from mpcpush.control.plan_reference import PlanReference
     from mpcpush.control.scripted import ScriptedController
+    from mpcpush.control.steer_path import Steering
     from mpcpush.control.walking import WalkingController
     from mpcpush.jobs.compare import checks, compare, format_checks, format_table
     from mpcpush.jobs.metrics import loaded_support_margin
@@ -70,6 +71,7 @@ _WHERE = {
     "write_outputs": "mpcpush.jobs.push",
     "run_push": "mpcpush.jobs.push",
     "PushOptions": "mpcpush.jobs.push",
+    "Steering": "mpcpush.control.steer_path",
     "make_engine": "mpcpush.sweeps.engines",
     "run_sweep": "mpcpush.sweeps.run",
     "load_sweep": "mpcpush.sweeps.spec",
@@ -152,6 +154,7 @@ __all__ = [
     "Replan",
     "RunLog",
     "ScriptedController",
+    "Steering",
     "SupportPolygon",
     "SwitchedFeet",
     "TimelineFeet",

@@ -87,7 +87,7 @@ def push_options(args: argparse.Namespace) -> Any:
 
 def steer_flags(args: argparse.Namespace) -> dict[str, Any] | None:
     """The ``steer`` option of ``--goal`` / ``--path`` (docs/steering.md), ``None`` without."""
-    from mpcpush.control.steer_path import parse_goal, read_path_file
+    from mpcpush.control.steer_path import parse_goal, read_path_file  # numpy, scipy: as the jobs
 
     goal, path = getattr(args, "goal", None), getattr(args, "path", None)
     if goal is not None and path is not None:

@@ -206,3 +206,19 @@ def test_turning_cycle_cross_validates_like_a_straight_one(planner: str) -> None
     agreement (measured 9.2 vs 9.3 mm), and within 1 cm."""
     turning, straight = _agreement(planner, 20.0), _agreement(planner, 0.0)
     assert turning < 0.01 and abs(turning - straight) < 1e-3
+
+
+def test_sweep_spec_steers_and_refuses_a_pull(tmp_path: Path) -> None:
+    """`steer.goal` is an option path of a sweep spec like any other; an axis value that
+    needs a pull is refused before any run, naming it."""
+    from mpcpush.sweeps.spec import SweepSpecError, load_sweep
+
+    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
+    good.write_text('job = "push"\n[base]\nsteer.goal = [2.0, 1.0, 90.0]\n'
+                    '[axes]\nplanner = ["analytic", "lmpc"]\n')
+    bad.write_text('job = "push"\n[axes]\n"steer.goal" = [[2.0, 1.0, 90.0], [-1.0, 0.0, 0.0]]\n')
+    runs = load_sweep(str(good)).runs
+    assert [(r.options["planner"], r.options["steer"]["goal"]) for r in runs] == [
+        ("analytic", [2.0, 1.0, 90.0]), ("lmpc", [2.0, 1.0, 90.0])]
+    with pytest.raises(SweepSpecError, match=r"axes\.steer\.goal\[1\].*behind"):
+        load_sweep(str(bad))

@@ -62,8 +62,8 @@ def goal_run(request):
 
 
 def test_goal_reached_within_5cm_and_5deg(goal_run):
-    """The box ends within 5 cm and 5 deg of (2.0, 1.0, 90 deg) (measured: analytic 3.4 cm,
-    2.4 deg; lmpc 3.8 cm, 2.5 deg), no fall, the run to its end (100 s <= 120 s)."""
+    """The box ends within 5 cm and 5 deg of (2.0, 1.0, 90 deg) (measured: analytic 2.1 cm,
+    2.7 deg; lmpc 3.3 cm, 2.2 deg), no fall, the run to its end (100 s <= 120 s)."""
     a, s = goal_run.arrays, goal_run.summary
     assert not s["fell"] and len(a["t"]) == round(100.0 / s["control_period"])
     pose = a["object_pose"][-1]
@@ -72,7 +72,7 @@ def test_goal_reached_within_5cm_and_5deg(goal_run):
 
 
 def test_goal_run_keeps_the_paper_rules(goal_run):
-    """Measured ZMP inside the loaded rotated soles (margin >= 0; measured 31 and 36 mm),
+    """Measured ZMP inside the loaded rotated soles (margin >= 0; measured 24 and 32 mm),
     palms <= 10 N on the box in single support (measured 0.0 N: no pushing on one foot)."""
     a = goal_run.arrays
     assert zmp_margin(a) >= 0.0

@@ -21,6 +21,7 @@ negative: the robot never pulls.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -29,6 +30,7 @@ import numpy as np
 
 from mpcpush.control.turning import heading, wrap
 from mpcpush.errors import ScenarioError
+from mpcpush.input_files import parse_toml, read_text
 
 Pose = tuple[float, float, float]  # x [m], y [m], yaw [rad]
 
@@ -268,10 +270,6 @@ def parse_goal(text: str) -> tuple[float, float, float]:
 def read_path_file(path: str) -> tuple[tuple[float, float], ...]:
     """The waypoints of a ``--path`` file: ``waypoints = [[x, y], ...]`` [m] in TOML, or the
     same key (or a bare list) in JSON (ScenarioError naming the file else)."""
-    import json
-
-    from mpcpush.input_files import parse_toml, read_text
-
     text = read_text(path, "path")
     if str(path).endswith(".json"):
         try:

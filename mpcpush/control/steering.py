@@ -51,6 +51,7 @@ from mpcpush.control.turning import (
 from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import state_at
 from mpcpush.planning.planner import Planner
+from mpcpush.scenario.types import Side
 from mpcpush.sim.measurement import Measurement
 
 __all__ = ["SteeringController", "StepLimits", "quat_yaw"]
@@ -153,7 +154,7 @@ class SteeringController(PushingController):
         if not stepping:
             goal = start
         heading_yaw = 0.5 * (goal[0].yaw + goal[1].yaw)
-        side = "left" if wrap(heading_yaw - 0.5 * (start[0].yaw + start[1].yaw)) > 0.0 else "right"
+        side: Side = "left" if wrap(heading_yaw - 0.5 * (start[0].yaw + start[1].yaw)) > 0.0 else "right"
         desired = 0.0 if done else s.impedance.desired_force
         lean = 0.0 if done else self.lean
         t0 = state.t + s.approach if first else state.t
@@ -169,7 +170,7 @@ class SteeringController(PushingController):
         self.timelines.append(timeline)
         self.reference = PlanReference(piece, self.dt)
         self.cycles.append(cycle)
-        self.feet_schedule = YawedFeet(timeline, cycle.yaws, s.step_height)
+        self.feet_schedule = self.yawed_feet = YawedFeet(timeline, cycle.yaws, s.step_height)
         self.footholds = goal
         middle = 0.5 * (np.array(goal[0].xy) + np.array(goal[1].xy))
         if not first:
@@ -250,7 +251,7 @@ class SteeringController(PushingController):
                     float(self._pushing), float(len(self.cycles) - 1), float(stage),
                     self.desired_lr, (c.cross_track, c.heading_error, c.remaining))
         weight = s.free_hand_weight + (s.hand_weight - s.free_hand_weight) * contact
-        left, right = self.feet_schedule.yaw_at(t)
+        left, right = self.yawed_feet.yaw_at(t)
         return References(t, com, com_vel, zmp, feet, hands, phase, weight,
                           trunk_yaw=left + 0.5 * wrap(right - left))
 

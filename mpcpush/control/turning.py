@@ -207,6 +207,6 @@ class YawedFeet(TimelineFeet):
         """Sole poses (rotated by their yaws) and left support share at ``t`` [s]."""
         target = super().__call__(t)
         left, right = self.yaw_at(t)
-        poses = [sole_pose(*(float(v) for v in p[:3, 3]), yaw)
+        poses = [sole_pose(float(p[0, 3]), float(p[1, 3]), float(p[2, 3]), yaw)
                  for p, yaw in ((target.left, left), (target.right, right))]
         return FeetTarget(poses[0], poses[1], target.left_share)

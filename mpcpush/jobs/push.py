@@ -168,7 +168,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     arrays["phase_schedule"] = phase_schedule(plans, log.sim_time)
     summary = _summary(options, ctl, arrays, log, _effective_options(options, ctl, loop))
     if isinstance(ctl, SteeringController):
-        summary["steering"] = steering_figures(arrays, ctl.follower.path.points,
+        summary["steering"] = steering_figures(arrays, ctl.follower.path.points.tolist(),
                                                ctl.follower.path.end_yaw, *options.body.sole)
     return PushResult(summary, arrays, recording.arrays(), recording.path)
 
@@ -227,10 +227,10 @@ def write_outputs(result: PushResult, out: OutputDir | str | Path, figures: bool
     paths = [out.write_npz("log.npz", log, compressed=True)]  # a block of rows at a time
     if figures:
         box = object_box(PushOptions.from_dict(result.summary["options"]))
-        figures = push_figures(result.arrays, result.summary, box)
+        drawn = push_figures(result.arrays, result.summary, box)
         if "steer_path" in result.summary:  # a steering run's top view (docs/steering.md)
-            from mpcpush.output.figures.steer import steer_view
+            from mpcpush.output.figures.steer import steer_view  # matplotlib, as push_figures
 
-            figures["steer"] = steer_view(result.arrays, result.summary, box)
-        paths += [out.write_figure(f"{name}.png", fig, save_figure) for name, fig in figures.items()]
+            drawn["steer"] = steer_view(result.arrays, result.summary, box)
+        paths += [out.write_figure(f"{name}.png", fig, save_figure) for name, fig in drawn.items()]
     return [out.write_summary(result.summary), *paths]

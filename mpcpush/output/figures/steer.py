@@ -4,7 +4,7 @@ and the footsteps, all drawn at their logged yaw (docs/steering.md)."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -42,14 +42,15 @@ def steer_view(arrays: Arrays, summary: Mapping[str, Any], box: tuple[float, flo
                                  gid="object_footprint",
                                  label=f"object every {every:g} s" if n == 0 else "_nolegend_"))
     length, width = sole_size(summary)
-    for side in ("left", "right"):
+    sides: tuple[Side, Side] = ("left", "right")
+    for side in sides:
         sole_pose = arrays[f"{side}_sole_pose"]
-        for n, (t0, t1) in enumerate(spans(t, loaded(arrays, cast(Side, side)))):
+        for n, (t0, t1) in enumerate(spans(t, loaded(arrays, side))):
             if t1 - t0 < MIN_CONTACT:
                 continue
-            rows = (t >= t0) & (t < t1)
-            x, y = np.median(sole_pose[rows, :2], axis=0)
-            h = float(np.median(yaw(sole_pose[rows, 3:])))
+            stood = (t >= t0) & (t < t1)
+            x, y = np.median(sole_pose[stood, :2], axis=0)
+            h = float(np.median(yaw(sole_pose[stood, 3:])))
             ax.add_patch(Polygon(sole_corners(Foothold(float(x), float(y), h), length, width),
                                  closed=True, fill=False, ec=COLORS[side], lw=0.9, gid=f"{side}_print",
                                  label=f"{side} footstep" if n == 0 else "_nolegend_"))
