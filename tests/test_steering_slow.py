@@ -5,13 +5,13 @@ recomputed here from the log (object pose, sole poses and forces, palm contact f
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
 from mpcpush.control.steer_path import Steering, read_path_file
-from mpcpush.examples import EXAMPLES
 from mpcpush.jobs.push import PushOptions, run_push
 
 pytestmark = pytest.mark.slow
@@ -83,7 +83,7 @@ def test_s_path_tracked_within_10cm():
     """The bundled S (two opposite 45 deg turns on 1.5 m arcs) is tracked with the object's
     centre at most 10 cm from the path, no fall, ZMP margin >= 0, palms <= 10 N in single
     support."""
-    points = read_path_file(str(EXAMPLES / "s_path.toml"))
+    points = read_path_file(str(Path(__file__).parents[1] / "examples" / "pushing" / "s_path.toml"))
     run = run_push(PushOptions(mass=5.0, duration=150.0, steer=Steering(path=points)))
     a = run.arrays
     assert not run.summary["fell"]
