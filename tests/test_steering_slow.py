@@ -27,11 +27,11 @@ def heading(quat: np.ndarray) -> np.ndarray:
     return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def zmp_margin(a: dict) -> float:
+def zmp_margin(a: dict, sole: tuple[float, float] = SOLE) -> float:
     """The smallest distance of the measured ZMP inside the hull of the rotated soles carrying
     more than 1 N (after the first 10 ms), recomputed with scipy's hull."""
     worst = math.inf
-    half = 0.5 * np.array(SOLE)
+    half = 0.5 * np.array(sole)
     local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * half
     for k in range(5, len(a["t"]), 5):
         pts = []
@@ -76,6 +76,20 @@ def test_goal_run_keeps_the_paper_rules(goal_run):
     palms <= 10 N on the box in single support (measured 0.0 N: no pushing on one foot)."""
     a = goal_run.arrays
     assert zmp_margin(a) >= 0.0
+    assert palms_in_single_support(a) <= 10.0
+
+
+def test_talos_goal_within_10cm_and_10deg():
+    """TALOS pushes its 5 kg box to (2.0, 1.0, 90 deg) within 10 cm and 10 deg (measured 2.0 cm,
+    2.2 deg), no fall, ZMP margin >= 0 on its rotated soles, palms <= 10 N in single support.
+    (G1 misses it: docs/steering.md.)"""
+    run = run_push(PushOptions(robot="talos", duration=120.0, steer=Steering(goal=(2.0, 1.0, 90.0))))
+    a = run.arrays
+    assert not run.summary["fell"]
+    pose = a["object_pose"][-1]
+    assert math.hypot(pose[0] - 2.0, pose[1] - 1.0) <= 0.10
+    assert abs(math.degrees(heading(pose[None, 3:])[0]) - 90.0) <= 10.0
+    assert zmp_margin(a, run.summary["robot"]["sole"]) >= 0.0
     assert palms_in_single_support(a) <= 10.0
 
 
