@@ -43,6 +43,7 @@ class References:
         hand_weight: IK weight of the hand position tasks [-]; ``None`` keeps the IK's.
         hand_force: the force the hands apply to the object (x, y, z) [N] for the static
             feed-forward (:mod:`~mpcpush.wholebody.hand_wrench`); ``None``: gravity only.
+        trunk_yaw: heading of the trunk orientation task [rad]; ``None`` keeps the IK's.
     """
 
     t: float
@@ -54,6 +55,7 @@ class References:
     phase: str = ""
     hand_weight: float | None = None
     hand_force: np.ndarray | None = None
+    trunk_yaw: float | None = None
 
 
 @dataclass(frozen=True)
