@@ -72,24 +72,34 @@ def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def rectangle(centre: np.ndarray, length: float, width: float) -> np.ndarray:
-    x, y = float(centre[0]), float(centre[1])
+def rectangle(centre: np.ndarray, length: float, width: float, yaw: float = 0.0) -> np.ndarray:
+    """The corners of a ``length`` x ``width`` sole at ``centre`` turned by ``yaw`` [rad]."""
     hl, hw = 0.5 * length, 0.5 * width
-    return np.array([[x - hl, y - hw], [x + hl, y - hw], [x + hl, y + hw], [x - hl, y + hw]])
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = [(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)]
+    return np.array([[float(centre[0]) + c * u - s * v, float(centre[1]) + s * u + c * v]
+                     for u, v in local])
 
 
-def hull_margin(p: np.ndarray, soles: list[np.ndarray], length: float, width: float) -> float:
-    """min over the facets of the soles' hull of the distance of ``p`` inside (negative out)."""
-    corners = np.concatenate([rectangle(c, length, width) for c in soles])
+def hull_margin(p: np.ndarray, soles: list[tuple[np.ndarray, float]], length: float,
+                width: float) -> float:
+    """min over the facets of the soles' hull of the distance of ``p`` inside (negative out);
+    ``soles``: (centre, yaw) pairs."""
+    corners = np.concatenate([rectangle(c, length, width, h) for c, h in soles])
     eq = ConvexHull(corners).equations  # n . x + b <= 0 inside, |n| = 1
     return float(np.min(-(eq[:, :2] @ p + eq[:, 2])))
 
 
 def margins(points: np.ndarray, left: np.ndarray, right: np.ndarray, left_on: np.ndarray,
-            right_on: np.ndarray, length: float, width: float) -> np.ndarray:
+            right_on: np.ndarray, length: float, width: float,
+            yaws: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Per row, the hull margin of ``points`` in the soles that are on (turned by ``yaws``
+    [rad] per row, axis-aligned without)."""
     out = np.full(len(points), np.nan)
+    turn = yaws if yaws is not None else (np.zeros(len(points)), np.zeros(len(points)))
     for i in range(len(points)):
-        soles = [s[i, :2] for s, on in ((left, left_on), (right, right_on)) if on[i]]
+        sides = ((left, left_on, turn[0]), (right, right_on, turn[1]))
+        soles = [(s[i, :2], float(h[i])) for s, on, h in sides if on[i]]
         if soles and np.all(np.isfinite(points[i])):
             out[i] = hull_margin(points[i], soles, length, width)
     return out
@@ -149,7 +159,8 @@ def recompute(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> dict[s
     out["max_tilt_deg"] = math.degrees(float(a["base_tilt"].max()))
     settled = t >= SETTLE_S
     contact = [(a[f"{s}_force_z"] > CONTACT_N) & settled for s in ("left", "right")]
-    zmp_margin = margins(a["zmp"], a["left_foot"], a["right_foot"], *contact, length, width)
+    yaws = tuple(np.array([heading(q) for q in a[f"{s}_sole_pose"][:, 3:]]) for s in ("left", "right"))
+    zmp_margin = margins(a["zmp"], a["left_foot"], a["right_foot"], *contact, length, width, yaws)
     out["zmp_margin_measured_min_m"] = float(np.nanmin(zmp_margin))
     planted = [a[k][:, 2] <= a[k][0, 2] + PLANTED_M for k in ("left_target", "right_target")]
     plan = a["zmp_expected"] if "zmp_expected" in a else a["zmp_plan"]

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from mpcpush.lipm.model import hand_force_zmp_shift
-from mpcpush.lipm.support import double_support_margin
+from mpcpush.lipm.support import double_support_margin, soles_margin
 from mpcpush.loop.contacts import SETTLE, SIDES, loaded, runs, single_support, touchdowns, yaw
 from mpcpush.loop.log import RunLog
 from mpcpush.sim.measurement import LOADED as CONTACT
@@ -46,16 +46,21 @@ def support_margin(p: np.ndarray, left: np.ndarray, right: np.ndarray, left_on: 
     return out
 
 
-def loaded_support_margin(log: RunLog | Mapping[str, np.ndarray], length: float, width: float,
+def loaded_support_margin(arrays: RunLog | Mapping[str, np.ndarray], length: float, width: float,
                           loaded: float = CONTACT, settle: float = SETTLE) -> np.ndarray:
     """Signed distance of the measured ZMP to the hull of the soles in contact, per row [m]
-    (:func:`support_margin`: the soles at the measured sole frames carrying more than ``loaded``
-    [N], the floor reaction the ZMP is computed from); NaN before ``settle`` [s] and where no
-    sole carries ``loaded``."""
-    t = log["t"]
-    left, right = ((log[f"{s}_force_z"] > loaded) & (t >= settle) for s in SIDES)
-    return support_margin(log["zmp"], log["left_foot"][:, :2], log["right_foot"][:, :2], left,
-                          right, length, width)
+    (:func:`~mpcpush.lipm.support.soles_margin`: the soles at the measured sole positions
+    ``*_foot``, turned by the yaw of the measured sole frames ``*_sole_pose``, carrying more
+    than ``loaded`` [N], the floor reaction the ZMP is computed from); NaN before ``settle``
+    [s] and where no sole carries ``loaded``. A log without ``*_sole_pose`` (a closed loop run
+    without :class:`~mpcpush.loop.contacts.ContactRecorder`) gives no yaw: its soles are taken
+    axis-aligned."""
+    t = arrays["t"]
+    on = tuple((arrays[f"{s}_force_z"] > loaded) & (t >= settle) for s in SIDES)
+    centres = tuple(arrays[f"{s}_foot"][:, :2] for s in SIDES)
+    yaws = tuple(yaw(arrays[f"{s}_sole_pose"][:, 3:]) if f"{s}_sole_pose" in arrays
+                 else np.zeros(len(t)) for s in SIDES)
+    return soles_margin(arrays["zmp"], centres, yaws, on, length, width)
 
 
 def planned_support_margin(arrays: Mapping[str, np.ndarray], zmp: np.ndarray, length: float,

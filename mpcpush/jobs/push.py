@@ -160,16 +160,17 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
                                   options.body.sole, video, viewer, progress, (*hooks, contacts))
     arrays = log.arrays()
-    arrays["zmp_margin"] = loaded_support_margin(arrays, *options.body.sole)
+    contact_arrays = contacts.arrays()
+    arrays["zmp_margin"] = loaded_support_margin({**arrays, **contact_arrays}, *options.body.sole)
     arrays["replan_t"] = np.array([r.t for r in ctl.replans])
-    arrays.update(contacts.arrays())
+    arrays.update(contact_arrays)
     plans = list(zip(ctl.starts, ctl.timelines, strict=True))
     arrays["footsteps_planned"] = planned_footsteps(timeline_footsteps(plans, log.sim_time))
     arrays["phase_schedule"] = phase_schedule(plans, log.sim_time)
     summary = _summary(options, ctl, arrays, log, _effective_options(options, ctl, loop))
     if isinstance(ctl, SteeringController):
         summary["steering"] = steering_figures(arrays, ctl.follower.path.points.tolist(),
-                                               ctl.follower.path.end_yaw, *options.body.sole)
+                                               ctl.follower.path.end_yaw)
     return PushResult(summary, arrays, recording.arrays(), recording.path)
 
 

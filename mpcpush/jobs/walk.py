@@ -249,7 +249,7 @@ def _walk(sc: Scenario, robot: placo.HumanoidRobot, options: WalkOptions,
     log, recording = run_recorded(loop, controller, controller.duration, f"walk [{plan.planner}]",
                                   body.sole, video, options.viewer, options.progress,
                                   (*hooks, recorder))
-    margins = loaded_support_margin(log, *body.sole)
+    margins = loaded_support_margin({**log.arrays(), **recorder.arrays()}, *body.sole)
     contacts = {**recorder.arrays(),
                 "footsteps_planned": planned_footsteps(timeline_footsteps(timelines, log.sim_time)),
                 "phase_schedule": phase_schedule(timelines, log.sim_time)}
