@@ -425,6 +425,10 @@ def parser() -> argparse.ArgumentParser:
                     help="stop-and-push (default; the paper's: push in double support, then step "
                     "without pushing) or continuous (push while walking, steps from the object's "
                     "progress)")
+    sp.add_argument("--push-end", dest="push_end", metavar="{fixed,cap}",
+                    help="when a pushing phase ends (stop-and-push gait, force mode): fixed (after "
+                    "Tp, the paper's; default) or cap (once the hands reach the push cap, so "
+                    "lighter objects cycle faster)")
     sp.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
     sp.add_argument("--distance", type=float,
                     help="object's near face ahead of the soles [m] (default: the robot's, builtin "

@@ -28,7 +28,8 @@ from mpcpush.models.robots import robot_profile
 from mpcpush.scenario.limits import control_rates as rates
 
 FLAG_PATHS = {"robot": "robot", "mass": "mass", "friction": "friction", "duration": "duration",
-              "planner": "planner", "mode": "mode", "gait": "gait", "distance": "distance",
+              "planner": "planner", "mode": "mode", "gait": "gait", "push_end": "push_end",
+              "distance": "distance",
               "force": "impedance.desired_force", "steps": "steps", "step_length": "step_length",
               "dt": "dt"}
 """The flags (argparse destinations) that set one option path as they are."""

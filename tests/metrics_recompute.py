@@ -30,9 +30,10 @@ SETTLE_S = 0.01  # contact states count from this time on
 MIN_SWING_S = 0.1  # a touchdown follows at least this long unloaded
 MATCH_S = 0.4  # a touchdown is beside the nearest planned footstep of its foot within this
 PLANTED_M = 1e-6  # a sole target this close to its start height is planned support
+CHATTER_S = 0.05  # the palm force's chatter: RMS about its centred moving mean over this
 G = 9.81  # [m/s^2]
-TOLERANCE = {"m": 1e-3, "n": 1.0, "s": 1e-3, "rad": 1e-3}
-"""Agreement asked of a figure by unit: 1 mm, 1 N, 1 ms, 1 mrad, or 1e-3 of its value."""
+TOLERANCE = {"m": 1e-3, "n": 1.0, "s": 1e-3, "rad": 1e-3, "-": 1e-3}
+"""Agreement asked of a figure by unit: 1 mm, 1 N, 1 ms, 1 mrad, 1e-3 (a ratio), or 1e-3 of its value."""
 UNITS = {
     "com_tracking_error_max": "m", "final_com_error": "m", "object_displacement": "m",
     "walking_distance": "m", "mean_walking_speed": "m", "max_tilt_deg": "rad",
@@ -43,7 +44,8 @@ UNITS = {
     "hand_force_tracking_rms_n": "n", "hand_force_peak_n": "n", "hand_force_peak_t_s": "s",
     "distance": "m", "com_tracking_error_rms": "m", "com_tracking_error_relative_max": "m",
     "sim_time": "s", "fell_at": "s", "friction_force": "n", "replan_times": "s",
-    "tracking_ok": "bool", "fell": "bool", "outcome": "bool"}
+    "tracking_ok": "bool", "fell": "bool", "outcome": "bool",
+    "hand_force_chatter_rms_n": "n", "hand_force_steady_mean_n": "n", "hand_force_chatter_ratio": "-"}
 """The figures recomputed, by unit (``footsteps``, the step lengths and ``replan_times``:
 element-wise; ``bool``: booleans and words, equal)."""
 DAMPING_KEY = "effective_options.setup.impedance.damping"
@@ -213,12 +215,35 @@ def recompute(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> dict[s
     k = int(np.argmax(palm))
     out["hand_force_peak_n"] = float(palm[k])
     out["hand_force_peak_t_s"] = float(t[k]) if palm[k] > 0 else None
+    out.update(chatter(a, palms[:, 0]))
     setup = summary["effective_options"]["setup"]
     lean = setup["hand_height"] / (setup["robot_mass"] * G)  # eq (1): -z_H f / (M g)
     shifted = a["zmp_plan"] - lean * palms[:, :2]
     out["zmp_margin_planned_measured_force_min_m"] = float(np.nanmin(
         margins(shifted, a["left_target"], a["right_target"], *planted, length, width)))
     return out
+
+
+def chatter(a: Mapping[str, np.ndarray], force: np.ndarray) -> dict[str, float | None]:
+    """The palm force's chatter (``docs/metrics.md``) by a row loop: rows of a steady push
+    (pushing, full desired force, hand target moved since the row before), each with the mean
+    of the rows within half the window on either side, all of them steady."""
+    t, target, desired = a["t"], a["hand_target_x"], a["desired_force"]
+    half = round(CHATTER_S / (t[1] - t[0])) // 2
+    top = desired.max()
+    steady = [k > 0 and a["pushing"][k] > 0.5 and desired[k] > 0 and desired[k] >= top - 1e-9
+              and target[k] != target[k - 1] for k in range(len(t))]
+    kept, dev = [], []
+    for k in range(half, len(t) - half):
+        if all(steady[k - half:k + half + 1]):
+            kept.append(force[k])
+            dev.append(force[k] - float(np.mean(force[k - half:k + half + 1])))
+    if not kept:
+        return {"hand_force_chatter_rms_n": None, "hand_force_steady_mean_n": None,
+                "hand_force_chatter_ratio": None}
+    mean, rms = float(np.mean(kept)), float(np.sqrt(np.mean(np.square(dev))))
+    return {"hand_force_chatter_rms_n": rms, "hand_force_steady_mean_n": mean,
+            "hand_force_chatter_ratio": rms / mean if mean > 0 else None}
 
 
 def damping_run(summary: Mapping[str, Any], a: Mapping[str, np.ndarray]) -> float | None:

@@ -152,7 +152,7 @@ def test_examples_by_name(capsys: pytest.CaptureFixture) -> None:
     assert main(["examples"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in out] == ["disturbed", "replan_shorter", "three_steps",
-                                                 "push_map"]
+                                                 "push_map", "speed_vs_mass"]
     assert all(len(line.split()) > 3 for line in out)
 
 

@@ -43,6 +43,7 @@ from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.interface import Controller, References, Replan
 from mpcpush.control.lean import lean_offset
 from mpcpush.control.plan_reference import PlanReference
+from mpcpush.control.push_end import PUSH_ENDS, SETTLE, ramp_down, should_end
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import Trajectory, state_at
@@ -85,6 +86,8 @@ class PushingSetup:
         robot_mass: the robot's mass [kg] (eq 1).
         sole: the robot's sole length (x) and width (y) [m] (support polygons, lean cap).
         palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
+        push_end: ``"fixed"`` (the paper's: every pushing phase lasts Tp) or ``"cap"`` (the
+            hold ends when the hands reach the push cap, :mod:`mpcpush.control.push_end`).
 
     The robot's numbers default to the built-in robot's; the pushing job passes its robot
     profile's (:meth:`~mpcpush.jobs.push_options.PushOptions.setup`).
@@ -111,6 +114,7 @@ class PushingSetup:
     robot_mass: float = field(default_factory=lambda: humanoid.humanoid_description().total_mass())
     sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     palm_reach: float = field(default_factory=lambda: humanoid.humanoid_profile().palm_reach)
+    push_end: str = "fixed"
 
     def __post_init__(self) -> None:
         positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
@@ -120,6 +124,8 @@ class PushingSetup:
             raise ScenarioError("setup.sole", self.sole, "needs a length and a width > 0 [m]")
         if self.mode not in ("force", "position"):
             raise ScenarioError("mode", self.mode, "expected 'force' or 'position'")
+        if self.push_end not in PUSH_ENDS:
+            raise ScenarioError("push_end", self.push_end, f"expected one of {list(PUSH_ENDS)}")
         if self.back_off_time > self.timing.release:
             raise ScenarioError("setup.back_off_time", self.back_off_time,
                                 f"must fit in the release double support ({self.timing.release} s)")
@@ -231,6 +237,12 @@ class PushingController(Controller):
         t0 = state.t + s.approach if first else state.t
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, self.lean,
                               s.impedance.desired_force, s.timing, *s.sole)
+        return self._plan(cycle, state)
+
+    def _plan(self, cycle: PushingCycle, state: LIPMState) -> float:
+        """Plan the COG of ``cycle`` from ``state`` and make it the current one; returns the
+        planner's wall time [s]."""
+        s = self.setup
         timeline = plan_timeline(cycle, state)
         problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal, timeline)
         wall = time.perf_counter()
@@ -265,6 +277,17 @@ class PushingController(Controller):
         self.replans.append(event)
         return event
 
+    def end_push_at_cap(self, t: float) -> Replan:
+        """End the hold at ``t`` [s], the hands at the push cap (``push_end = "cap"``): the rest
+        of the pushing phase is the force's ramp-down (:func:`~mpcpush.control.push_end.ramp_down`),
+        planned from the current plan at ``t`` (logged in :attr:`replans`)."""
+        old = self.pieces[-1]
+        cycle = ramp_down(self.cycles[-1], t, self.setup.timing.force_ramp, SETTLE)
+        solve = self._plan(cycle, state_at(old, t))
+        event = Replan.between(old, self.pieces[-1], t, solve, "cap reached", self.impedance.travel)
+        self.replans.append(event)
+        return event
+
     def steps_taken(self, t_end: float) -> list[float]:
         """The step lengths [m] of the cycles whose pushing phase began by ``t_end`` [s]."""
         return [c.step_length for c in self.cycles[1:] if c.step_length != 0.0 and c.push_begin <= t_end]
@@ -290,6 +313,10 @@ class PushingController(Controller):
 
     def step(self, m: Measurement) -> References:
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
+        s = self.setup
+        if s.push_end == "cap" and s.mode == "force" and self._pushing \
+                and should_end(self.cycles[-1], s.timing, self.impedance, m.t):
+            self.end_push_at_cap(m.t)
         if m.t >= self.cycles[-1].push_end:
             self.replan(self.cycles[-1].push_end)
         return self._references(m.t, m.hand_force)

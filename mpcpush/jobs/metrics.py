@@ -28,6 +28,8 @@ nearest in time, if within this (the measured ones come 0.05-0.15 s after the pl
 farther from every one it is an unplanned step (a push made the robot step)."""
 PLANTED = 1e-6
 """[m]: a sole target at most this above its height at the start is planted (planned support)."""
+CHATTER_WINDOW = 0.05
+"""[s]: the palm force's chatter is its RMS about its centred moving mean over this window."""
 
 
 def support_margin(p: np.ndarray, left: np.ndarray, right: np.ndarray, left_on: np.ndarray,
@@ -128,6 +130,41 @@ def stepping_figures(arrays: Mapping[str, np.ndarray], length: float, width: flo
     }
 
 
+def steady_push(arrays: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Per row: a steady push, the impedance pushing at the full desired force (``pushing``,
+    ``desired_force`` at its largest value of the run) with its hand target moving (not held
+    at a limit of eq 3: the push cap, the arms' reach)."""
+    target = arrays["hand_target_x"]
+    moving = np.concatenate([[False], np.diff(target) != 0.0])
+    desired = arrays["desired_force"]
+    full = desired >= desired.max() - 1e-9 if desired.size else np.zeros(0, dtype=bool)
+    return np.asarray((arrays["pushing"] > 0.5) & (desired > 0.0) & full & moving)
+
+
+def palm_force_chatter(arrays: Mapping[str, np.ndarray]) -> tuple[float, float] | None:
+    """The palms' force along x during a steady push (:func:`steady_push`): its mean [N] and
+    the RMS of its departure from its centred :data:`CHATTER_WINDOW` moving mean [N], over the
+    rows whose whole window is steady; ``None`` without such a row."""
+    t = arrays["t"]
+    if len(t) < 2:
+        return None
+    n = max(1, round(CHATTER_WINDOW / float(t[1] - t[0])))
+    half = n // 2
+    force = (arrays["left_palm_force"] + arrays["right_palm_force"])[:, 0]
+    kernel = np.ones(2 * half + 1) / (2 * half + 1)
+    rows: list[np.ndarray] = []
+    departures: list[np.ndarray] = []
+    for a, b in runs(steady_push(arrays)):
+        if b - a <= 2 * half:
+            continue
+        mean = np.convolve(force[a:b], kernel, mode="valid")
+        rows.append(force[a + half:b - half])
+        departures.append(rows[-1] - mean)
+    if not rows:
+        return None
+    return float(np.concatenate(rows).mean()), float(np.sqrt(np.mean(np.concatenate(departures) ** 2)))
+
+
 def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: float,
                     hand_height: float, robot_mass: float) -> dict[str, Any]:
     """The figures of a push beyond :func:`stepping_figures`: the hand force (palm-object
@@ -149,7 +186,11 @@ def pushing_figures(arrays: Mapping[str, np.ndarray], length: float, width: floa
         obj = arrays["object_pose"][:, :2]
         motion = max((float(np.linalg.norm(obj[a:b] - obj[a], axis=1).max()) for a, b in runs(one)),
                      default=0.0)
+    chatter = palm_force_chatter(arrays)
     return {
+        "hand_force_chatter_rms_n": None if chatter is None else chatter[1],
+        "hand_force_steady_mean_n": None if chatter is None else chatter[0],
+        "hand_force_chatter_ratio": None if chatter is None or chatter[0] <= 0.0 else chatter[1] / chatter[0],
         "hand_force_single_support_max_n": float(magnitude[one].max()) if one.any() else 0.0,
         "wrist_force_single_support_max_n": float(wrist[one].max()) if one.any() else 0.0,
         "object_motion_single_support_max_m": motion,

@@ -22,6 +22,7 @@ from mpcpush.api_checks import check_field_types
 from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.impedance import ImpedanceParams
+from mpcpush.control.push_end import PUSH_ENDS
 from mpcpush.control.pushing import PushingSetup
 from mpcpush.errors import ScenarioError
 from mpcpush.jobs.provenance import options_from_dict, options_to_dict
@@ -125,6 +126,9 @@ class PushOptions:
         continuous: the continuous gait's parameters (used with ``gait="continuous"``; by
             default, with that gait, scaled to the robot by :meth:`ContinuousGait.for_robot`:
             its push cap, leg reach, sole width and step timing); a given one is used as it is.
+        push_end: when a pushing phase of the stop-and-push gait ends: ``"fixed"`` (after Tp,
+            the paper's) or ``"cap"`` (``force_ramp`` after the hands reach the push cap, so
+            lighter objects cycle faster: :mod:`mpcpush.control.push_end`).
     """
 
     mass: float | None = None
@@ -145,6 +149,7 @@ class PushOptions:
     robot: str = "builtin"
     gait: str = "stop-and-push"
     continuous: ContinuousGait | None = None
+    push_end: str = "fixed"
 
     def __post_init__(self) -> None:
         if _RESOLVING.get():  # the copy resolved() makes of checked options: it checks the rest
@@ -172,6 +177,11 @@ class PushOptions:
             raise ScenarioError("mode", self.mode, f"expected one of {list(MODES)}")
         if self.gait not in GAITS:
             raise ScenarioError("gait", self.gait, f"expected one of {list(GAITS)}")
+        if self.push_end not in PUSH_ENDS:
+            raise ScenarioError("push_end", self.push_end, f"expected one of {list(PUSH_ENDS)}")
+        if self.push_end != "fixed" and (self.gait != "stop-and-push" or self.mode != "force"):
+            raise ScenarioError("push_end", self.push_end,
+                                "ends the pushing phases of the stop-and-push gait in force mode")
         if self.gait == "continuous" and self.mode != "force":
             raise ScenarioError("mode", self.mode, "the continuous gait pushes by force (impedance)")
         for name, start in (("disturb", self.disturbance), ("hold", self.hold),
@@ -313,7 +323,8 @@ class PushOptions:
                             hand_y=body.profile.push.hand_y, hand_reach=self.hand_reach(),
                             position_step=typing.cast(float, r.position_step),
                             step_height=body.profile.walk.step_height, robot_mass=body.mass,
-                            sole=body.sole, palm_reach=body.profile.palm_reach)
+                            sole=body.sole, palm_reach=body.profile.palm_reach,
+                            push_end=self.push_end)
 
     def perturbations(self) -> list[ObjectForce | ObjectHold | PelvisPush]:
         """What the plant applies during the run."""

@@ -6,6 +6,10 @@ combines the friction of two geoms by taking the larger one unless one has a hig
 (MuJoCo 4 leaves ``ipos`` unset otherwise, and the box would roll away by itself). A box of
 depth ``d`` pushed at height ``h`` with friction ``mu`` tips before it slides when
 ``h > d / (2 mu)``; :meth:`PushedObject.check` refuses such a box.
+
+The box's contacts (with the floor and the palms alike: it has the priority) have the impedance
+:data:`CONTACT_SOLIMP`, soft where they barely touch and as stiff as MuJoCo's default once they
+carry load (:data:`CONTACT_SOLIMP`'s docstring).
 """
 
 from __future__ import annotations
@@ -19,6 +23,16 @@ from mpcpush.scenario.model import positive_fields
 
 OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"
+CONTACT_SOLIMP = (0.1, 0.95, 0.002)
+"""The box's contact impedance (MuJoCo ``solimp``: ``d`` from 0.1 at no penetration to 0.95 at
+2 mm [-, -, m]; MuJoCo's default is 0.9 to 0.95 within 1 mm). Pushed at 0.95 m, a sliding box
+carries most of its weight on its far edge (its near corners ~7 N of 49 N at 5 kg); with the
+default those near corners left and touched the floor at 50-60 Hz, the box rocked and the palm
+force chattered (RMS about its 50 ms mean 55 % of its mean in the default push, 0-34 N). Soft
+at small penetration, the lightly loaded corners stay on the floor: 0.3 % (``docs/pushing.md``,
+"A quiet contact": measured side by side with softer time constants, the arms' servo gains and
+the impedance's discretisation). The box rests 1.0 mm into the floor (0.2 mm before); a 30 kg
+box pushed at 70 N below its Coulomb limit still does not move."""
 
 
 @dataclass(frozen=True)
@@ -71,11 +85,13 @@ class PushedObject:
         d, w, h, m = self.depth, self.width, self.height, self.mass
         ixx, iyy, izz = (m / 12 * (w**2 + h**2), m / 12 * (d**2 + h**2), m / 12 * (d**2 + w**2))
         x = self.near_face + 0.5 * d
+        solimp = " ".join(f"{v:g}" for v in CONTACT_SOLIMP)
         return (
             f'<body name="{OBJECT_BODY}" pos="{x:.6g} 0 {0.5 * h:.6g}">'
             f'<freejoint name="{OBJECT_BODY}_joint"/>'
             f'<inertial pos="0 0 0" mass="{m:.6g}" diaginertia="{ixx:.6g} {iyy:.6g} {izz:.6g}"/>'
             f'<geom name="{OBJECT_GEOM}" type="box" size="{0.5 * d:.6g} {0.5 * w:.6g} {0.5 * h:.6g}" '
-            f'friction="{self.friction:.6g} 0.005 0.0001" priority="1" contype="1" conaffinity="1" '
+            f'friction="{self.friction:.6g} 0.005 0.0001" solimp="{solimp}" '
+            'priority="1" contype="1" conaffinity="1" '
             'rgba="0.6 0.45 0.3 1"/></body>'
         )
