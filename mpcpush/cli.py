@@ -438,10 +438,11 @@ def parser() -> argparse.ArgumentParser:
                     "and T1 [s], whatever the object does: above the floor friction mu m g it "
                     "drives the object into the robot, also while the hands are off it (a person "
                     "holding the object is --hold)")
-    sp.add_argument("--hold", metavar="T0:T1[:FMAX]",
+    sp.add_argument("--hold", metavar="T0:T1[:FMAX][:active]",
                     help="a person holds the object between T0 and T1 [s]: it resists motion with "
                     "up to FMAX [N] (default: the desired pushing force, which stops the push) and "
-                    "never pushes it toward the robot")
+                    "never pushes it toward the robot; with :active the person pushes it toward "
+                    "the robot with FMAX instead")
     add_run_flags(sp)
     sp = add("render", cmd_render)
     sp.add_argument("run_dir", type=path_arg("run_dir"), metavar="RUN_DIR",

@@ -59,11 +59,15 @@ def should_end(cycle: PushingCycle, timing: PushingTiming, impedance: ArmImpedan
         and reaches_cap(impedance, SETTLE)
 
 
-def ramp_down(cycle: PushingCycle, t: float, ramp: float, settle: float) -> PushingCycle:
+def ramp_down(cycle: PushingCycle, t: float, ramp: float, settle: float,
+              zmp_end: tuple[float, float] | None = None) -> PushingCycle:
     """The rest of ``cycle`` when its hold ends at ``t`` [s]: one phase of ``ramp`` [s] in which
     the desired force falls from its value at ``t`` to 0 and the virtual ZMP from where the hold
     puts it back to the middle of the feet (eq 1's lean follows the force), on the support of the
-    cycle's own ramp-down. The step of the cycle is already taken: ``step_length`` is 0."""
+    cycle's own ramp-down. The step of the cycle is already taken: ``step_length`` is 0.
+    ``settle`` = 0: the ramp at once. ``zmp_end``: where the virtual ZMP goes in the ramp
+    instead (the hold's, for hands that let go of an object the robot leans on: the real ZMP
+    then stays under the leaning COG)."""
     tl = cycle.timeline
     hold = tl.phases[-2]
     last = tl.phases[-1]
@@ -71,9 +75,11 @@ def ramp_down(cycle: PushingCycle, t: float, ramp: float, settle: float) -> Push
     keep = Phase("push", t, t + settle, hold.left, hold.right, hold.zmp_end, hold.zmp_end,
                  hold.support)
     fall = Phase("push", t + settle, t + settle + ramp, hold.left, hold.right, hold.zmp_end,
-                 last.zmp_end, last.support)
-    timeline = PhaseTimeline((keep, fall), tl.foot_length, tl.foot_width)
-    force = from_sections(timeline.knots, [hermite_cubic([f], [f], settle),
-                                           hermite_cubic([f], [0.0], ramp)])
+                 last.zmp_end if zmp_end is None else zmp_end, last.support)
+    phases, sections = [fall], [hermite_cubic([f], [0.0], ramp)]
+    if settle > 0.0:  # else the ramp at once (a capture step lets go)
+        phases, sections = [keep, fall], [hermite_cubic([f], [f], settle), *sections]
+    timeline = PhaseTimeline(tuple(phases), tl.foot_length, tl.foot_width)
+    force = from_sections(timeline.knots, sections)
     return PushingCycle(timeline, force, 0.0, cycle.push_begin, t + settle + ramp, cycle.left,
                         cycle.right, cycle.lean, cycle.full_force)

@@ -29,6 +29,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from mpcpush.control.capture_step import CaptureParams, capture_cycle, needs_capture, swing_side
 from mpcpush.control.cycle import (
     PushingCycle,
     PushingTiming,
@@ -44,13 +45,15 @@ from mpcpush.control.interface import Controller, References, Replan
 from mpcpush.control.lean import lean_offset
 from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.push_end import PUSH_ENDS, SETTLE, ramp_down, should_end
+from mpcpush.control.pushed_back import pushed_back
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
+from mpcpush.lipm.model import LIPMState, dcm, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
 from mpcpush.scenario.gait import PhaseTimeline
 from mpcpush.scenario.model import positive_fields
+from mpcpush.scenario.types import Side
 from mpcpush.sim.measurement import Measurement
 
 __all__ = ["PALM_FORWARD", "PushingController", "PushingSetup", "StartPose"]
@@ -225,6 +228,11 @@ class PushingController(Controller):
         self.push_amounts: list[float] = []
         self.hands = HandTargets(pose.hands, setup.hand_y, setup.hand_height, setup.approach)
         self._pushing = False
+        # a capture step (mpcpush.control.capture_step): the hands letting go, then the step
+        self.capture = CaptureParams()
+        self._capturing = False
+        self._swing: Side = "left"
+        self._measured: Measurement | None = None
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -258,7 +266,10 @@ class PushingController(Controller):
 
     def replan(self, t: float) -> Replan:
         """End the pushing phase at ``t`` [s]: the push amount is known, plan the next cycle and
-        connect it to the current plan at ``t`` (logged in :attr:`replans`)."""
+        connect it to the current plan at ``t`` (logged in :attr:`replans`); after the hands let
+        go for a capture step, the capture cycle instead (:meth:`capture_replan`)."""
+        if self._capturing:
+            return self.capture_replan(t)
         s = self.setup
         cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
@@ -277,14 +288,39 @@ class PushingController(Controller):
         self.replans.append(event)
         return event
 
-    def end_push_at_cap(self, t: float) -> Replan:
-        """End the hold at ``t`` [s], the hands at the push cap (``push_end = "cap"``): the rest
-        of the pushing phase is the force's ramp-down (:func:`~mpcpush.control.push_end.ramp_down`),
+    def capture_replan(self, t: float) -> Replan:
+        """The hands have let go (:meth:`step`): plan the capture cycle
+        (:func:`~mpcpush.control.capture_step.capture_cycle`) from the measured COG state at
+        ``t`` [s] and the plan's ZMP, for the measured DCM (logged in :attr:`replans`)."""
+        s, m, old = self.setup, self._measured, self.pieces[-1]
+        assert m is not None
+        self._capturing = False
+        xi = dcm(m.com[:2], m.com_vel[:2], self.omega)
+        zmp = state_at(old, t).zmp
+        cycle = capture_cycle(t, self.cycles[-1], (float(zmp[0]), float(zmp[1])), xi, self._swing,
+                              self.omega, self.lean, s.impedance.desired_force, s.timing, *s.sole,
+                              self.capture)
+        mid, (lower, upper) = 0.5 * (cycle.left[0] + cycle.right[0]), s.hand_reach
+        # where the hands come back to: where they let go, within the reach from the new feet
+        self.contact = min(max(self.hand_x, mid + lower), mid + upper + self.lean)
+        self.origin = None
+        solve = self._plan(cycle, LIPMState.make(t, m.com[:2], m.com_vel[:2], zmp))
+        event = Replan.between(old, self.pieces[-1], t, solve, "capture step", cycle.step_length)
+        self.replans.append(event)
+        return event
+
+    def end_push_at_cap(self, t: float, hold: float = SETTLE, reason: str = "cap reached",
+                        ramp: float | None = None, zmp_end: tuple[float, float] | None = None) -> Replan:
+        """End the hold ``hold`` [s] after ``t`` [s], the hands reaching the push cap
+        (``push_end = "cap"``) or, with ``hold`` = 0, at once for a capture step (the force
+        target's ``ramp`` [s], the virtual ZMP to ``zmp_end``): the rest of the pushing phase is
+        the hold, then the force's ramp-down (:func:`~mpcpush.control.push_end.ramp_down`),
         planned from the current plan at ``t`` (logged in :attr:`replans`)."""
         old = self.pieces[-1]
-        cycle = ramp_down(self.cycles[-1], t, self.setup.timing.force_ramp, SETTLE)
+        ramp = self.setup.timing.force_ramp if ramp is None else ramp
+        cycle = ramp_down(self.cycles[-1], t, ramp, hold, zmp_end)
         solve = self._plan(cycle, state_at(old, t))
-        event = Replan.between(old, self.pieces[-1], t, solve, "cap reached", self.impedance.travel)
+        event = Replan.between(old, self.pieces[-1], t, solve, reason, self.impedance.travel)
         self.replans.append(event)
         return event
 
@@ -314,7 +350,16 @@ class PushingController(Controller):
     def step(self, m: Measurement) -> References:
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
         s = self.setup
-        if s.push_end == "cap" and s.mode == "force" and self._pushing \
+        self._measured = m
+        xi, loads = dcm(m.com[:2], m.com_vel[:2], self.omega), (m.floor.left_force_z, m.floor.right_force_z)
+        if s.mode == "force" and self._pushing and not self._capturing and needs_capture(
+                self.cycles[-1], xi, loads, *s.sole, self.capture) \
+                and not pushed_back(self.impedance, m.hand_force, s.impedance.desired_force):
+            # let go now (the force target ramps down, the lean kept), the capture cycle after
+            self._capturing, self._swing = True, swing_side(self.cycles[-1], xi, loads)
+            hold = self.cycles[-1].timeline.phases[-2].zmp_end
+            self.end_push_at_cap(m.t, 0.0, "let go", self.capture.release, hold)
+        if s.push_end == "cap" and s.mode == "force" and self._pushing and not self._capturing \
                 and should_end(self.cycles[-1], s.timing, self.impedance, m.t):
             self.end_push_at_cap(m.t)
         if m.t >= self.cycles[-1].push_end:

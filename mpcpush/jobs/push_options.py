@@ -72,17 +72,22 @@ def parse_disturbance(text: str) -> ObjectForce:
 
 
 def parse_hold(text: str, default_force: float) -> ObjectHold:
-    """``"T0:T1[:FMAX]"`` [s, s, N] -> :class:`ObjectHold` (a person holding the object; FMAX
-    defaults to ``default_force``, the desired pushing force, which stops the push)."""
+    """``"T0:T1[:FMAX][:active]"`` [s, s, N] -> :class:`ObjectHold` (a person holding the object;
+    FMAX defaults to ``default_force``, the desired pushing force, which stops the push;
+    ``active``: the person pushes the object toward the robot with FMAX)."""
     parts = text.split(":")
+    active = parts[-1] == "active"
+    if active:
+        parts = parts[:-1]
     try:
         values = [float(p) for p in parts]
     except ValueError:
         values = []
     if len(values) not in (2, 3):
-        raise ScenarioError("hold", text, "expected T0:T1 or T0:T1:FMAX, numbers [s, s, N]")
+        raise ScenarioError("hold", text, "expected T0:T1, T0:T1:FMAX or T0:T1:FMAX:active, "
+                            "numbers [s, s, N]")
     t0, t1, fmax = (*values, default_force) if len(values) == 2 else values
-    return ObjectHold(t0, t1, fmax)
+    return ObjectHold(t0, t1, fmax, active)
 
 
 def parse_pelvis_push(text: str) -> PelvisPush:

@@ -114,6 +114,10 @@ class VelocityKick(Perturbation):
             data.qvel[self._dof:self._dof + 2] += delta
 
 
+ACTIVE_RAMP = 0.2
+"""[s]: an active hold's force rises from 0 to its full value, and falls back, over this."""
+
+
 @dataclass(frozen=True)
 class ObjectHold(Perturbation):
     """A person holds the pushed object between ``t0`` and ``t1`` [s]: dry friction of up to
@@ -124,12 +128,18 @@ class ObjectHold(Perturbation):
     would cause it, up to ``max_force``, and never exceeds that load), so the hold stops or
     slows a push but never pushes the object toward the robot, and leaves nothing stored when
     it ends. ``solref = (2 timestep, 1)`` and ``solimp[:2] = 0.99`` make it stiff.
+
+    ``active``: the person pushes the object toward the robot instead, with ``max_force`` [N]
+    along -x (rising and falling over :data:`ACTIVE_RAMP`, a person's push, not a step), applied
+    at its centre of mass whatever the object does (:meth:`at`).
     """
 
     t0: float
     t1: float
     max_force: float
+    active: bool = False
     _dof: int = field(default=-1, init=False, repr=False, compare=False)
+    _body: int = field(default=-1, init=False, repr=False, compare=False)
     _model: list[mujoco.MjModel] = field(default_factory=list, init=False, repr=False,
                                          compare=False)
 
@@ -146,11 +156,24 @@ class ObjectHold(Perturbation):
         model = scene.model
         body = scene.body_id(OBJECT_BODY)
         object.__setattr__(self, "_dof", int(model.jnt_dofadr[model.body_jntadr[body]]))
+        object.__setattr__(self, "_body", body)
         self._model[:] = [model]
         model.dof_frictionloss[self._dof] = 0.0
 
+    def at(self, t: float) -> float:
+        """The active hold's force along x on the object at ``t`` [s] [N] (negative: towards the
+        robot; 0 for a passive hold): ``max_force`` between the ramps of :data:`ACTIVE_RAMP`."""
+        if not self.active or not self.t0 <= t < self.t1:
+            return 0.0
+        rise = min(1.0, (t - self.t0) / ACTIVE_RAMP, (self.t1 - t) / ACTIVE_RAMP)
+        return -self.max_force * rise
+
     def apply(self, data: mujoco.MjData, t: float) -> None:
-        """Set the object's friction loss at time ``t`` [s]: the hold's force while it lasts, else 0."""
+        """Set the object's friction loss at time ``t`` [s]: the hold's force while it lasts, else 0
+        (an active hold: the force of :meth:`at` on the object)."""
+        if self.active:
+            data.xfrc_applied[self._body, 0] = self.at(t)
+            return
         model, dof = self._model[0], self._dof
         loss = self.max_force if self.t0 <= t < self.t1 else 0.0
         if model.dof_frictionloss[dof] != loss:
