@@ -132,10 +132,10 @@ VARIANTS: dict[str, tuple[tuple[Callable[[mujoco.MjModel], None], ...], bool]] =
     "default contact, solref 0.05 s": ((DEFAULT, box_contact(0.05)), False),
     "default contact, solref 0.1 s": ((DEFAULT, box_contact(0.1)), False),
     "default contact, solref 0.2 s": ((DEFAULT, box_contact(0.2)), False),
-    "solimp 0.3, 0.95, 1 mm": ((box_impedance((0.3, 0.95, 0.001)),), False),
-    "solimp 0.1, 0.95, 2 mm (the box's, CONTACT_SOLIMP)": ((), False),
-    "solimp 0.1, 0.95, 2 mm, arm servo kv 30": ((arm_damping(30.0),), False),
-    "solimp 0.1, 0.95, 2 mm, eq (3) with implicit damping": ((), True),
+    "solimp 0.1, 0.95, 2 mm": ((box_impedance((0.1, 0.95, 0.002)),), False),
+    "solimp 0.3, 0.95, 1 mm (the box's, CONTACT_SOLIMP)": ((), False),
+    "solimp 0.3, 0.95, 1 mm, arm servo kv 30": ((arm_damping(30.0),), False),
+    "solimp 0.3, 0.95, 1 mm, eq (3) with implicit damping": ((), True),
 }
 
 

@@ -12,6 +12,7 @@ from mpcpush.control.capture_step import (
     CaptureParams,
     capture_cycle,
     capture_landing,
+    capture_support,
     needs_capture,
     stance_zmp,
     swing_side,
@@ -34,11 +35,11 @@ def _cycle():
 def test_a_dcm_outside_the_feet_or_an_unloaded_sole_needs_a_step():
     """The feet span y in [-0.15, 0.15], x in [-0.11, 0.11]: a DCM at y = 0.16 or x = 0.115
     needs a step, one at (0.09, 0.1) does not unless a sole carries < 20 N."""
-    c = _cycle()
-    assert needs_capture(c, np.array([0.0, 0.16]), (300.0, 300.0), *SOLE, P)
-    assert needs_capture(c, np.array([0.115, 0.0]), (300.0, 300.0), *SOLE, P)
-    assert not needs_capture(c, np.array([0.09, 0.1]), (300.0, 300.0), *SOLE, P)
-    assert needs_capture(c, np.array([0.09, 0.1]), (560.0, 5.0), *SOLE, P)
+    feet = capture_support(_cycle(), *SOLE)
+    assert needs_capture(feet, np.array([0.0, 0.16]), (300.0, 300.0), P)
+    assert needs_capture(feet, np.array([0.115, 0.0]), (300.0, 300.0), P)
+    assert not needs_capture(feet, np.array([0.09, 0.1]), (300.0, 300.0), P)
+    assert needs_capture(feet, np.array([0.09, 0.1]), (560.0, 5.0), P)
 
 
 def test_the_unloaded_foot_steps_else_the_foot_on_the_dcm_side():

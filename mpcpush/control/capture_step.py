@@ -31,7 +31,7 @@ from mpcpush.control.capture import place_landing
 from mpcpush.control.cycle import PushingCycle, PushingTiming, pushing_cycle
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.spline import from_sections, hermite_cubic
-from mpcpush.lipm.support import double_support_polygon, foot_polygon
+from mpcpush.lipm.support import SupportPolygon, double_support_polygon, foot_polygon
 from mpcpush.scenario.gait import Phase, PhaseTimeline
 from mpcpush.scenario.model import positive_fields
 from mpcpush.scenario.types import Side
@@ -80,14 +80,19 @@ class CaptureParams:
             raise ScenarioError("capture.margin", self.margin, "must be within +-0.1 m")
 
 
-def needs_capture(cycle: PushingCycle, dcm: np.ndarray, loads: tuple[float, float],
-                  foot_length: float, foot_width: float, params: CaptureParams) -> bool:
-    """Whether a pushing phase of ``cycle`` needs a capture step: the measured ``dcm`` (x, y) [m]
-    is closer than ``margin`` to the edge of its feet (both soles), or a sole carries less than
-    ``unloaded`` of the vertical ``loads`` (left, right) [N] (the robot is on one foot)."""
-    support = double_support_polygon(cycle.left, cycle.right, foot_length, foot_width)
-    outside = bool(support.margin(np.asarray(dcm, dtype=float))[()] < params.margin)
-    return outside or min(loads) < params.unloaded
+def capture_support(cycle: PushingCycle, foot_length: float, foot_width: float) -> SupportPolygon:
+    """The feet of ``cycle``'s pushing phase (both soles): where the measured DCM must stay."""
+    return double_support_polygon(cycle.left, cycle.right, foot_length, foot_width)
+
+
+def needs_capture(support: SupportPolygon, dcm: np.ndarray, loads: tuple[float, float],
+                  params: CaptureParams) -> bool:
+    """Whether a pushing phase on the feet ``support`` needs a capture step: a sole carries less
+    than ``unloaded`` of the vertical ``loads`` (left, right) [N] (the robot is on one foot), or
+    the measured ``dcm`` (x, y) [m] is closer than ``margin`` to the support's edge."""
+    if min(loads) < params.unloaded:
+        return True
+    return bool(support.margin(np.asarray(dcm, dtype=float))[()] < params.margin)
 
 
 def swing_side(cycle: PushingCycle, dcm: np.ndarray, loads: tuple[float, float]) -> Side:

@@ -29,7 +29,13 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from mpcpush.control.capture_step import CaptureParams, capture_cycle, needs_capture, swing_side
+from mpcpush.control.capture_step import (
+    CaptureParams,
+    capture_cycle,
+    capture_support,
+    needs_capture,
+    swing_side,
+)
 from mpcpush.control.cycle import (
     PushingCycle,
     PushingTiming,
@@ -48,6 +54,7 @@ from mpcpush.control.push_end import PUSH_ENDS, SETTLE, ramp_down, should_end
 from mpcpush.control.pushed_back import pushed_back
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.model import LIPMState, dcm, hand_force_zmp_shift
+from mpcpush.lipm.support import SupportPolygon
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
@@ -233,6 +240,7 @@ class PushingController(Controller):
         self._capturing = False
         self._swing: Side = "left"
         self._measured: Measurement | None = None
+        self._support: tuple[PushingCycle | None, SupportPolygon | None] = (None, None)
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -324,6 +332,22 @@ class PushingController(Controller):
         self.replans.append(event)
         return event
 
+    def _capture_check(self, m: Measurement) -> None:
+        """While pushing: let go for a capture step if :func:`~mpcpush.control.capture_step.
+        needs_capture` (and the object is not pushed at the robot, :func:`~mpcpush.control.
+        pushed_back.pushed_back`): the force target ramps down at once, the lean kept; the
+        capture cycle is planned at the end of the ramp (:meth:`replan`)."""
+        cycle, s = self.cycles[-1], self.setup
+        if self._support[0] is not cycle:
+            self._support = (cycle, capture_support(cycle, *s.sole))
+        support = self._support[1]
+        assert support is not None
+        xi, loads = dcm(m.com[:2], m.com_vel[:2], self.omega), (m.floor.left_force_z, m.floor.right_force_z)
+        if needs_capture(support, xi, loads, self.capture) \
+                and not pushed_back(self.impedance, m.hand_force, s.impedance.desired_force):
+            self._capturing, self._swing = True, swing_side(cycle, xi, loads)
+            self.end_push_at_cap(m.t, 0.0, "let go", self.capture.release, cycle.timeline.phases[-2].zmp_end)
+
     def steps_taken(self, t_end: float) -> list[float]:
         """The step lengths [m] of the cycles whose pushing phase began by ``t_end`` [s]."""
         return [c.step_length for c in self.cycles[1:] if c.step_length != 0.0 and c.push_begin <= t_end]
@@ -351,14 +375,8 @@ class PushingController(Controller):
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
         s = self.setup
         self._measured = m
-        xi, loads = dcm(m.com[:2], m.com_vel[:2], self.omega), (m.floor.left_force_z, m.floor.right_force_z)
-        if s.mode == "force" and self._pushing and not self._capturing and needs_capture(
-                self.cycles[-1], xi, loads, *s.sole, self.capture) \
-                and not pushed_back(self.impedance, m.hand_force, s.impedance.desired_force):
-            # let go now (the force target ramps down, the lean kept), the capture cycle after
-            self._capturing, self._swing = True, swing_side(self.cycles[-1], xi, loads)
-            hold = self.cycles[-1].timeline.phases[-2].zmp_end
-            self.end_push_at_cap(m.t, 0.0, "let go", self.capture.release, hold)
+        if s.mode == "force" and self._pushing and not self._capturing:
+            self._capture_check(m)
         if s.push_end == "cap" and s.mode == "force" and self._pushing and not self._capturing \
                 and should_end(self.cycles[-1], s.timing, self.impedance, m.t):
             self.end_push_at_cap(m.t)

@@ -23,7 +23,7 @@ from mpcpush.scenario.model import positive_fields
 
 OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"
-CONTACT_SOLIMP = (0.1, 0.95, 0.002)
+CONTACT_SOLIMP = (0.3, 0.95, 0.001)
 """The box's contact impedance (MuJoCo ``solimp``: ``d`` from 0.1 at no penetration to 0.95 at
 2 mm [-, -, m]; MuJoCo's default is 0.9 to 0.95 within 1 mm). Pushed at 0.95 m, a sliding box
 carries most of its weight on its far edge (its near corners ~7 N of 49 N at 5 kg); with the
