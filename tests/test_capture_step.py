@@ -36,10 +36,11 @@ def test_a_dcm_outside_the_feet_or_an_unloaded_sole_needs_a_step():
     """The feet span y in [-0.15, 0.15], x in [-0.11, 0.11]: a DCM at y = 0.16 or x = 0.115
     needs a step, one at (0.09, 0.1) does not unless a sole carries < 20 N."""
     feet = capture_support(_cycle(), *SOLE)
-    assert needs_capture(feet, np.array([0.0, 0.16]), (300.0, 300.0), P)
-    assert needs_capture(feet, np.array([0.115, 0.0]), (300.0, 300.0), P)
-    assert not needs_capture(feet, np.array([0.09, 0.1]), (300.0, 300.0), P)
-    assert needs_capture(feet, np.array([0.09, 0.1]), (560.0, 5.0), P)
+    assert needs_capture(feet, (0.0, 0.16), (300.0, 300.0), P)
+    assert needs_capture(feet, (0.115, 0.0), (300.0, 300.0), P)
+    assert not needs_capture(feet, (0.09, 0.1), (300.0, 300.0), P)
+    assert needs_capture(feet, (0.09, 0.1), (560.0, 5.0), P)
+    assert needs_capture(feet, (0.0, 0.149), (300.0, 300.0), CaptureParams(margin=0.002))
 
 
 def test_the_unloaded_foot_steps_else_the_foot_on_the_dcm_side():

@@ -310,4 +310,4 @@ def test_summary_records_a_hold():
     from mpcpush.sim.perturbations import ObjectHold
 
     summary = run_push(PushOptions(duration=0.5, hold=ObjectHold(0.1, 0.3, 50.0))).summary
-    assert summary["hold"] == {"t0": 0.1, "t1": 0.3, "max_force": 50.0}
+    assert summary["hold"] == {"t0": 0.1, "t1": 0.3, "max_force": 50.0, "active": False}

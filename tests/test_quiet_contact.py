@@ -49,9 +49,9 @@ def test_chatter_of_a_known_signal():
 
 
 def test_the_default_push_is_quiet(light):
-    """The session's 5 kg push: chatter at most 10 % of the steady force (measured 8 %; 55 %
-    with MuJoCo's default contact, 0.02 s), over at least 1 s of steady pushing, the steady
-    force near mu m g (14.7 N: the box slides at a steady speed)."""
+    """The session's 5 kg push: chatter at most 10 % of the steady force (5.5 % measured over
+    the first push; 55 % with MuJoCo's default contact), over at least 1 s of steady pushing,
+    the steady force near mu m g (14.7 N: the box slides at a steady speed)."""
     a = light.arrays
     figures = chatter(a, (a["left_palm_force"] + a["right_palm_force"])[:, 0])
     t = a["t"]

@@ -31,7 +31,7 @@ from mpcpush.control.capture import place_landing
 from mpcpush.control.cycle import PushingCycle, PushingTiming, pushing_cycle
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.spline import from_sections, hermite_cubic
-from mpcpush.lipm.support import SupportPolygon, double_support_polygon, foot_polygon
+from mpcpush.lipm.support import double_support_polygon, foot_polygon
 from mpcpush.scenario.gait import Phase, PhaseTimeline
 from mpcpush.scenario.model import positive_fields
 from mpcpush.scenario.types import Side
@@ -80,19 +80,27 @@ class CaptureParams:
             raise ScenarioError("capture.margin", self.margin, "must be within +-0.1 m")
 
 
-def capture_support(cycle: PushingCycle, foot_length: float, foot_width: float) -> SupportPolygon:
-    """The feet of ``cycle``'s pushing phase (both soles): where the measured DCM must stay."""
-    return double_support_polygon(cycle.left, cycle.right, foot_length, foot_width)
+Edges = tuple[tuple[float, float, float], ...]
+"""A support polygon's edge lines ``(n_x, n_y, h)``: unit outward normal and offset [m]."""
 
 
-def needs_capture(support: SupportPolygon, dcm: np.ndarray, loads: tuple[float, float],
+def capture_support(cycle: PushingCycle, foot_length: float, foot_width: float) -> Edges:
+    """The edge lines of the feet of ``cycle``'s pushing phase (both soles), where the measured
+    DCM must stay, as plain floats (checked at every control step)."""
+    support = double_support_polygon(cycle.left, cycle.right, foot_length, foot_width)
+    return tuple((float(a[0]), float(a[1]), float(h)) for a, h in zip(support.A, support.b, strict=True))
+
+
+def needs_capture(edges: Edges, dcm: tuple[float, float], loads: tuple[float, float],
                   params: CaptureParams) -> bool:
-    """Whether a pushing phase on the feet ``support`` needs a capture step: a sole carries less
+    """Whether a pushing phase on the feet of ``edges`` needs a capture step: a sole carries less
     than ``unloaded`` of the vertical ``loads`` (left, right) [N] (the robot is on one foot), or
-    the measured ``dcm`` (x, y) [m] is closer than ``margin`` to the support's edge."""
+    the measured ``dcm`` (x, y) [m] is closer than ``margin`` to the feet's edge (the margin of
+    :meth:`~mpcpush.lipm.support.SupportPolygon.margin`)."""
     if min(loads) < params.unloaded:
         return True
-    return bool(support.margin(np.asarray(dcm, dtype=float))[()] < params.margin)
+    x, y = dcm
+    return min(h - nx * x - ny * y for nx, ny, h in edges) < params.margin
 
 
 def swing_side(cycle: PushingCycle, dcm: np.ndarray, loads: tuple[float, float]) -> Side:

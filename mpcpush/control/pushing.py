@@ -31,6 +31,7 @@ import numpy as np
 
 from mpcpush.control.capture_step import (
     CaptureParams,
+    Edges,
     capture_cycle,
     capture_support,
     needs_capture,
@@ -54,7 +55,6 @@ from mpcpush.control.push_end import PUSH_ENDS, SETTLE, ramp_down, should_end
 from mpcpush.control.pushed_back import pushed_back
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.model import LIPMState, dcm, hand_force_zmp_shift
-from mpcpush.lipm.support import SupportPolygon
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
@@ -240,7 +240,7 @@ class PushingController(Controller):
         self._capturing = False
         self._swing: Side = "left"
         self._measured: Measurement | None = None
-        self._support: tuple[PushingCycle | None, SupportPolygon | None] = (None, None)
+        self._support: tuple[PushingCycle | None, Edges] = (None, ())
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -340,12 +340,12 @@ class PushingController(Controller):
         cycle, s = self.cycles[-1], self.setup
         if self._support[0] is not cycle:
             self._support = (cycle, capture_support(cycle, *s.sole))
-        support = self._support[1]
-        assert support is not None
-        xi, loads = dcm(m.com[:2], m.com_vel[:2], self.omega), (m.floor.left_force_z, m.floor.right_force_z)
-        if needs_capture(support, xi, loads, self.capture) \
+        com, vel, w = m.com, m.com_vel, self.omega
+        xi = (float(com[0]) + float(vel[0]) / w, float(com[1]) + float(vel[1]) / w)  # the DCM
+        loads = (m.floor.left_force_z, m.floor.right_force_z)
+        if needs_capture(self._support[1], xi, loads, self.capture) \
                 and not pushed_back(self.impedance, m.hand_force, s.impedance.desired_force):
-            self._capturing, self._swing = True, swing_side(cycle, xi, loads)
+            self._capturing, self._swing = True, swing_side(cycle, np.array(xi), loads)
             self.end_push_at_cap(m.t, 0.0, "let go", self.capture.release, cycle.timeline.phases[-2].zmp_end)
 
     def steps_taken(self, t_end: float) -> list[float]:

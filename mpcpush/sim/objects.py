@@ -24,15 +24,16 @@ from mpcpush.scenario.model import positive_fields
 OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"
 CONTACT_SOLIMP = (0.3, 0.95, 0.001)
-"""The box's contact impedance (MuJoCo ``solimp``: ``d`` from 0.1 at no penetration to 0.95 at
-2 mm [-, -, m]; MuJoCo's default is 0.9 to 0.95 within 1 mm). Pushed at 0.95 m, a sliding box
-carries most of its weight on its far edge (its near corners ~7 N of 49 N at 5 kg); with the
-default those near corners left and touched the floor at 50-60 Hz, the box rocked and the palm
-force chattered (RMS about its 50 ms mean 55 % of its mean in the default push, 0-34 N). Soft
-at small penetration, the lightly loaded corners stay on the floor: 0.3 % (``docs/pushing.md``,
-"A quiet contact": measured side by side with softer time constants, the arms' servo gains and
-the impedance's discretisation). The box rests 1.0 mm into the floor (0.2 mm before); a 30 kg
-box pushed at 70 N below its Coulomb limit still does not move."""
+"""The box's contact impedance (MuJoCo ``solimp``: ``d`` from 0.3 at no penetration to 0.95 at
+1 mm [-, -, m]; MuJoCo's default is 0.9 to 0.95). Pushed at 0.95 m, a sliding box carries most
+of its weight on its far edge (its near corners ~7 N of 49 N at 5 kg); with the default those
+near corners left and touched the floor at 50-60 Hz, the box rocked and the palm force
+chattered (RMS about its 50 ms mean 55 % of its mean in the default push, 0-34 N). Softer where
+they barely touch, the lightly loaded corners stay on the floor: 5.5 % (``docs/pushing.md``, "A
+quiet contact": measured side by side with softer time constants, the arms' servo gains and the
+impedance's discretisation). Softer still (``d`` from 0.1) is quieter (0.3 %) but the friction
+follows the normal impedance: a 30 kg box at 80 % of its Coulomb limit moved 0.149 mm in 2 s
+(0.092 mm here, 0.059 mm with the default; ``tests/test_contact.py`` bounds it at 0.1 mm)."""
 
 
 @dataclass(frozen=True)
