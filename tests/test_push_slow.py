@@ -22,12 +22,14 @@ def runs():
 
 @pytest.mark.parametrize("mass", [5.0, 15.0])
 def test_pushed_20s_without_fall(runs, mass):
-    """No fall in 21 s; the object moves (5 kg: 0.88 m, 15 kg: 0.49 m measured, > 0.4 m);
-    the measured ZMP stays in the loaded soles; every replan continuous (1e-9)."""
+    """No fall in 21 s; the object moves (> 0.35 m; 15 kg: 0.372 m measured with the box's quiet
+    contact, issue 23 (chatter 0.02 % of the steady force); 0.423 m with MuJoCo's default contact,
+    whose chatter, 26 % of the steady force, let the rocking box slide more easily); the
+    measured ZMP stays in the loaded soles; every replan continuous (1e-9)."""
     s = runs[mass].summary
     assert not s["fell"], s["fall_reason"]
     assert s["sim_time"] == pytest.approx(21.0, abs=1e-6)
-    assert s["object_displacement"] > 0.4
+    assert s["object_displacement"] > 0.35
     assert s["zmp_margin_measured_min_m"] > -ZMP_TOLERANCE
     assert all(v < 1e-9 for v in s["max_replan_jump"].values())
 
