@@ -14,6 +14,10 @@ follows a virtual ZMP leaning forward by eq (1)'s offset for the desired force
 (:mod:`mpcpush.control.lean`), bounded inside the toes (:attr:`PushingSetup.lean`), so the hand
 force does not push the real ZMP out of the feet.
 
+Beyond the paper (issue 23): ``push_end = "cap"`` ends a pushing phase when the hands reach the
+cap (:mod:`mpcpush.control.push_end`); a sole unloading or the measured DCM leaving the feet
+while pushing is answered by a capture step (:mod:`mpcpush.control.capture_step`).
+
 In ``"position"`` mode (Fig. 1, the baseline) every step has a fixed length, so the cycles are
 those of a gait planned in advance, and the hands move by that length in every pushing phase
 whatever the force.
