@@ -429,6 +429,10 @@ def parser() -> argparse.ArgumentParser:
                     help="stop-and-push (default; the paper's: push in double support, then step "
                     "without pushing) or continuous (push while walking, steps from the object's "
                     "progress)")
+    sp.add_argument("--push-end", dest="push_end", metavar="{fixed,cap}",
+                    help="when a pushing phase ends (stop-and-push gait, force mode): fixed (after "
+                    "Tp, the paper's; default) or cap (once the hands reach the push cap, so "
+                    "lighter objects cycle faster)")
     sp.add_argument("--duration", type=float, help="simulated time [s] (default 20)")
     sp.add_argument("--distance", type=float,
                     help="object's near face ahead of the soles [m] (default: the robot's, builtin "
@@ -438,10 +442,11 @@ def parser() -> argparse.ArgumentParser:
                     "and T1 [s], whatever the object does: above the floor friction mu m g it "
                     "drives the object into the robot, also while the hands are off it (a person "
                     "holding the object is --hold)")
-    sp.add_argument("--hold", metavar="T0:T1[:FMAX]",
+    sp.add_argument("--hold", metavar="T0:T1[:FMAX][:active]",
                     help="a person holds the object between T0 and T1 [s]: it resists motion with "
                     "up to FMAX [N] (default: the desired pushing force, which stops the push) and "
-                    "never pushes it toward the robot")
+                    "never pushes it toward the robot; with :active the person pushes it toward "
+                    "the robot with FMAX instead")
     sp.add_argument("--goal", metavar="X,Y,YAW_DEG",
                     help="steer the object's centre to (X, Y) [m] facing YAW_DEG [deg], world frame "
                     "(stop-and-push, force mode; docs/steering.md)")

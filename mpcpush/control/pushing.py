@@ -14,6 +14,10 @@ follows a virtual ZMP leaning forward by eq (1)'s offset for the desired force
 (:mod:`mpcpush.control.lean`), bounded inside the toes (:attr:`PushingSetup.lean`), so the hand
 force does not push the real ZMP out of the feet.
 
+Beyond the paper (issue 23): ``push_end = "cap"`` ends a pushing phase when the hands reach the
+cap (:mod:`mpcpush.control.push_end`); a sole unloading or the measured DCM leaving the feet
+while pushing is answered by a capture step (:mod:`mpcpush.control.capture_step`).
+
 In ``"position"`` mode (Fig. 1, the baseline) every step has a fixed length, so the cycles are
 those of a gait planned in advance, and the hands move by that length in every pushing phase
 whatever the force.
@@ -30,6 +34,14 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from mpcpush.control.balance import ForceBalance
+from mpcpush.control.capture_step import (
+    CaptureParams,
+    Edges,
+    capture_cycle,
+    capture_support,
+    needs_capture,
+    swing_side,
+)
 from mpcpush.control.cycle import (
     PushingCycle,
     PushingTiming,
@@ -45,14 +57,17 @@ from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
 from mpcpush.control.interface import Controller, References, Replan
 from mpcpush.control.lean import lean_offset
 from mpcpush.control.plan_reference import PlanReference
+from mpcpush.control.push_end import PUSH_ENDS, SETTLE, ramp_down, should_end
+from mpcpush.control.pushed_back import pushed_back
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
+from mpcpush.lipm.model import LIPMState, dcm, hand_force_zmp_shift
 from mpcpush.lipm.support import double_support_polygon
 from mpcpush.lipm.trajectory import Trajectory, state_at
 from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
 from mpcpush.scenario.gait import PhaseTimeline
 from mpcpush.scenario.model import positive_fields
+from mpcpush.scenario.types import Side
 from mpcpush.sim.measurement import Measurement
 
 __all__ = ["PALM_FORWARD", "PushingController", "PushingSetup", "StartPose"]
@@ -90,6 +105,8 @@ class PushingSetup:
         palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
         force_plan: planned re-contact and eq (1) with the measured force
             (:mod:`mpcpush.control.force_plan`; ``ForcePlan(enabled=False)``: the paper's plan).
+        push_end: ``"fixed"`` (the paper's: every pushing phase lasts Tp) or ``"cap"`` (the
+            hold ends when the hands reach the push cap, :mod:`mpcpush.control.push_end`).
 
     The robot's numbers default to the built-in robot's; the pushing job passes its robot
     profile's (:meth:`~mpcpush.jobs.push_options.PushOptions.setup`).
@@ -117,6 +134,7 @@ class PushingSetup:
     sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
     palm_reach: float = field(default_factory=lambda: humanoid.humanoid_profile().palm_reach)
     force_plan: ForcePlan = field(default_factory=ForcePlan)
+    push_end: str = "fixed"
 
     def __post_init__(self) -> None:
         positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
@@ -126,6 +144,8 @@ class PushingSetup:
             raise ScenarioError("setup.sole", self.sole, "needs a length and a width > 0 [m]")
         if self.mode not in ("force", "position"):
             raise ScenarioError("mode", self.mode, "expected 'force' or 'position'")
+        if self.push_end not in PUSH_ENDS:
+            raise ScenarioError("push_end", self.push_end, f"expected one of {list(PUSH_ENDS)}")
         if self.back_off_time > self.timing.release:
             raise ScenarioError("setup.back_off_time", self.back_off_time,
                                 f"must fit in the release double support ({self.timing.release} s)")
@@ -234,6 +254,12 @@ class PushingController(Controller):
         self.hand_measured: float | None = None  # the hand frames' mean x, last measured
         self.recontact = self.x_contact  # where the transfer brings the hands back
         self.measured_origin: float | None = None  # measured hands where the push amount counts from
+        # a capture step (mpcpush.control.capture_step): the hands letting go, then the step
+        self.capture = CaptureParams()
+        self._capturing = False
+        self._swing: Side = "left"
+        self._measured: Measurement | None = None
+        self._support: tuple[PushingCycle | None, Edges] = (None, ())
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -255,6 +281,12 @@ class PushingController(Controller):
             lean = self.lean = self.balance.shift_per_newton * expected
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, lean, desired, s.timing,
                               *s.sole)
+        return self._plan(cycle, state)
+
+    def _plan(self, cycle: PushingCycle, state: LIPMState) -> float:
+        """Plan the COG of ``cycle`` from ``state`` and make it the current one; returns the
+        planner's wall time [s]."""
+        s = self.setup
         timeline = plan_timeline(cycle, state)
         problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal, timeline)
         wall = time.perf_counter()
@@ -270,7 +302,10 @@ class PushingController(Controller):
 
     def replan(self, t: float) -> Replan:
         """End the pushing phase at ``t`` [s]: the push amount is known, plan the next cycle and
-        connect it to the current plan at ``t`` (logged in :attr:`replans`)."""
+        connect it to the current plan at ``t`` (logged in :attr:`replans`); after the hands let
+        go for a capture step, the capture cycle instead (:meth:`capture_replan`)."""
+        if self._capturing:
+            return self.capture_replan(t)
         s = self.setup
         cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
@@ -297,6 +332,58 @@ class PushingController(Controller):
         event = Replan.between(old, self.pieces[-1], t, solve, "push end", amount)
         self.replans.append(event)
         return event
+
+    def capture_replan(self, t: float) -> Replan:
+        """The hands have let go (:meth:`step`): plan the capture cycle
+        (:func:`~mpcpush.control.capture_step.capture_cycle`) from the measured COG state at
+        ``t`` [s] and the plan's ZMP, for the measured DCM (logged in :attr:`replans`)."""
+        s, m, old = self.setup, self._measured, self.pieces[-1]
+        assert m is not None
+        self._capturing = False
+        xi = dcm(m.com[:2], m.com_vel[:2], self.omega)
+        zmp = state_at(old, t).zmp
+        cycle = capture_cycle(t, self.cycles[-1], (float(zmp[0]), float(zmp[1])), xi, self._swing,
+                              self.omega, self.lean, s.impedance.desired_force, s.timing, *s.sole,
+                              self.capture)
+        mid, (lower, upper) = 0.5 * (cycle.left[0] + cycle.right[0]), s.hand_reach
+        # where the hands come back to: where they let go, within the reach from the new feet
+        self.contact = min(max(self.hand_x, mid + lower), mid + upper + self.lean)
+        self.origin = None
+        solve = self._plan(cycle, LIPMState.make(t, m.com[:2], m.com_vel[:2], zmp))
+        event = Replan.between(old, self.pieces[-1], t, solve, "capture step", cycle.step_length)
+        self.replans.append(event)
+        return event
+
+    def end_push_at_cap(self, t: float, hold: float = SETTLE, reason: str = "cap reached",
+                        ramp: float | None = None, zmp_end: tuple[float, float] | None = None) -> Replan:
+        """End the hold ``hold`` [s] after ``t`` [s], the hands reaching the push cap
+        (``push_end = "cap"``) or, with ``hold`` = 0, at once for a capture step (the force
+        target's ``ramp`` [s], the virtual ZMP to ``zmp_end``): the rest of the pushing phase is
+        the hold, then the force's ramp-down (:func:`~mpcpush.control.push_end.ramp_down`),
+        planned from the current plan at ``t`` (logged in :attr:`replans`)."""
+        old = self.pieces[-1]
+        ramp = self.setup.timing.force_ramp if ramp is None else ramp
+        cycle = ramp_down(self.cycles[-1], t, ramp, hold, zmp_end)
+        solve = self._plan(cycle, state_at(old, t))
+        event = Replan.between(old, self.pieces[-1], t, solve, reason, self.impedance.travel)
+        self.replans.append(event)
+        return event
+
+    def _capture_check(self, m: Measurement) -> None:
+        """While pushing: let go for a capture step if :func:`~mpcpush.control.capture_step.
+        needs_capture` (and the object is not pushed at the robot, :func:`~mpcpush.control.
+        pushed_back.pushed_back`): the force target ramps down at once, the lean kept; the
+        capture cycle is planned at the end of the ramp (:meth:`replan`)."""
+        cycle, s = self.cycles[-1], self.setup
+        if self._support[0] is not cycle:
+            self._support = (cycle, capture_support(cycle, *s.sole))
+        com, vel, w = m.com, m.com_vel, self.omega
+        xi = (float(com[0]) + float(vel[0]) / w, float(com[1]) + float(vel[1]) / w)  # the DCM
+        loads = (m.floor.left_force_z, m.floor.right_force_z)
+        if needs_capture(self._support[1], xi, loads, self.capture) \
+                and not pushed_back(self.impedance, m.hand_force, s.impedance.desired_force):
+            self._capturing, self._swing = True, swing_side(cycle, np.array(xi), loads)
+            self.end_push_at_cap(m.t, 0.0, "let go", self.capture.release, cycle.timeline.phases[-2].zmp_end)
 
     def steps_taken(self, t_end: float) -> list[float]:
         """The step lengths [m] of the cycles whose pushing phase began by ``t_end`` [s]."""
@@ -325,6 +412,13 @@ class PushingController(Controller):
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
         if m.left_hand is not None and m.right_hand is not None:
             self.hand_measured = 0.5 * (float(m.left_hand[0]) + float(m.right_hand[0]))
+        s = self.setup
+        self._measured = m
+        if s.mode == "force" and self._pushing and not self._capturing:
+            self._capture_check(m)
+        if s.push_end == "cap" and s.mode == "force" and self._pushing and not self._capturing \
+                and should_end(self.cycles[-1], s.timing, self.impedance, m.t):
+            self.end_push_at_cap(m.t)
         if m.t >= self.cycles[-1].push_end:
             self.replan(self.cycles[-1].push_end)
         return self._references(m.t, m.hand_force)

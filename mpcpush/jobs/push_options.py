@@ -23,6 +23,7 @@ from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.force_plan import ForcePlan
 from mpcpush.control.impedance import ImpedanceParams
+from mpcpush.control.push_end import PUSH_ENDS
 from mpcpush.control.pushing import PushingSetup
 from mpcpush.control.steer_path import Steering
 from mpcpush.errors import ScenarioError
@@ -77,17 +78,22 @@ def parse_disturbance(text: str) -> ObjectForce:
 
 
 def parse_hold(text: str, default_force: float) -> ObjectHold:
-    """``"T0:T1[:FMAX]"`` [s, s, N] -> :class:`ObjectHold` (a person holding the object; FMAX
-    defaults to ``default_force``, the desired pushing force, which stops the push)."""
+    """``"T0:T1[:FMAX][:active]"`` [s, s, N] -> :class:`ObjectHold` (a person holding the object;
+    FMAX defaults to ``default_force``, the desired pushing force, which stops the push;
+    ``active``: the person pushes the object toward the robot with FMAX)."""
     parts = text.split(":")
+    active = parts[-1] == "active"
+    if active:
+        parts = parts[:-1]
     try:
         values = [float(p) for p in parts]
     except ValueError:
         values = []
     if len(values) not in (2, 3):
-        raise ScenarioError("hold", text, "expected T0:T1 or T0:T1:FMAX, numbers [s, s, N]")
+        raise ScenarioError("hold", text, "expected T0:T1, T0:T1:FMAX or T0:T1:FMAX:active, "
+                            "numbers [s, s, N]")
     t0, t1, fmax = (*values, default_force) if len(values) == 2 else values
-    return ObjectHold(t0, t1, fmax)
+    return ObjectHold(t0, t1, fmax, active)
 
 
 def parse_pelvis_push(text: str) -> PelvisPush:
@@ -135,6 +141,9 @@ class PushOptions:
             (:mod:`mpcpush.control.force_plan`; ``ForcePlan(enabled=False)``: the paper's plan).
         steer: a goal pose or a path for the object (``--goal``, ``--path``;
             :mod:`mpcpush.control.steering`, docs/steering.md); ``None`` pushes straight ahead.
+        push_end: when a pushing phase of the stop-and-push gait ends: ``"fixed"`` (after Tp,
+            the paper's) or ``"cap"`` (``force_ramp`` after the hands reach the push cap, so
+            lighter objects cycle faster: :mod:`mpcpush.control.push_end`).
     """
 
     mass: float | None = None
@@ -157,6 +166,7 @@ class PushOptions:
     continuous: ContinuousGait | None = None
     force_plan: ForcePlan = field(default_factory=ForcePlan)
     steer: Steering | None = None
+    push_end: str = "fixed"
 
     def __post_init__(self) -> None:
         if _RESOLVING.get():  # the copy resolved() makes of checked options: it checks the rest
@@ -184,6 +194,11 @@ class PushOptions:
             raise ScenarioError("mode", self.mode, f"expected one of {list(MODES)}")
         if self.gait not in GAITS:
             raise ScenarioError("gait", self.gait, f"expected one of {list(GAITS)}")
+        if self.push_end not in PUSH_ENDS:
+            raise ScenarioError("push_end", self.push_end, f"expected one of {list(PUSH_ENDS)}")
+        if self.push_end != "fixed" and (self.gait != "stop-and-push" or self.mode != "force"):
+            raise ScenarioError("push_end", self.push_end,
+                                "ends the pushing phases of the stop-and-push gait in force mode")
         if self.gait == "continuous" and self.mode != "force":
             raise ScenarioError("mode", self.mode, "the continuous gait pushes by force (impedance)")
         for name, start in (("disturb", self.disturbance), ("hold", self.hold),
@@ -341,7 +356,7 @@ class PushOptions:
                             position_step=typing.cast(float, r.position_step),
                             step_height=body.profile.walk.step_height, robot_mass=body.mass,
                             sole=body.sole, palm_reach=body.profile.palm_reach,
-                            force_plan=self.force_plan)
+                            force_plan=self.force_plan, push_end=self.push_end)
 
     def perturbations(self) -> list[ObjectForce | ObjectHold | PelvisPush]:
         """What the plant applies during the run."""

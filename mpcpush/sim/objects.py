@@ -6,6 +6,10 @@ combines the friction of two geoms by taking the larger one unless one has a hig
 (MuJoCo 4 leaves ``ipos`` unset otherwise, and the box would roll away by itself). A box of
 depth ``d`` pushed at height ``h`` with friction ``mu`` tips before it slides when
 ``h > d / (2 mu)``; :meth:`PushedObject.check` refuses such a box.
+
+The box's contacts (with the floor and the palms alike: it has the priority) have the impedance
+:data:`CONTACT_SOLIMP`, soft where they barely touch and as stiff as MuJoCo's default once they
+carry load (:data:`CONTACT_SOLIMP`'s docstring).
 """
 
 from __future__ import annotations
@@ -21,6 +25,17 @@ OBJECT_BODY = "pushed_object"
 OBJECT_GEOM = "pushed_object_geom"
 PATCH_RADIUS = 0.005
 """Radius of the spheres of a contact patch (:attr:`PushedObject.patch`) [m]."""
+CONTACT_SOLIMP = (0.3, 0.95, 0.001)
+"""The box's contact impedance (MuJoCo ``solimp``: ``d`` from 0.3 at no penetration to 0.95 at
+1 mm [-, -, m]; MuJoCo's default is 0.9 to 0.95). Pushed at 0.95 m, a sliding box carries most
+of its weight on its far edge (its near corners ~7 N of 49 N at 5 kg); with the default those
+near corners left and touched the floor at 50-60 Hz, the box rocked and the palm force
+chattered (RMS about its 50 ms mean 55 % of its mean in the default push, 0-34 N). Softer where
+they barely touch, the lightly loaded corners stay on the floor: 5.5 % (``docs/pushing.md``, "A
+quiet contact": measured side by side with softer time constants, the arms' servo gains and the
+impedance's discretisation). Softer still (``d`` from 0.1) is quieter (0.3 %) but the friction
+follows the normal impedance: a 30 kg box at 80 % of its Coulomb limit moved 0.149 mm in 2 s
+(0.092 mm here, 0.059 mm with the default; ``tests/test_contact.py`` bounds it at 0.1 mm)."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +95,8 @@ class PushedObject:
     def mjcf(self) -> str:
         """The ``<body>`` element of the box (free joint, explicit inertial, priority 1)."""
         d, w, h, m = self.depth, self.width, self.height, self.mass
-        friction = f'friction="{self.friction:.6g} 0.005 0.0001" priority="1"'
+        solimp = " ".join(f"{v:g}" for v in CONTACT_SOLIMP)
+        friction = f'friction="{self.friction:.6g} 0.005 0.0001" solimp="{solimp}" priority="1"'
         body, lift = "", 0.0
         if self.patch:
             r, n = PATCH_RADIUS, self.patch
