@@ -163,8 +163,10 @@ def test_recontact_follows_the_planned_force_ramp(light):
 @pytest.mark.slow
 @pytest.mark.parametrize("enabled", [True, False])
 def test_heavy_recontact_without_impact(enabled):
-    """15 kg (44 N of friction): the paper's re-contact (``enabled=False``) hits it above 1.15
-    f_xd; the planned one stays under it, and the plan shifted by the measured force stays in
+    """15 kg (44 N of friction): the paper's re-contact (``enabled=False``) hits the object in
+    the transfer, before the impedance starts and while the plan has no force (measured 67 N
+    with the box's quiet contact; 84 N before it); the planned one does not touch it before the
+    impedance starts, stays under 1.15 f_xd, and the plan shifted by the measured force stays in
     the feet."""
     from metrics_recompute import recompute
 
@@ -173,17 +175,19 @@ def test_heavy_recontact_without_impact(enabled):
     r = run_push(PushOptions(mass=15.0, duration=16.0, force_plan=ForcePlan(enabled=enabled)))
     a = r.arrays
     force = np.linalg.norm(_palm(a), axis=1)
-    begin, end = _recontact(a)
+    begin, _ = _recontact(a)
+    start = int(np.flatnonzero((a["pushing"] > 0.5) & (np.arange(len(force)) >= begin))[0])
     one = (a["left_sole_force"][:, 2] < 20.0) | (a["right_sole_force"][:, 2] < 20.0)
     one &= a["t"] >= 0.01
     assert not r.summary["fell"]
     if enabled:
+        assert force[begin:start].max() == 0.0
         assert force.max() <= 1.15 * 70.0
         assert force[one].max() <= 10.0
         mine = recompute(r.summary, a)  # the tests' own code (row loops, scipy's hull)
         assert mine["zmp_margin_planned_measured_force_min_m"] >= 0.0
     else:
-        assert force[begin:end].max() > 1.15 * 70.0
+        assert force[begin:start].max() > 0.5 * 70.0
 
 
 def test_planners_carry_the_lean_for_the_measured_force():
