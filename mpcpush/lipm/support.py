@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,11 +102,12 @@ def _rotations(yaw: FloatArray) -> FloatArray:
     return np.stack([np.stack([c, -s], axis=-1), np.stack([s, c], axis=-1)], axis=-2)
 
 
-def soles_margin(p: ArrayLike, centres: tuple[ArrayLike, ArrayLike], yaws: tuple[ArrayLike, ArrayLike],
-                 on: tuple[ArrayLike, ArrayLike], length: float, width: float) -> FloatArray:
+def soles_margin(p: ArrayLike, centres: Sequence[ArrayLike], yaws: Sequence[ArrayLike],
+                 on: Sequence[ArrayLike], length: float, width: float) -> FloatArray:
     """:meth:`SupportPolygon.margin` of the points ``p`` (N, 2) to the hull of the soles that
     are on, for N rows at once: each sole a ``length`` x ``width`` rectangle [m] centred at
-    ``centres[i]`` (N, 2) and turned by ``yaws[i]`` (N,) [rad]; ``on[i]`` (N,) bool per row.
+    ``centres[i]`` (N, 2) and turned by ``yaws[i]`` (N,) [rad]; ``on[i]`` (N,) bool per row
+    (``i`` = 0, 1: left and right).
     NaN where neither sole is on.
 
     One sole: ``min(length/2 - |d_x|, width/2 - |d_y|)`` with ``d`` the point in the sole's
