@@ -29,12 +29,16 @@ import numpy as np
 
 from mpcpush.control.capture import place_landing
 from mpcpush.control.cycle import PushingCycle, PushingTiming, pushing_cycle
+from mpcpush.control.impedance import ArmImpedance
+from mpcpush.control.pushed_back import pushed_back
 from mpcpush.errors import ScenarioError
+from mpcpush.lipm.model import LIPMState, dcm
 from mpcpush.lipm.spline import from_sections, hermite_cubic
 from mpcpush.lipm.support import double_support_polygon, foot_polygon
 from mpcpush.scenario.gait import Phase, PhaseTimeline
 from mpcpush.scenario.model import positive_fields
 from mpcpush.scenario.types import Side
+from mpcpush.sim.measurement import Measurement
 
 Point = tuple[float, float]
 TINY_STEP = 1e-9
@@ -168,3 +172,47 @@ def capture_cycle(t: float, cycle: PushingCycle, zmp: Point, dcm: np.ndarray, sw
     travel = landing[0] - (cycle.left[0] if swing == "left" else cycle.right[0])
     return PushingCycle(timeline, force, travel if travel != 0.0 else TINY_STEP, push.push_begin,
                         push.push_end, feet["left"], feet["right"], lean, desired_force)
+
+
+class CaptureStep:
+    """The capture-step state of the stop-and-push controller
+    (:class:`~mpcpush.control.pushing.PushingController` owns one): the trigger
+    (:meth:`check`), the hands letting go (:attr:`pending`), then the capture cycle
+    (:meth:`plan`) from the last measurement (:attr:`measured`)."""
+
+    def __init__(self, params: CaptureParams | None = None) -> None:
+        self.params = CaptureParams() if params is None else params
+        self.pending = False  # the hands are letting go; the capture cycle is planned after
+        self.swing: Side = "left"
+        self.measured: Measurement | None = None  # the last measurement
+        self._support: tuple[PushingCycle | None, Edges] = (None, ())
+
+    def check(self, cycle: PushingCycle, m: Measurement, omega: float, sole: Point,
+              impedance: ArmImpedance, desired_force: float) -> bool:
+        """Whether to let go now, in the pushing phase of ``cycle``: :func:`needs_capture` for
+        the measured DCM ``c + c_dot / omega`` and sole loads of ``m``, and the object is not
+        pushed at the robot (:func:`~mpcpush.control.pushed_back.pushed_back`); then
+        :attr:`pending` and the swing foot (:func:`swing_side`) are set."""
+        if self._support[0] is not cycle:
+            self._support = (cycle, capture_support(cycle, *sole))
+        com, vel, w = m.com, m.com_vel, omega
+        xi = (float(com[0]) + float(vel[0]) / w, float(com[1]) + float(vel[1]) / w)  # the DCM
+        loads = (m.floor.left_force_z, m.floor.right_force_z)
+        if needs_capture(self._support[1], xi, loads, self.params) \
+                and not pushed_back(impedance, m.hand_force, desired_force):
+            self.pending, self.swing = True, swing_side(cycle, np.array(xi), loads)
+            return True
+        return False
+
+    def plan(self, t: float, cycle: PushingCycle, zmp: np.ndarray, omega: float, lean: float,
+             desired_force: float, timing: PushingTiming, sole: Point) -> tuple[PushingCycle, LIPMState]:
+        """The hands have let go at ``t`` [s]: the capture cycle (:func:`capture_cycle`) from
+        the feet of ``cycle``, the plan's ``zmp`` and the measured DCM, and the measured COG
+        state it is planned from."""
+        m = self.measured
+        assert m is not None
+        self.pending = False
+        xi = dcm(m.com[:2], m.com_vel[:2], omega)
+        new = capture_cycle(t, cycle, (float(zmp[0]), float(zmp[1])), xi, self.swing, omega, lean,
+                            desired_force, timing, *sole, self.params)
+        return new, LIPMState.make(t, m.com[:2], m.com_vel[:2], zmp)

@@ -42,8 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpcpush.control.balance import ForceBalance
+from mpcpush.control.cycle import PushingCycle
 from mpcpush.errors import ScenarioError
-from mpcpush.lipm.support import SupportPolygon
+from mpcpush.lipm.support import SupportPolygon, double_support_polygon
+from mpcpush.sim.measurement import Measurement
+
+Point = tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -160,3 +164,78 @@ class ForceError:
         shift = self.balance.shift_per_newton * (self.value - expected)
         bound = self.plan.max_error_lean
         return min(max(shift, -bound), bound)
+
+
+class MeasuredPush:
+    """The stop-and-push controller's side of the force plan
+    (:class:`~mpcpush.control.pushing.PushingController` owns one): the hands as measured, where
+    the measured push amount counts from, the re-contact point of the next transfer and the
+    low-passed hand force (:class:`ForceError`)."""
+
+    def __init__(self, plan: ForcePlan, hand_height: float, robot_mass: float, dt: float,
+                 contact_x: float) -> None:
+        """Args:
+            plan: the force plan's parameters.
+            hand_height: palm centre height [m] (eq 1). robot_mass: the robot's mass [kg].
+            dt: control period [s].
+            contact_x: x of the hand frames on the object's near face at the start [m].
+        """
+        self.plan = plan
+        self.balance = ForceBalance(hand_height, robot_mass, plan.margin)
+        self.error = ForceError(plan, self.balance, dt)
+        self.hand_measured: float | None = None  # the hand frames' mean x, last measured
+        self.recontact = contact_x  # where the transfer brings the hands back
+        self.origin: float | None = None  # measured hands where the push amount counts from
+
+    def observe(self, m: Measurement) -> None:
+        """Record the hand frames' mean x of the measurement ``m`` (when measured)."""
+        if m.left_hand is not None and m.right_hand is not None:
+            self.hand_measured = 0.5 * (float(m.left_hand[0]) + float(m.right_hand[0]))
+
+    def lean(self, first: bool, left: Point, right: Point, sole: Point,
+             desired: float) -> tuple[float, float]:
+        """Eq (1)'s lean [m] and the desired force [N] of the next push on the feet ``left``,
+        ``right`` (soles ``sole`` [m]): for ``desired`` on the ``first`` push, else for the
+        force the hands measured while holding in the last one (:func:`planned_force`)."""
+        support = double_support_polygon(left, right, *sole)
+        middle = 0.5 * (np.asarray(left, dtype=float) + np.asarray(right, dtype=float))
+        felt = self.error.mean()
+        expected, desired = planned_force(desired if first or felt is None else felt, desired,
+                                          self.balance, support, middle, self.plan.release_share)
+        return self.balance.shift_per_newton * expected, desired
+
+    def bounded(self, amount: float) -> float:
+        """The push amount [m], at most the palms' measured travel with ``measured_travel``."""
+        if self.plan.measured_travel and self.origin is not None and self.hand_measured is not None:
+            return min(amount, self.hand_measured - self.origin)
+        return amount
+
+    def push_end(self, target: float, short: bool, planned: bool) -> None:
+        """At a push end with the hand target at ``target`` [m]: a step (not ``short``) moves the
+        measured origin to the hands; the transfer returns to :func:`recontact_x` (``planned``)
+        or to the target."""
+        if not short:
+            self.origin = self.hand_measured
+        self.recontact = recontact_x(target, self.hand_measured, self.plan.standoff) if planned else target
+
+    def start_push(self) -> None:
+        """A push starts: a new mean; the first push's measured origin is the palms on the object."""
+        self.error.restart_mean()
+        if self.origin is None:
+            self.origin = self.hand_measured
+
+    def com_shift(self, t: float, force: float, holding: bool, cycle: PushingCycle) -> np.ndarray | None:
+        """Filter the measured force ``force`` [N] (``holding``: the desired force at its full
+        value); the COG reference's shift [m] for the force error at ``t`` [s] against the lean
+        of ``cycle`` (:meth:`ForceError.lean`), ``None`` without ``max_error_lean``."""
+        self.error.update(force, holding)
+        if self.plan.max_error_lean <= 0.0:
+            return None
+        leaned_for = float(cycle.lean_at(np.array([t]))[0]) / self.balance.shift_per_newton
+        return np.array([self.error.lean(leaned_for), 0.0])
+
+    def carried(self) -> np.ndarray | None:
+        """The hand force the feed-forward carries (J^T f) [N], with ``feedforward``: the filtered one."""
+        if self.plan.feedforward and self.error.value is not None:
+            return np.array([self.error.value, 0.0, 0.0])
+        return None

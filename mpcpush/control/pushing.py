@@ -25,170 +25,38 @@ whatever the force.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import ClassVar, NamedTuple
+from typing import ClassVar
 
 import numpy as np
 
-from mpcpush.control.balance import ForceBalance
-from mpcpush.control.capture_step import (
-    CaptureParams,
-    Edges,
-    capture_cycle,
-    capture_support,
-    needs_capture,
-    swing_side,
-)
+from mpcpush.control.capture_step import CaptureStep
 from mpcpush.control.cycle import (
     PushingCycle,
-    PushingTiming,
     cycle_problem,
     plan_timeline,
     planned_zmp_margin,
     pushing_cycle,
 )
 from mpcpush.control.feet import TimelineFeet, cubic_blend, min_jerk
-from mpcpush.control.force_plan import ForceError, ForcePlan, planned_force, recontact_x
+from mpcpush.control.force_plan import MeasuredPush
 from mpcpush.control.hands import PALM_FORWARD, HandTargets
-from mpcpush.control.impedance import ArmImpedance, ImpedanceParams
+from mpcpush.control.impedance import ArmImpedance
 from mpcpush.control.interface import Controller, References, Replan
-from mpcpush.control.lean import lean_offset
 from mpcpush.control.plan_reference import PlanReference
-from mpcpush.control.push_end import PUSH_ENDS, SETTLE, ramp_down, should_end
-from mpcpush.control.pushed_back import pushed_back
-from mpcpush.errors import ScenarioError
-from mpcpush.lipm.model import LIPMState, dcm, hand_force_zmp_shift
-from mpcpush.lipm.support import double_support_polygon
+from mpcpush.control.push_end import SETTLE, ramp_down, should_end
+from mpcpush.control.pushing_setup import PushingSetup, StartPose
+from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import Trajectory, state_at
-from mpcpush.models import humanoid
 from mpcpush.planning.planner import Planner
 from mpcpush.scenario.gait import PhaseTimeline
-from mpcpush.scenario.model import positive_fields
-from mpcpush.scenario.types import Side
 from mpcpush.sim.measurement import Measurement
 
 __all__ = ["PALM_FORWARD", "PushingController", "PushingSetup", "StartPose"]
 
-@dataclass(frozen=True)
-class PushingSetup:
-    """What the controller needs besides the robot's start pose and the planner.
-
-    Attributes:
-        near_face: x of the object's face the palms push, at the start [m] (the palms go there
-            even without an object: then they push air).
-        mode: ``"force"`` (impedance, steps = push amounts) or ``"position"`` (fixed steps).
-        impedance: eqs 3-4 parameters (``f_xd``, cap).
-        timing: cycle durations (Tp, Ts, the release).
-        hand_height: palm centre height [m]. hand_y: lateral palm offset from the feet [m].
-        hand_reach: the hand frame's x range relative to the middle of the feet [m]: from the
-            chest (closer, the leaning chest would touch the hands) to the arms' reach at the
-            push height (the lean added while pushing); the only hard limits of eq (3).
-        approach: time to bring the palms onto the object before the first push [s].
-        position_step: step length and hand travel of the position baseline [m].
-        plan_dt: control period given to the planners [s].
-        step_height: swing-foot apex [m].
-        approach_gap: gap left between the palms and the object after the approach [m].
-        terminal: terminal condition of each cycle's plan (``"dcm"``: converges after the
-            push end without the ZMP bump that ``"rest"`` needs in the short final ramp).
-        lean_margin: distance the planned lean keeps from the toes [m] (see :attr:`lean`).
-        back_off_gap: how far the hands back off from the object before a foot lifts [m].
-        back_off_time: time of the back-off, inside the release double support [s].
-        hand_weight: IK weight of the hands while they touch the object [-].
-        free_hand_weight: IK weight of the hands while they are off the object (stepping) [-]:
-            held in the world at full weight while the feet move, the arms' reaction flexes the
-            leg servos and the feet land 6-12 mm off.
-        robot_mass: the robot's mass [kg] (eq 1).
-        sole: the robot's sole length (x) and width (y) [m] (support polygons, lean cap).
-        palm_reach: distance from the hand frame (palm centre) to the palm's contact face [m].
-        force_plan: planned re-contact and eq (1) with the measured force
-            (:mod:`mpcpush.control.force_plan`; ``ForcePlan(enabled=False)``: the paper's plan).
-        push_end: ``"fixed"`` (the paper's: every pushing phase lasts Tp) or ``"cap"`` (the
-            hold ends when the hands reach the push cap, :mod:`mpcpush.control.push_end`).
-
-    The robot's numbers default to the built-in robot's; the pushing job passes its robot
-    profile's (:meth:`~mpcpush.jobs.push_options.PushOptions.setup`).
-    """
-
-    near_face: float
-    mode: str = "force"
-    impedance: ImpedanceParams = field(default_factory=ImpedanceParams)
-    timing: PushingTiming = field(default_factory=PushingTiming)
-    hand_height: float = 0.95
-    hand_y: float = 0.2
-    hand_reach: tuple[float, float] = (0.14, 0.4075)
-    approach: float = 1.0
-    position_step: float = 0.17
-    plan_dt: float = 0.01
-    step_height: float = 0.05
-    approach_gap: float = 0.0
-    terminal: str = "dcm"
-    lean_margin: float = 0.03
-    back_off_gap: float = 0.05
-    back_off_time: float = 0.3
-    hand_weight: float = 30.0
-    free_hand_weight: float = 6.0
-    robot_mass: float = field(default_factory=lambda: humanoid.humanoid_description().total_mass())
-    sole: tuple[float, float] = (humanoid.SOLE_LENGTH, humanoid.SOLE_WIDTH)
-    palm_reach: float = field(default_factory=lambda: humanoid.humanoid_profile().palm_reach)
-    force_plan: ForcePlan = field(default_factory=ForcePlan)
-    push_end: str = "fixed"
-
-    def __post_init__(self) -> None:
-        positive_fields(self, {"hand_height": "m", "approach": "s", "position_step": "m",
-                               "plan_dt": "s", "back_off_time": "s", "hand_weight": "-",
-                               "free_hand_weight": "-", "robot_mass": "kg", "palm_reach": "m"}, "setup.")
-        if not all(math.isfinite(v) and v > 0.0 for v in self.sole):
-            raise ScenarioError("setup.sole", self.sole, "needs a length and a width > 0 [m]")
-        if self.mode not in ("force", "position"):
-            raise ScenarioError("mode", self.mode, "expected 'force' or 'position'")
-        if self.push_end not in PUSH_ENDS:
-            raise ScenarioError("push_end", self.push_end, f"expected one of {list(PUSH_ENDS)}")
-        if self.back_off_time > self.timing.release:
-            raise ScenarioError("setup.back_off_time", self.back_off_time,
-                                f"must fit in the release double support ({self.timing.release} s)")
-        lo, hi = self.hand_reach
-        if not lo < hi:
-            raise ScenarioError("setup.hand_reach", self.hand_reach, "needs lower < upper [m]")
-
-    @property
-    def contact_x(self) -> float:
-        """x of the hand frames with the palms on the object's near face [m]."""
-        return self.near_face - self.palm_reach - self.approach_gap
-
-    @property
-    def lean(self) -> float:
-        """Forward COG shift while pushing [m]: eq (1)'s offset for ``f_xd``, at most
-        ``lean_margin`` inside the toes, so that the ZMP stays in the feet for any hand force
-        between 0 (the object slid away from the palms stopped at the push cap) and ``f_xd``
-        (an object that does not move): for the built-in robot, with f_xd = 70 N at 0.95 m,
-        eq (1) asks 0.117 m, the sole reaches 0.11 m ahead of the feet's middle; 0.08 m leaves
-        the ZMP in [-0.037, 0.08] m. With :attr:`force_plan` this is the first push's lean; the
-        later pushes lean for the force the last one measured
-        (:func:`~mpcpush.control.force_plan.planned_force`)."""
-        full = lean_offset(self.impedance.desired_force, self.hand_height, self.robot_mass)
-        return min(full, 0.5 * self.sole[0] - self.lean_margin)
-
-
 _STAGE_OF_KIND = {"stop": 0, "double": 1, "single": 2, "push": 3}
 """Code in :data:`~mpcpush.scenario.gait.PHASES` of a gait phase kind outside the pushing phase."""
-
-
-class StartPose(NamedTuple):
-    """The robot's posture when the run starts (from the whole body's model).
-
-    Attributes:
-        left_foot, right_foot: sole positions (x, y) [m].
-        com: COG (x, y) [m].
-        hands: hand frame → 4x4 world pose.
-    """
-
-    left_foot: tuple[float, float]
-    right_foot: tuple[float, float]
-    com: np.ndarray
-    hands: Mapping[str, np.ndarray]
 
 
 class PushingController(Controller):
@@ -249,17 +117,8 @@ class PushingController(Controller):
         self._pushing = False
         plan = setup.force_plan
         self.force_planned = plan.enabled and setup.mode == "force"
-        self.balance = ForceBalance(setup.hand_height, setup.robot_mass, plan.margin)
-        self.force_error = ForceError(plan, self.balance, dt)
-        self.hand_measured: float | None = None  # the hand frames' mean x, last measured
-        self.recontact = self.x_contact  # where the transfer brings the hands back
-        self.measured_origin: float | None = None  # measured hands where the push amount counts from
-        # a capture step (mpcpush.control.capture_step): the hands letting go, then the step
-        self.capture = CaptureParams()
-        self._capturing = False
-        self._swing: Side = "left"
-        self._measured: Measurement | None = None
-        self._support: tuple[PushingCycle | None, Edges] = (None, ())
+        self.measured = MeasuredPush(plan, setup.hand_height, setup.robot_mass, dt, self.x_contact)
+        self.capture = CaptureStep()  # the hands letting go, then the step
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -272,13 +131,8 @@ class PushingController(Controller):
         t0 = state.t + s.approach if first else state.t
         lean, desired = self.lean, s.impedance.desired_force
         if self.force_planned:
-            support = double_support_polygon(left, right, *s.sole)
-            middle = 0.5 * (np.asarray(left, dtype=float) + np.asarray(right, dtype=float))
-            felt = self.force_error.mean()
-            expected, desired = planned_force(desired if first or felt is None else felt,
-                                              desired, self.balance, support, middle,
-                                              s.force_plan.release_share)
-            lean = self.lean = self.balance.shift_per_newton * expected
+            lean, desired = self.measured.lean(first, left, right, s.sole, desired)
+            self.lean = lean
         cycle = pushing_cycle(t0, left, right, tuple(state.zmp), step, lean, desired, s.timing,
                               *s.sole)
         return self._plan(cycle, state)
@@ -304,31 +158,28 @@ class PushingController(Controller):
         """End the pushing phase at ``t`` [s]: the push amount is known, plan the next cycle and
         connect it to the current plan at ``t`` (logged in :attr:`replans`); after the hands let
         go for a capture step, the capture cycle instead (:meth:`capture_replan`)."""
-        if self._capturing:
+        if self.capture.pending:
             return self.capture_replan(t)
         s = self.setup
         cap = s.impedance.max_push
         amount = self.impedance.travel if s.mode == "force" else s.position_step
         amount = min(max(amount, -cap), cap)
-        if self.force_planned and s.force_plan.measured_travel and self.measured_origin is not None \
-                and self.hand_measured is not None:
-            amount = min(amount, self.hand_measured - self.measured_origin)
+        if self.force_planned:
+            amount = self.measured.bounded(amount)
         # no step (|amount| < min_step): the feet stay, the amount accumulates into the next
         # push, counted from the same hand position (the impedance's origin is kept)
         short = s.mode == "force" and abs(amount) < s.timing.min_step
         self.origin = self.impedance.x_start if short else None
-        if not short:
-            self.measured_origin = self.hand_measured
         # the hand target at the push end carries the arm's compression under the force left
         # then (15-20 N); the hands come back to it, so that the step equals the object's motion
         self.contact = self.hand_x
-        self.recontact = recontact_x(self.hand_x, self.hand_measured, s.force_plan.standoff) \
-            if self.force_planned else self.hand_x
+        self.measured.push_end(self.hand_x, short, self.force_planned)
         self.push_amounts.append(amount)
         old = self.pieces[-1]
         solve = self._new_cycle(state_at(old, t), amount)
         cycle = self.cycles[-1]  # the re-contact within the arms' reach from the new stance
-        self.recontact = max(self.recontact, 0.5 * (cycle.left[0] + cycle.right[0]) + s.hand_reach[0])
+        self.measured.recontact = max(self.measured.recontact,
+                                      0.5 * (cycle.left[0] + cycle.right[0]) + s.hand_reach[0])
         event = Replan.between(old, self.pieces[-1], t, solve, "push end", amount)
         self.replans.append(event)
         return event
@@ -337,19 +188,14 @@ class PushingController(Controller):
         """The hands have let go (:meth:`step`): plan the capture cycle
         (:func:`~mpcpush.control.capture_step.capture_cycle`) from the measured COG state at
         ``t`` [s] and the plan's ZMP, for the measured DCM (logged in :attr:`replans`)."""
-        s, m, old = self.setup, self._measured, self.pieces[-1]
-        assert m is not None
-        self._capturing = False
-        xi = dcm(m.com[:2], m.com_vel[:2], self.omega)
-        zmp = state_at(old, t).zmp
-        cycle = capture_cycle(t, self.cycles[-1], (float(zmp[0]), float(zmp[1])), xi, self._swing,
-                              self.omega, self.lean, s.impedance.desired_force, s.timing, *s.sole,
-                              self.capture)
+        s, old = self.setup, self.pieces[-1]
+        cycle, state = self.capture.plan(t, self.cycles[-1], state_at(old, t).zmp, self.omega,
+                                         self.lean, s.impedance.desired_force, s.timing, s.sole)
         mid, (lower, upper) = 0.5 * (cycle.left[0] + cycle.right[0]), s.hand_reach
         # where the hands come back to: where they let go, within the reach from the new feet
         self.contact = min(max(self.hand_x, mid + lower), mid + upper + self.lean)
         self.origin = None
-        solve = self._plan(cycle, LIPMState.make(t, m.com[:2], m.com_vel[:2], zmp))
+        solve = self._plan(cycle, state)
         event = Replan.between(old, self.pieces[-1], t, solve, "capture step", cycle.step_length)
         self.replans.append(event)
         return event
@@ -368,22 +214,6 @@ class PushingController(Controller):
         event = Replan.between(old, self.pieces[-1], t, solve, reason, self.impedance.travel)
         self.replans.append(event)
         return event
-
-    def _capture_check(self, m: Measurement) -> None:
-        """While pushing: let go for a capture step if :func:`~mpcpush.control.capture_step.
-        needs_capture` (and the object is not pushed at the robot, :func:`~mpcpush.control.
-        pushed_back.pushed_back`): the force target ramps down at once, the lean kept; the
-        capture cycle is planned at the end of the ramp (:meth:`replan`)."""
-        cycle, s = self.cycles[-1], self.setup
-        if self._support[0] is not cycle:
-            self._support = (cycle, capture_support(cycle, *s.sole))
-        com, vel, w = m.com, m.com_vel, self.omega
-        xi = (float(com[0]) + float(vel[0]) / w, float(com[1]) + float(vel[1]) / w)  # the DCM
-        loads = (m.floor.left_force_z, m.floor.right_force_z)
-        if needs_capture(self._support[1], xi, loads, self.capture) \
-                and not pushed_back(self.impedance, m.hand_force, s.impedance.desired_force):
-            self._capturing, self._swing = True, swing_side(cycle, np.array(xi), loads)
-            self.end_push_at_cap(m.t, 0.0, "let go", self.capture.release, cycle.timeline.phases[-2].zmp_end)
 
     def steps_taken(self, t_end: float) -> list[float]:
         """The step lengths [m] of the cycles whose pushing phase began by ``t_end`` [s]."""
@@ -410,13 +240,15 @@ class PushingController(Controller):
 
     def step(self, m: Measurement) -> References:
         """Replan if the pushing phase has ended, then the COG, feet and hand references."""
-        if m.left_hand is not None and m.right_hand is not None:
-            self.hand_measured = 0.5 * (float(m.left_hand[0]) + float(m.right_hand[0]))
-        s = self.setup
-        self._measured = m
-        if s.mode == "force" and self._pushing and not self._capturing:
-            self._capture_check(m)
-        if s.push_end == "cap" and s.mode == "force" and self._pushing and not self._capturing \
+        s, capture = self.setup, self.capture
+        self.measured.observe(m)
+        capture.measured = m
+        if s.mode == "force" and self._pushing and not capture.pending and capture.check(
+                self.cycles[-1], m, self.omega, s.sole, self.impedance, s.impedance.desired_force):
+            # let go for a capture step: the force target ramps down at once, the lean kept
+            zmp_end = self.cycles[-1].timeline.phases[-2].zmp_end
+            self.end_push_at_cap(m.t, 0.0, "let go", capture.params.release, zmp_end)
+        if s.push_end == "cap" and s.mode == "force" and self._pushing and not capture.pending \
                 and should_end(self.cycles[-1], s.timing, self.impedance, m.t):
             self.end_push_at_cap(m.t)
         if m.t >= self.cycles[-1].push_end:
@@ -428,12 +260,12 @@ class PushingController(Controller):
         com, com_vel, zmp = self.reference.sample(t)
         feet = self.feet_schedule(t)
         desired, contact = self._hand_step(t, force)
-        if force is not None and self.force_planned:
+        if force is not None and self.force_planned:  # with the force error in the stabiliser
             cycle = self.cycles[-1]
-            self.force_error.update(float(force[0]), self._pushing and desired >= cycle.full_force > 0.0)
-            if self.setup.force_plan.max_error_lean > 0.0:  # the force error in the stabiliser
-                leaned_for = float(cycle.lean_at(np.array([t]))[0]) / self.balance.shift_per_newton
-                com = com + np.array([self.force_error.lean(leaned_for), 0.0])
+            shift = self.measured.com_shift(t, float(force[0]),
+                                            self._pushing and desired >= cycle.full_force > 0.0, cycle)
+            if shift is not None:
+                com = com + shift
         hands = self.hands(t, self.hand_x)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
@@ -443,9 +275,8 @@ class PushingController(Controller):
                     float(self._pushing), float(len(self.cycles) - 1), float(stage))
         s = self.setup
         weight = s.free_hand_weight + (s.hand_weight - s.free_hand_weight) * contact
-        carried = None  # the feed-forward carries the low-passed measured push (J^T f)
-        if self.force_planned and s.force_plan.feedforward and self.force_error.value is not None:
-            carried = np.array([self.force_error.value, 0.0, 0.0])
+        # the feed-forward carries the low-passed measured push (J^T f)
+        carried = self.measured.carried() if self.force_planned else None
         return References(t, com, com_vel, zmp, feet, hands, phase, weight, carried)
 
     def _hand_step(self, t: float, force: np.ndarray | None) -> tuple[float, float]:
@@ -463,9 +294,7 @@ class PushingController(Controller):
                 self.impedance.reset(self.hand_x, (mid + lower, mid + upper + self.lean), origin)
             else:
                 self.impedance.reset(self.contact, (mid + lower, mid + upper + self.lean), self.origin)
-            self.force_error.restart_mean()
-            if self.measured_origin is None:  # the first push: the palms on the object
-                self.measured_origin = self.hand_measured
+            self.measured.start_push()
         self._pushing = pushing
         contact = 1.0
         if pushing:
@@ -484,5 +313,5 @@ class PushingController(Controller):
                 self.hand_x = self.contact - s.back_off_gap * (1.0 - contact)
             else:  # to the planned re-contact point (the contact target without the force plan)
                 back = self.contact - s.back_off_gap
-                self.hand_x = back + (self.recontact - back) * contact
+                self.hand_x = back + (self.measured.recontact - back) * contact
         return desired, contact
