@@ -73,6 +73,10 @@ class ForcePlan:
             room alone; a smaller share lets a heavy object, which keeps the hand force at
             ``f_xd`` whether it sticks or slides (eq 3), be leaned for up to ``1 / share`` times
             that force (the measured force's dips are then what the margin must hold).
+        reserve: the hand force, as a share of ``f_xd``, for which the lean must keep the real
+            ZMP ``margin`` in front of the heels [-]: 1 (``f_xd``: an object that sticks); more
+            for an object pushed back at the robot (``mpcpush.control.brace``: with 1.2 the
+            robot holds a 100 N active hold on the 5 kg box, with 1 its lean carries 78 N).
     """
 
     enabled: bool = True
@@ -83,6 +87,7 @@ class ForcePlan:
     release_share: float = 1.0
     feedforward: bool = False
     measured_travel: bool = False
+    reserve: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("standoff", "margin", "max_error_lean"):
@@ -91,6 +96,8 @@ class ForcePlan:
                 raise ScenarioError(f"force_plan.{name}", v, "must be >= 0 m")
         if not (math.isfinite(self.release_share) and 0.0 < self.release_share <= 1.0):
             raise ScenarioError("force_plan.release_share", self.release_share, "must be in (0, 1]")
+        if not (math.isfinite(self.reserve) and 1.0 <= self.reserve <= 2.0):
+            raise ScenarioError("force_plan.reserve", self.reserve, "must be in [1, 2]")
         if not (math.isfinite(self.filter_time) and self.filter_time > 0.0):
             raise ScenarioError("force_plan.filter_time", self.filter_time, "must be > 0 s")
 
@@ -105,7 +112,7 @@ def recontact_x(target: float, measured: float | None, standoff: float) -> float
 
 def planned_force(measured: float, desired: float, balance: ForceBalance,
                   support: SupportPolygon, zmp: np.ndarray,
-                  release_share: float = 1.0) -> tuple[float, float]:
+                  release_share: float = 1.0, reserve: float = 1.0) -> tuple[float, float]:
     """The force the next push leans for and its desired force ``(f_e, f_xd)`` [N].
 
     ``measured`` is the force the hands felt holding ``desired`` in the last push (``desired``
@@ -115,12 +122,13 @@ def planned_force(measured: float, desired: float, balance: ForceBalance,
     keeps the ZMP ``margin`` behind the front edge) and ``R`` the rear room
     (:meth:`ForceBalance.push_limit` minus the expected force); when ``desired - R > F`` the
     desired force is lowered to ``F + R`` and ``f_e = F``. With ``release_share`` < 1 only that
-    share of ``f_e`` is assumed lost at once: ``F`` is divided by it (:class:`ForcePlan`).
+    share of ``f_e`` is assumed lost at once: ``F`` is divided by it (:class:`ForcePlan`); with
+    ``reserve`` > 1 the lower bound is ``reserve f_xd - R`` (an object pushed back harder).
     """
     front = balance.lean_limit(support, zmp) / release_share
     rear = balance.push_limit(support, zmp, 0.0)
     force = min(desired, front + rear)
-    expected = min(max(measured, force - rear, 0.0), front)
+    expected = min(max(measured, reserve * force - rear, 0.0), front)
     return expected, force
 
 
@@ -201,7 +209,8 @@ class MeasuredPush:
         middle = 0.5 * (np.asarray(left, dtype=float) + np.asarray(right, dtype=float))
         felt = self.error.mean()
         expected, desired = planned_force(desired if first or felt is None else felt, desired,
-                                          self.balance, support, middle, self.plan.release_share)
+                                          self.balance, support, middle, self.plan.release_share,
+                                          self.plan.reserve)
         return self.balance.shift_per_newton * expected, desired
 
     def bounded(self, amount: float) -> float:

@@ -31,6 +31,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from mpcpush.control.brace import Brace, BraceParams
 from mpcpush.control.capture_step import CaptureStep
 from mpcpush.control.cycle import (
     PushingCycle,
@@ -46,6 +47,7 @@ from mpcpush.control.impedance import ArmImpedance
 from mpcpush.control.interface import Controller, References, Replan
 from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.push_end import SETTLE, ramp_down, should_end
+from mpcpush.control.pushed_back import YIELD_SPEED
 from mpcpush.control.pushing_setup import PushingSetup, StartPose
 from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import Trajectory, state_at
@@ -119,6 +121,9 @@ class PushingController(Controller):
         self.force_planned = plan.enabled and setup.mode == "force"
         self.measured = MeasuredPush(plan, setup.hand_height, setup.robot_mass, dt, self.x_contact)
         self.capture = CaptureStep()  # the hands letting go, then the step
+        # an object driven at the robot (mpcpush.control.brace): hold, lean for it, give way
+        self.brace = Brace(BraceParams(), self.measured.balance, dt, setup.impedance.desired_force,
+                           0.5 * setup.sole[0])
         self._new_cycle(LIPMState.make(0.0, self.com0, (0.0, 0.0), self.com0, (0.0, 0.0)), 0.0)
 
     # --- planning -------------------------------------------------------------------------
@@ -243,7 +248,13 @@ class PushingController(Controller):
         s, capture = self.setup, self.capture
         self.measured.observe(m)
         capture.measured = m
-        if s.mode == "force" and self._pushing and not capture.pending and capture.check(
+        braced = s.mode == "force" and m.hand_force is not None and self.brace.update(
+            m.t, float(m.hand_force[0]), self._pushing and self.impedance.velocity < -YIELD_SPEED)
+        if braced and self._pushing and not capture.pending \
+                and m.t >= self.cycles[-1].push_end - s.timing.force_ramp - self.brace.params.lead:
+            hold = self.cycles[-1].timeline.phases[-2].zmp_end  # the hold goes on, leaning
+            self.end_push_at_cap(m.t, self.brace.params.extend, "held", zmp_end=hold)
+        if s.mode == "force" and self._pushing and not capture.pending and not braced and capture.check(
                 self.cycles[-1], m, self.omega, s.sole, self.impedance, s.impedance.desired_force):
             # let go for a capture step: the force target ramps down at once, the lean kept
             zmp_end = self.cycles[-1].timeline.phases[-2].zmp_end
@@ -266,6 +277,9 @@ class PushingController(Controller):
                                             self._pushing and desired >= cycle.full_force > 0.0, cycle)
             if shift is not None:
                 com = com + shift
+        if self.brace.active or self.brace.offset != 0.0:  # lean for the force held
+            cycle = self.cycles[-1]
+            com = com + np.array([self.brace.com_offset(float(cycle.lean_at(np.array([t]))[0])), 0.0])
         hands = self.hands(t, self.hand_x)
         shift = hand_force_zmp_shift(desired, self.setup.hand_height, self.setup.robot_mass)
         expected = (float(zmp[0]) + shift, float(zmp[1]) + 0.0)
@@ -300,6 +314,8 @@ class PushingController(Controller):
         if pushing:
             assert force is not None
             if s.mode == "force":
+                if self.brace.active:  # give way slowly
+                    desired = self.brace.force(desired, float(cycle.lean_at(np.array([t]))[0]))
                 self.hand_x = self.impedance.step(float(force[0]), desired)
             else:
                 span = cycle.push_end - s.timing.force_ramp - begin
