@@ -112,8 +112,8 @@ def test_an_active_hold_is_held_in_double_support_and_the_push_resumes():
     (the robot holds in double support, never steps while the box is driven at it); no palm
     force in single support above 10 N in the whole run; the box's near face never more than
     6 cm closer to the pelvis than at the hold's start (5.0 cm measured: the arms' compliance
-    under 85 N and the slow give-way); after the hold a forward step (>= 0.1 m; 0.153 m) and the
-    box pushed >= 0.1 m further by 14 s (0.155 m); from the log."""
+    under 85 N and the slow give-way); after the hold a forward step (>= 0.1 m; 0.172 m) and the
+    box pushed >= 0.1 m further by 14 s; from the log."""
     options = PushOptions(mass=5.0, duration=14.0, hold=parse_hold("6.3:10.3:100:active", 70.0),
                           force_plan=ForcePlan(reserve=1.2))
     result = run_push(options)

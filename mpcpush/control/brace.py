@@ -28,7 +28,8 @@ yield (eq 4 driving them back faster than
   down to the arms' reach; against an object that only resists, eq (4) then settles at
   ``f_xd`` itself, under ``leave``, so the brace cannot hold itself on;
 - **resumes** when the low-passed force falls under :attr:`BraceParams.leave` ``f_xd`` (the
-  person let go): the extended hold ends with the cycle's own ramp-down and its step.
+  person let go): the hold goes on for ``extend`` (the hands push the object on), then the force
+  ramps down with the virtual ZMP back to the feet's middle, and the cycle steps.
 
 Not built: a step back when the hands reach their reach. The person's force is applied whatever
 the object does, so with the palms under 10 N (the rule of a step) a 100 N push would drive a

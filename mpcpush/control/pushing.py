@@ -248,12 +248,17 @@ class PushingController(Controller):
         s, capture = self.setup, self.capture
         self.measured.observe(m)
         capture.measured = m
+        was = self.brace.active
         braced = s.mode == "force" and m.hand_force is not None and self.brace.update(
             m.t, float(m.hand_force[0]), self._pushing and self.impedance.velocity < -YIELD_SPEED)
-        if braced and self._pushing and not capture.pending \
-                and m.t >= self.cycles[-1].push_end - s.timing.force_ramp - self.brace.params.lead:
-            hold = self.cycles[-1].timeline.phases[-2].zmp_end  # the hold goes on, leaning
-            self.end_push_at_cap(m.t, self.brace.params.extend, "held", zmp_end=hold)
+        if self._pushing and not capture.pending and (braced or was):
+            cycle, extend = self.cycles[-1], self.brace.params.extend
+            if not braced:  # the person let go: push on, then the ramp-down to the feet's middle
+                middle = (0.5 * (cycle.left[0] + cycle.right[0]), 0.5 * (cycle.left[1] + cycle.right[1]))
+                self.end_push_at_cap(m.t, extend, "let go by the person", zmp_end=middle)
+            elif m.t >= cycle.push_end - s.timing.force_ramp - self.brace.params.lead:
+                hold = cycle.timeline.phases[-2].zmp_end  # the hold goes on, leaning
+                self.end_push_at_cap(m.t, extend, "held", zmp_end=hold)
         if s.mode == "force" and self._pushing and not capture.pending and not braced and capture.check(
                 self.cycles[-1], m, self.omega, s.sole, self.impedance, s.impedance.desired_force):
             # let go for a capture step: the force target ramps down at once, the lean kept
