@@ -173,6 +173,9 @@ class PushLimits:
             ``step_double_support`` [s] in double support.
         arm_reach: shoulder to palm centre, arm stretched [m]; ``None``: the length of the
             arm chain at zero angles (sum of the joint-to-joint distances, an upper bound).
+        steer_hand_y: the palms' lateral offset while steering the object (``--goal``,
+            ``--path``; docs/steering.md): a longer lever for the hand-force difference [m];
+            ``None``: ``hand_y``.
     """
 
     hand_height: float = 0.95
@@ -186,6 +189,7 @@ class PushLimits:
     step_time: float = 0.8
     step_double_support: float = 0.2
     arm_reach: float | None = None
+    steer_hand_y: float | None = None
 
 
 @dataclass(frozen=True)
@@ -411,9 +415,9 @@ def profile_from_dict(raw: Mapping[str, Any], name: str = "", base: str | Path =
     numbers = {"hand_height": "m", "hand_y": "m", "distance": "m", "object_mass": "kg",
                "object_width": "m", "object_height": "m", "desired_force": "N", "max_push": "m",
                "step_time": "s", "step_double_support": "s"}
-    u.keys((*numbers, "arm_reach"))
+    u.keys((*numbers, "arm_reach", "steer_hand_y"))
     push = PushLimits(**{k: u.number(k, getattr(ud, k), unit=unit) for k, unit in numbers.items()},
-                      arm_reach=u.optional("arm_reach", "m"))
+                      arm_reach=u.optional("arm_reach", "m"), steer_hand_y=u.optional("steer_hand_y", "m"))
     fl, fd = top.sub("fall", required=True), FallLimits()
     fl.keys(("min_base_height", "max_tilt"))
     fall = FallLimits(fl.number("min_base_height", strict=False, unit="m"),

@@ -220,9 +220,10 @@ def add_video_flags(sp: argparse.ArgumentParser, required: bool = False) -> None
                     help="write an H.264 MP4 of the run (30 fps, offscreen; time, phase, hand "
                     "force, ZMP, support polygon and COG drawn in; needs "
                     'pip install "mpcpush[video]")')
-    sp.add_argument("--camera", default="side", choices=("side", "follow", "wide", "top"),
+    sp.add_argument("--camera", default="side", choices=("side", "follow", "wide", "top", "turn"),
                     help="the video's camera: side (robot and object in view), follow (close on "
-                    "the robot), wide (still, the whole run in view) or top (from above)")
+                    "the robot), wide (still, the whole run in view), top (from above) or turn "
+                    "(beside the push, swinging with it through a steering run's turns)")
     sp.add_argument("--video-size", metavar="WxH", help="frame size of the video [px] (default 640x480)")
 
 

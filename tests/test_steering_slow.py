@@ -79,11 +79,13 @@ def test_goal_run_keeps_the_paper_rules(goal_run):
     assert palms_in_single_support(a) <= 10.0
 
 
-def test_talos_goal_within_10cm_and_10deg():
-    """TALOS pushes its 5 kg box to (2.0, 1.0, 90 deg) within 10 cm and 10 deg (measured 2.0 cm,
-    2.2 deg), no fall, ZMP margin >= 0 on its rotated soles, palms <= 10 N in single support.
-    (G1 misses it: docs/steering.md.)"""
-    run = run_push(PushOptions(robot="talos", duration=120.0, steer=Steering(goal=(2.0, 1.0, 90.0))))
+@pytest.mark.parametrize("robot", ["talos", "g1"])
+def test_robot_goal_within_10cm_and_10deg(robot):
+    """TALOS (its 5 kg box) and G1 (its 3 kg box, 0.5 m wide, 40 N, the palms 0.22 m off its
+    centre line while steering: ``push.steer_hand_y``) push their box to (2.0, 1.0, 90 deg)
+    within 10 cm and 10 deg in 120 s (measured: TALOS 2.0 cm, 2.2 deg; G1 9.1 cm, 2.9 deg),
+    no fall, ZMP margin >= 0 on the rotated soles, palms <= 10 N in single support."""
+    run = run_push(PushOptions(robot=robot, duration=120.0, steer=Steering(goal=(2.0, 1.0, 90.0))))
     a = run.arrays
     assert not run.summary["fell"]
     pose = a["object_pose"][-1]

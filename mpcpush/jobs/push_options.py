@@ -350,9 +350,12 @@ class PushOptions:
     def setup(self) -> PushingSetup:
         """The pushing controller's parameters."""
         r, body = self.resolved(), self.body
+        hand_y = body.profile.push.hand_y
+        if self.steer is not None and body.profile.push.steer_hand_y is not None:
+            hand_y = body.profile.push.steer_hand_y  # the steering's lever (docs/steering.md)
         return PushingSetup(self.near_face, self.mode, self.impedance_params,
                             typing.cast(PushingTiming, r.timing), self.push_height,
-                            hand_y=body.profile.push.hand_y, hand_reach=self.hand_reach(),
+                            hand_y=hand_y, hand_reach=self.hand_reach(),
                             position_step=typing.cast(float, r.position_step),
                             step_height=body.profile.walk.step_height, robot_mass=body.mass,
                             sole=body.sole, palm_reach=body.profile.palm_reach,

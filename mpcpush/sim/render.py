@@ -126,6 +126,9 @@ class SideCamera:
     ``azimuth``, from far enough that the points' horizontal spread plus ``margin`` on each side
     fits the image width, and never nearer than ``min_distance``. With the default azimuth it
     looks along +y: the robot's +x (the pushing direction) points to the right of the image.
+    With ``turning``, the azimuth is measured from the heading of the first point to the last
+    (the robot to the object it pushes): during a turn the camera swings with the push, so the
+    object stays beside the robot in the image, never behind it (docs/steering.md).
 
     Attributes:
         azimuth: heading of the view [deg]; 90 looks along +y.
@@ -133,6 +136,7 @@ class SideCamera:
         height: height of the point looked at [m].
         min_distance: nearest distance to that point [m].
         margin: room left beyond the outermost points, horizontally [m].
+        turning: ``azimuth`` relative to the heading from the first point to the last.
     """
 
     azimuth: float = 90.0
@@ -140,19 +144,24 @@ class SideCamera:
     height: float = 0.7
     min_distance: float = 2.6
     margin: float = 0.9
+    turning: bool = False
 
     def place(self, camera: mujoco.MjvCamera, points: np.ndarray, fovy: float, aspect: float) -> None:
         """Set ``camera`` (free) from ``points`` (k, 3) [m], vertical field of view ``fovy``
         [deg] and image aspect ratio ``aspect`` (width / height)."""
         lo, hi = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
         middle = 0.5 * (lo + hi)
-        az = math.radians(self.azimuth)
+        azimuth = self.azimuth
+        ahead = points[-1, :2] - points[0, :2]
+        if self.turning and float(np.hypot(*ahead)) > 1e-6:
+            azimuth += math.degrees(math.atan2(ahead[1], ahead[0]))
+        az = math.radians(azimuth)
         right = np.array([math.sin(az), -math.cos(az)])  # the image's horizontal, on the floor
         spread = float(np.ptp(points[:, :2] @ right))
         half_fovx = math.atan(aspect * math.tan(math.radians(0.5 * fovy)))
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         camera.lookat[:] = (middle[0], middle[1], self.height)
-        camera.azimuth, camera.elevation = self.azimuth, self.elevation
+        camera.azimuth, camera.elevation = azimuth, self.elevation
         camera.distance = max(self.min_distance, (0.5 * spread + self.margin) / math.tan(half_fovx))
 
 
@@ -174,10 +183,12 @@ VIEWS = {"side": View(SideCamera()),
          "follow": View(SideCamera(azimuth=125.0, elevation=-15.0, min_distance=2.2, margin=0.4),
                         robot_only=True),
          "wide": View(SideCamera(elevation=-12.0, margin=1.2), fixed=True),
-         "top": View(SideCamera(elevation=-80.0, height=0.0, min_distance=3.0, margin=0.6))}
+         "top": View(SideCamera(elevation=-80.0, height=0.0, min_distance=3.0, margin=0.6)),
+         "turn": View(SideCamera(elevation=-25.0, turning=True))}
 """The cameras by name: ``side`` (beside the scene, keeping the robot and the object in view,
 the default), ``follow`` (three-quarter view close on the robot), ``wide`` (still, the whole
-run in view: progress shows as motion) and ``top`` (from above)."""
+run in view: progress shows as motion), ``top`` (from above) and ``turn`` (beside the push,
+swinging with it: the robot and the object side by side through a steering run's turns)."""
 
 
 def view(name: str) -> View:
