@@ -1,5 +1,6 @@
 """Steering runs in closed loop (``-m slow``, docs/steering.md): the 5 kg box to (2.0 m, 1.0 m,
-90 deg) with the analytic and the lmpc planner, and the bundled S-shaped path. Every figure is
+90 deg) with the analytic and the lmpc planner (and its video from the ``turn`` camera), TALOS
+and G1 to the same goal, and the bundled S-shaped path. Every figure is
 recomputed here from the log (object pose, sole poses and forces, palm contact forces)."""
 
 from __future__ import annotations
@@ -10,9 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
+from steer_frames import box_visible
 
 from mpcpush.control.steer_path import Steering, read_path_file
 from mpcpush.jobs.push import PushOptions, run_push
+from mpcpush.jobs.render import run_scene
+from mpcpush.output.recording import scene_digest
 
 pytestmark = pytest.mark.slow
 
@@ -55,6 +59,16 @@ def palms_in_single_support(a: dict) -> float:
     return float(palms[single].max()) if single.any() else 0.0
 
 
+def shown(name: str, a: dict, goal: tuple[float, float, float], margin: float, palms: float) -> None:
+    """Print the run's end error, ZMP margin and palm force (``pytest -s``: the figures of
+    docs/steering.md's table)."""
+    pose = a["object_pose"][-1]
+    moved = np.nonzero(np.hypot(*np.diff(a["object_pose"][:, :2], axis=0).T) > 1e-5)[0]
+    print(f"{name}: {100 * math.hypot(pose[0] - goal[0], pose[1] - goal[1]):.1f} cm, "
+          f"{abs(math.degrees(heading(pose[None, 3:])[0]) - goal[2]):.1f} deg, ZMP margin "
+          f"{1000 * margin:.1f} mm, palms {palms:.1f} N, still from {a['t'][moved[-1]]:.1f} s")
+
+
 @pytest.fixture(scope="module", params=["analytic", "lmpc"])
 def goal_run(request):
     return run_push(PushOptions(mass=5.0, duration=100.0, planner=request.param,
@@ -62,8 +76,8 @@ def goal_run(request):
 
 
 def test_goal_reached_within_5cm_and_5deg(goal_run):
-    """The box ends within 5 cm and 5 deg of (2.0, 1.0, 90 deg) (measured: analytic 2.1 cm,
-    2.7 deg; lmpc 3.3 cm, 2.2 deg), no fall, the run to its end (100 s <= 120 s)."""
+    """The box ends within 5 cm and 5 deg of (2.0, 1.0, 90 deg) (measured: analytic 4.0 cm,
+    3.1 deg; lmpc 4.5 cm, 2.6 deg), no fall, the run to its end (100 s <= 120 s)."""
     a, s = goal_run.arrays, goal_run.summary
     assert not s["fell"] and len(a["t"]) == round(100.0 / s["control_period"])
     pose = a["object_pose"][-1]
@@ -72,18 +86,20 @@ def test_goal_reached_within_5cm_and_5deg(goal_run):
 
 
 def test_goal_run_keeps_the_paper_rules(goal_run):
-    """Measured ZMP inside the loaded rotated soles (margin >= 0; measured 24 and 32 mm),
+    """Measured ZMP inside the loaded rotated soles (margin >= 0; measured 18 and 29 mm),
     palms <= 10 N on the box in single support (measured 0.0 N: no pushing on one foot)."""
     a = goal_run.arrays
-    assert zmp_margin(a) >= 0.0
-    assert palms_in_single_support(a) <= 10.0
+    margin, palms = zmp_margin(a), palms_in_single_support(a)
+    shown(goal_run.summary["planner"], a, (2.0, 1.0, 90.0), margin, palms)
+    assert margin >= 0.0
+    assert palms <= 10.0
 
 
 @pytest.mark.parametrize("robot", ["talos", "g1"])
 def test_robot_goal_within_10cm_and_10deg(robot):
     """TALOS (its 5 kg box) and G1 (its 3 kg box, 0.5 m wide, 40 N, the palms 0.22 m off its
     centre line while steering: ``push.steer_hand_y``) push their box to (2.0, 1.0, 90 deg)
-    within 10 cm and 10 deg in 120 s (measured: TALOS 2.0 cm, 2.2 deg; G1 9.1 cm, 2.9 deg),
+    within 10 cm and 10 deg in 120 s (measured: TALOS 2.9 cm, 2.8 deg; G1 9.1 cm, 3.1 deg),
     no fall, ZMP margin >= 0 on the rotated soles, palms <= 10 N in single support."""
     run = run_push(PushOptions(robot=robot, duration=120.0, steer=Steering(goal=(2.0, 1.0, 90.0))))
     a = run.arrays
@@ -91,8 +107,10 @@ def test_robot_goal_within_10cm_and_10deg(robot):
     pose = a["object_pose"][-1]
     assert math.hypot(pose[0] - 2.0, pose[1] - 1.0) <= 0.10
     assert abs(math.degrees(heading(pose[None, 3:])[0]) - 90.0) <= 10.0
-    assert zmp_margin(a, run.summary["robot"]["sole"]) >= 0.0
-    assert palms_in_single_support(a) <= 10.0
+    margin, palms = zmp_margin(a, run.summary["robot"]["sole"]), palms_in_single_support(a)
+    shown(robot, a, (2.0, 1.0, 90.0), margin, palms)
+    assert margin >= 0.0
+    assert palms <= 10.0
 
 
 def test_s_path_tracked_within_10cm():
@@ -109,7 +127,25 @@ def test_s_path_tracked_within_10cm():
     r = centre[:, None, :] - path[None, :-1]
     u = np.clip(np.einsum("nkj,kj->nk", r, seg) / np.einsum("kj,kj->k", seg, seg), 0, 1)
     dist = np.linalg.norm(r - u[..., None] * seg, axis=2).min(axis=1)
+    print(f"S path: cross-track max {100 * dist.max():.1f} cm")
     assert dist.max() <= 0.10
     assert np.linalg.norm(a["object_pose"][-1, :2] - path[-1]) <= 0.10
-    assert zmp_margin(a) >= 0.0
-    assert palms_in_single_support(a) <= 10.0
+    margin, palms = zmp_margin(a), palms_in_single_support(a)
+    shown("S path", a, (*path[-1], math.degrees(math.atan2(*(path[-1] - path[-2])[::-1]))), margin, palms)
+    assert margin >= 0.0
+    assert palms <= 10.0
+
+
+def test_turn_camera_keeps_the_box_in_view_through_the_turn(goal_run, gl):
+    """The ``turn`` camera (``--camera turn``) over the goal run's logged video rows, every 4 s:
+    it draws at least 90 % of the box's unoccluded pixels in every frame (measured with the
+    analytic planner: 99.5 % at least); the ``side`` camera, looking along +y while the box
+    turns to +y, loses much of it behind the robot (< 70 %; measured: 55 % once turned)."""
+    scene = run_scene(goal_run.summary)
+    assert scene_digest(scene.xml) == str(goal_run.video_log["scene_sha256"])
+    t, qpos = goal_run.video_log["t_video"], goal_run.video_log["qpos_video"]
+    pick = np.searchsorted(t, np.arange(0.0, t[-1], 4.0))
+    turn, side = (box_visible(scene.xml, camera, qpos[pick]) for camera in ("turn", "side"))
+    print(f"box in view: turn camera {turn.min():.3f}, side camera {side.min():.3f} at least")
+    assert turn.min() >= 0.9, turn
+    assert side.min() < 0.7, side

@@ -12,6 +12,7 @@ if one was asked: :class:`~mpcpush.output.recording.Video`); :func:`write_output
 
 from __future__ import annotations
 
+import math
 import typing
 from collections.abc import Mapping, MutableMapping
 from dataclasses import dataclass, field, replace
@@ -169,8 +170,10 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     arrays["phase_schedule"] = phase_schedule(plans, log.sim_time)
     summary = _summary(options, ctl, arrays, log, _effective_options(options, ctl, loop))
     if isinstance(ctl, SteeringController):
+        goal = ctl.steering.goal  # the goal's heading, else the path's last one
         summary["steering"] = steering_figures(arrays, ctl.follower.path.points.tolist(),
-                                               ctl.follower.path.end_yaw)
+                                               ctl.follower.path.end_yaw if goal is None else
+                                               math.radians(goal[2]))
     return PushResult(summary, arrays, recording.arrays(), recording.path)
 
 
