@@ -62,8 +62,7 @@ def loaded_support_margin(arrays: RunLog | Mapping[str, np.ndarray], length: flo
     centres = [arrays[f"{s}_foot"][:, :2] for s in SIDES]
     yaws = [yaw(arrays[f"{s}_sole_pose"][:, 3:]) if f"{s}_sole_pose" in arrays
             else np.zeros(len(t)) for s in SIDES]
-    return soles_margin(arrays["zmp"], (centres[0], centres[1]), (yaws[0], yaws[1]), (on[0], on[1]),
-                        length, width)
+    return soles_margin(arrays["zmp"], centres, yaws, on, length, width)
 
 
 def planned_support_margin(arrays: Mapping[str, np.ndarray], zmp: np.ndarray, length: float,
