@@ -26,6 +26,7 @@ from mpcpush.cli_flags import (
     add_robot_flag,
     add_run_flags,
     add_video_flags,
+    force_flag,
     path_arg,
     push_report,
     subparsers,
@@ -415,9 +416,10 @@ def parser() -> argparse.ArgumentParser:
                     help="object mass [kg] (default: the robot's, builtin 5; 0: no object, the hands "
                     "push air)")
     sp.add_argument("--friction", type=float, help="object-floor friction (default 0.3)")
-    sp.add_argument("--force", type=float, metavar="N",
+    sp.add_argument("--force", type=force_flag, metavar="N|adaptive",
                     help="desired pushing force f_xd of eq (3) [N] (impedance.desired_force; "
-                    "default: the robot's, builtin 70)")
+                    "default: the robot's, builtin 70); adaptive: lean into the object (--lean) with "
+                    "a force rising until it moves (docs/pushing.md, Heavy pushes by leaning)")
     sp.add_argument("--lean", action="store_true",
                     help="lean into a heavy object: plan eq (1)'s full lean for --force (up to 4x what "
                     "the paper's plan carries), 1.2 s force ramps, the object 0.36 m ahead unless "

@@ -35,6 +35,20 @@ FLAG_PATHS = {"robot": "robot", "mass": "mass", "friction": "friction", "duratio
 """The flags (argparse destinations) that set one option path as they are."""
 
 
+ADAPTIVE = "adaptive"
+"""``--force adaptive``: the leaning controller's adaptive desired force (docs/pushing.md)."""
+
+
+def force_flag(text: str) -> float | str:
+    """``--force N|adaptive``: a force [N] or :data:`ADAPTIVE` (argparse refuses anything else)."""
+    if text.strip().lower() == ADAPTIVE:
+        return ADAPTIVE
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a force [N] or {ADAPTIVE!r}, got {text!r}") from None
+
+
 def _given(args: argparse.Namespace) -> dict[str, Any]:
     return {path: getattr(args, dest) for dest, path in FLAG_PATHS.items()
             if getattr(args, dest, None) is not None}
@@ -70,6 +84,9 @@ def push_options(args: argparse.Namespace) -> Any:
     from mpcpush.jobs.push_options import parse_disturbance, parse_hold
     from mpcpush.sweeps.run_file import run_options
 
+    adaptive = getattr(args, "force", None) == ADAPTIVE
+    if adaptive:
+        args = argparse.Namespace(**{**vars(args), "force": None})
     values, _ = _file(args, "push")
     overrides = _common(args)
     if args.disturb is not None:
@@ -84,10 +101,10 @@ def push_options(args: argparse.Namespace) -> Any:
     if steer is not None:
         overrides["steer"] = steer
     options = run_options("push", values, overrides)
-    if getattr(args, "lean", False):
+    if adaptive or getattr(args, "lean", False):
         from mpcpush.jobs.heavy import lean_into  # the jobs (mujoco): after video_of
 
-        options = lean_into(options, options.impedance_params.desired_force)
+        options = lean_into(options, None if adaptive else options.impedance_params.desired_force)
     return options
 
 

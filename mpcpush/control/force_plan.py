@@ -69,6 +69,12 @@ class ForcePlan:
             room alone; a smaller share lets a heavy object, which keeps the hand force at
             ``f_xd`` whether it sticks or slides (eq 3), be leaned for up to ``1 / share`` times
             that force (the measured force's dips are then what the margin must hold).
+        lean: the leaning controller of heavy pushes
+            (:class:`~mpcpush.control.leaning.LeaningController`, ``--lean``).
+        adaptive_rate: with ``lean``, the adaptive desired force's ramp [N/s]
+            (:mod:`mpcpush.control.leaning`; 0: the fixed ``f_xd``).
+        moving_speed: the measured hands' speed above which the object counts as moving [m/s].
+        moving_hold: how long the adaptive force holds once the object moves [s].
     """
 
     enabled: bool = True
@@ -79,8 +85,16 @@ class ForcePlan:
     release_share: float = 1.0
     feedforward: bool = False
     measured_travel: bool = False
+    lean: bool = False
+    adaptive_rate: float = 0.0
+    moving_speed: float = 0.03
+    moving_hold: float = 2.0
 
     def __post_init__(self) -> None:
+        for name, unit in (("adaptive_rate", "N/s"), ("moving_speed", "m/s"), ("moving_hold", "s")):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ScenarioError(f"force_plan.{name}", v, f"must be >= 0 {unit}")
         for name in ("standoff", "margin", "max_error_lean"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):

@@ -26,6 +26,7 @@ limit is the ZMP: the reach and the torques were not binding in the cases measur
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
@@ -34,8 +35,11 @@ from mpcpush.control.balance import ForceBalance
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.force_plan import planned_force
 from mpcpush.control.impedance import ImpedanceParams
+from mpcpush.control.leaning import LeaningController
+from mpcpush.jobs.metrics import loaded_support_margin
 from mpcpush.jobs.push_options import MIN_STEP, TRANSFER, PushOptions
 from mpcpush.lipm.support import double_support_polygon
+from mpcpush.loop.torques import PeakTorque
 
 RELEASE_SHARE = 0.25
 """Share of the expected force whose sudden loss the heavy lean must survive [-]."""
@@ -47,16 +51,67 @@ DISTANCE = 0.36
 """The object's near face ahead of the feet's sole centres [m]."""
 MAX_PUSH = 0.12
 """Cap of the hands' travel per pushing phase [m]."""
+ADAPTIVE_RATE = 100.0
+"""The adaptive desired force's ramp [N/s] (``--force adaptive``): 188 N over 1.2 s (157 N/s)
+kept the COG on its plan, 125 N over 0.3 s (417 N/s) did not."""
+TORQUE_FROM = 0.1
+"""[s]: the peak torque is recorded from then on (the first rows settle the robot on its feet)."""
 
 
-def lean_into(options: PushOptions, force: float) -> PushOptions:
+def lean_into(options: PushOptions, force: float | None) -> PushOptions:
     """``options`` made to lean into the push with the desired force ``force`` [N] (module
-    docstring); the object distance is :data:`DISTANCE` unless ``options`` gives one."""
+    docstring), or with ``None`` the adaptive force (:mod:`mpcpush.control.leaning`: a ramp of
+    :data:`ADAPTIVE_RATE` to the lean's :func:`capacity` until the object moves); the object
+    distance is :data:`DISTANCE` unless ``options`` gives one."""
     timing = PushingTiming(push=PUSH, transfer=TRANSFER, force_ramp=FORCE_RAMP, min_step=MIN_STEP)
-    plan = replace(options.force_plan, release_share=RELEASE_SHARE, measured_travel=True)
-    return replace(options, impedance=ImpedanceParams(desired_force=force, max_push=MAX_PUSH),
-                   timing=timing, force_plan=plan,
-                   distance=DISTANCE if options.distance is None else options.distance)
+    plan = replace(options.force_plan, release_share=RELEASE_SHARE, measured_travel=True, lean=True,
+                   adaptive_rate=0.0 if force is not None else ADAPTIVE_RATE)
+    leaning = replace(options, timing=timing, force_plan=plan,
+                      distance=DISTANCE if options.distance is None else options.distance)
+    desired = capacity(leaning)[0] if force is None else force
+    return replace(leaning, impedance=ImpedanceParams(desired_force=desired, max_push=MAX_PUSH))
+
+
+def lean_hooks(controller: object) -> tuple[PeakTorque, ...]:
+    """The ``run_push`` hooks of a leaning controller (the peak joint torque), none otherwise."""
+    return (PeakTorque(start=TORQUE_FROM),) if isinstance(controller, LeaningController) else ()
+
+
+def lean_summary(controller: object, arrays: Mapping[str, np.ndarray], sole: tuple[float, float],
+                 hooks: tuple[object, ...]) -> dict[str, object]:
+    """What a leaning push adds to ``summary.json`` (``{"lean": ...}``; nothing for another
+    controller), measured from the log ``arrays``: the largest desired force and the mean
+    measured hand force while the desired force was within 1 % of it, the capacity, whether the
+    object was too heavy (its x travel below ``min_step``: no step) and each limit's use at that
+    force: the ZMP (1 - the measured ZMP's smallest margin in the soles in contact over half the
+    sole length), the torque (the peak actuator force over its limit, :class:`PeakTorque`) and
+    the reach (the hand target's largest x ahead of the feet over the impedance's upper bound);
+    the binding limit is the most used one."""
+    if not isinstance(controller, LeaningController):
+        return {}
+    desired = arrays["desired_force"]
+    top = float(desired.max())
+    at_top = desired >= 0.99 * top
+    obj = arrays.get("object_pos")
+    travel = 0.0 if obj is None else float(obj[-1, 0] - obj[0, 0])
+    margin = loaded_support_margin(arrays, *sole)[at_top]
+    feet = 0.5 * (arrays["left_foot"][at_top, 0] + arrays["right_foot"][at_top, 0])
+    setup = controller.setup
+    upper = setup.hand_reach[1] + controller.lean
+    torque = next((h for h in hooks if isinstance(h, PeakTorque)), None)
+    use = {"zmp": 1.0 - float(np.nanmin(margin)) / (0.5 * sole[0]) if margin.size else 0.0,
+           "torque": torque.ratio()[0] if torque is not None else float("nan"),
+           "reach": float(np.max(arrays["hand_target_x"][at_top] - feet)) / upper}
+    record = controller.gait_summary(0.0)["lean"]
+    assert isinstance(record, dict)
+    return {"lean": {**record,
+                     "desired_force_max_n": top,
+                     "hand_force_at_max_n": float(arrays["hand_force"][at_top, 0].mean()),
+                     "object_travel_m": travel,
+                     "too_heavy": travel < setup.timing.min_step,
+                     "limit_use": use,
+                     "peak_torque_joint": torque.ratio()[1] if torque is not None else "",
+                     "binding_limit": max(use, key=lambda k: -1.0 if np.isnan(use[k]) else use[k])}}
 
 
 def capacity(options: PushOptions) -> tuple[float, float]:

@@ -22,9 +22,11 @@ import numpy as np
 
 from mpcpush.api_checks import instance
 from mpcpush.control.continuous import ContinuousGait, ContinuousPushingController
+from mpcpush.control.leaning import lean_controller
 from mpcpush.control.pushing import PushingController, StartPose
 from mpcpush.control.steering import SteeringController
 from mpcpush.files import OutputDir
+from mpcpush.jobs.heavy import lean_hooks, lean_summary
 from mpcpush.jobs.metrics import (
     final_com_error,
     loaded_support_margin,
@@ -157,6 +159,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     label = f"{options.object_mass:g} kg" if options.object is not None else "no object"
     contacts = ContactRecorder(loop.plant.scene,
                                capacity=round(options.duration / loop.plant.dt_control))
+    hooks = (*hooks, *lean_hooks(ctl))  # the leaning controller's peak torque (jobs/heavy.py)
     log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
                                   options.body.sole, video, viewer, progress, (*hooks, contacts))
     arrays = log.arrays()
@@ -171,6 +174,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     if isinstance(ctl, SteeringController):
         summary["steering"] = steering_figures(arrays, ctl.follower.path.points.tolist(),
                                                ctl.follower.path.end_yaw)
+    summary.update(lean_summary(ctl, arrays, options.body.sole, hooks))  # jobs/heavy.py
     return PushResult(summary, arrays, recording.arrays(), recording.path)
 
 
@@ -201,7 +205,7 @@ def push_loop(options: PushOptions) -> tuple[ClosedLoop, PushingController | Con
         ctl = SteeringController(planner, setup, pose, dt, w, options.steer, options.object.depth)
     else:
         ctl = (ContinuousPushingController(planner, setup, gait, pose, dt, w)
-               if options.gait == "continuous" else PushingController(planner, setup, pose, dt, w))
+               if options.gait == "continuous" else lean_controller(setup)(planner, setup, pose, dt, w))
     return loop, ctl
 
 

@@ -23,6 +23,7 @@ from mpcpush.control.continuous import ContinuousGait
 from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.force_plan import ForcePlan
 from mpcpush.control.impedance import ImpedanceParams
+from mpcpush.control.leaning import first_lean
 from mpcpush.control.push_end import PUSH_ENDS
 from mpcpush.control.pushing import PushingSetup
 from mpcpush.control.steer_path import Steering
@@ -336,6 +337,8 @@ class PushOptions:
         arms = typing.cast(ArmReach, self.body.arms)
         (sx, sz), arm = arms.shoulder, arms.arm_length
         start = self.near_face - arms.palm_reach
+        if r.force_plan.lean:  # the leaning COG carries the shoulders forward (the IK's approach)
+            sx += first_lean(self.setup())
         reach = [math.hypot(x - sx, self.push_height - sz)
                  for x in (start, start + self.impedance_params.max_push - self.lean)]
         if max(reach) > ARM_REACH_USE * arm:

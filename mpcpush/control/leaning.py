@@ -1,0 +1,210 @@
+"""Leaning into a heavy object (issue 24): the stop-and-push controller with an adaptive desired
+force and a capture check that allows for eq (1)'s lean.
+
+:class:`LeaningController` is the :class:`~mpcpush.control.pushing.PushingController` of
+``--lean`` (:func:`~mpcpush.jobs.heavy.lean_into`) with two changes:
+
+- **the capture check of a leaning robot**: with the hands pushing ``f``, the pendulum balances
+  over the virtual ZMP, the real one plus ``k f`` (eq 1, ``k = z_H / (M g)``), so the measured
+  DCM of a robot leaning into a 130 N push sits 0.2 m ahead of its toes while it stands still.
+  The check (:func:`~mpcpush.control.capture_step.needs_capture`) is made on the DCM moved back
+  by ``k f`` for the low-passed measured force: without it every heavy push let go at once for a
+  capture step toward the object (58 kg at 188 N: a fall at 7.3 s, palms at 1.4 kN);
+- **the adaptive desired force** (``--force adaptive``, ``ForcePlan.adaptive_rate`` > 0): each
+  pushing phase ramps the desired force, and eq (1)'s lean with it, at ``adaptive_rate`` towards
+  the lean's capacity (:func:`~mpcpush.jobs.heavy.capacity`); once the hands move forward faster
+  than ``moving_speed`` for :data:`CONFIRM` while they feel at least :data:`CONTACT_FORCE` (the
+  object slides: the palms are on it and it gives), the rest of the phase is replanned
+  (:func:`hold_at`): the desired force is held at its value then (the force under which the
+  object gave; the measured force lags the ramp by 10-20 N) for ``moving_hold`` with eq (1)'s
+  lean for it, then the ramp down. The next phase ramps to ``HEADROOM`` times that force (what keeps it
+  moving) and again holds when it moves; a phase that reaches the capacity without motion is
+  counted (:attr:`LeaningController.stuck`): the object is too heavy for the pose, and the feet
+  stay (the push amount is below ``min_step``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from mpcpush.control.balance import ForceBalance
+from mpcpush.control.cycle import PushingCycle
+from mpcpush.control.force_plan import planned_force
+from mpcpush.control.interface import References, Replan
+from mpcpush.control.pushing import PushingController, PushingSetup, StartPose
+from mpcpush.lipm.model import LIPMState
+from mpcpush.lipm.spline import from_sections, hermite_cubic
+from mpcpush.lipm.support import SupportPolygon, double_support_polygon
+from mpcpush.lipm.trajectory import state_at
+from mpcpush.planning.planner import Planner
+from mpcpush.scenario.gait import Phase, PhaseTimeline
+from mpcpush.sim.measurement import Measurement
+
+CONFIRM = 0.1
+"""[s]: how long the hands must move for the object to count as moving."""
+CONTACT_FORCE = 20.0
+"""[N]: the force the hands must feel for their motion to be the object's (closing the 5 mm
+re-contact gap they move at ``f_xd / c`` feeling nothing)."""
+BLEND = 0.3
+"""[s]: the desired force's blend from its value when the object moves to the force held."""
+HEADROOM = 1.1
+"""[-]: the next phase ramps to this times the force at which the object moved."""
+SPEED_FILTER = 0.05
+"""[s]: time constant of the measured hands' speed low-pass."""
+
+
+def hold_at(cycle: PushingCycle, t: float, force: float, hold: float, ramp: float) -> PushingCycle:
+    """The rest of ``cycle``'s pushing phase from ``t`` [s]: the desired force goes from its value
+    at ``t`` to ``force`` [N] in :data:`BLEND`, is held for ``hold`` [s], then ramps to 0 over
+    ``ramp`` [s]; the virtual ZMP leans as the cycle does for that force (eq 1: ``lean f /
+    f_xd``) and goes back to the middle of the feet with the force. The cycle's step is already
+    taken (``step_length`` 0)."""
+    tl = cycle.timeline
+    last = tl.phases[-1]
+    now = cycle.desired_force(t)
+    lean_now = float(cycle.lean_at(np.array([t]))[0])
+    lean = lean_now * force / now if now > 0.0 else 0.0
+    middle = last.zmp_end
+    at, leaned = (middle[0] + lean_now, middle[1]), (middle[0] + lean, middle[1])
+    both = double_support_polygon(cycle.left, cycle.right, tl.foot_length, tl.foot_width)
+    moved = [both.vertices + np.array([x, 0.0]) for x in (lean_now, lean)]
+    t1, t2 = t + BLEND, t + BLEND + hold
+    feet = (cycle.left, cycle.right)
+    phases = (Phase("push", t, t1, *feet, at, leaned, SupportPolygon.from_points(np.vstack(moved))),
+              Phase("push", t1, t2, *feet, leaned, leaned, SupportPolygon.from_points(moved[1])),
+              Phase("push", t2, t2 + ramp, cycle.left, cycle.right, leaned, middle, last.support))
+    timeline = PhaseTimeline(phases, tl.foot_length, tl.foot_width)
+    profile = from_sections(timeline.knots, [hermite_cubic([now], [force], BLEND),
+                                             hermite_cubic([force], [force], hold),
+                                             hermite_cubic([force], [0.0], ramp)])
+    return PushingCycle(timeline, profile, 0.0, cycle.push_begin, t2 + ramp, cycle.left,
+                        cycle.right, lean, force)
+
+
+class LeaningController(PushingController):
+    """The stop-and-push controller leaning into a heavy object (module docstring).
+
+    Attributes:
+        capacity: the desired force's ceiling [N] (``f_xd`` of the setup).
+        moved: ``(t, force)`` each time the object started to move under the adaptive ramp.
+        stuck: ``(t, force)`` of each pushing phase that ramped to the capacity without motion.
+    """
+
+    def __init__(self, planner: Planner, setup: PushingSetup, pose: StartPose, dt: float,
+                 omega: float) -> None:
+        """Args: as :class:`~mpcpush.control.pushing.PushingController`."""
+        plan = setup.force_plan
+        self.capacity = setup.impedance.desired_force
+        self.adaptive = plan.adaptive_rate > 0.0
+        self.moved: list[tuple[float, float]] = []
+        self.stuck: list[tuple[float, float]] = []
+        self._target = self.capacity
+        self._held = False
+        self._moving_for = 0.0
+        self._speed = 0.0
+        self._last_x: float | None = None
+        self._alpha = dt / (SPEED_FILTER + dt)
+        super().__init__(planner, setup, pose, dt, omega)
+
+    def _new_cycle(self, state: LIPMState, step: float) -> float:
+        """The next cycle; with the adaptive force, ramping at ``adaptive_rate`` to the force
+        that kept the object moving (times :data:`HEADROOM`) or to the capacity."""
+        if not self.adaptive:
+            return super()._new_cycle(state, step)
+        base, plan = self.setup, self.setup.force_plan
+        ramp = max(base.timing.force_ramp, self._target / plan.adaptive_rate)
+        push = base.timing.transfer + 2 * ramp + plan.moving_hold
+        timing = replace(base.timing, force_ramp=ramp, push=push)
+        self.setup = replace(base, impedance=replace(base.impedance, desired_force=self._target),
+                             timing=timing)
+        self._held, self._moving_for = False, 0.0
+        try:
+            return super()._new_cycle(state, step)
+        finally:
+            self.setup = base
+
+    def replan(self, t: float) -> Replan:
+        """The push end (:meth:`PushingController.replan`); a phase of the adaptive force that
+        ended without motion raises the next one's target to the capacity."""
+        if self.adaptive and not self._capturing and not self._held:
+            cycle = self.cycles[-1]
+            self.stuck.append((t, cycle.full_force))
+            self._target = self.capacity
+        return super().replan(t)
+
+    def step(self, m: Measurement) -> References:
+        """Detect the object's motion from the measured hands while the force rises (adaptive
+        force), then the controller's step."""
+        if self.adaptive and m.left_hand is not None and m.right_hand is not None:
+            x = 0.5 * (float(m.left_hand[0]) + float(m.right_hand[0]))
+            if self._last_x is not None:
+                self._speed += self._alpha * ((x - self._last_x) / self.dt - self._speed)
+            self._last_x = x
+            if self._pushing and not self._capturing and not self._held and m.hand_force is not None:
+                self._watch(m.t, float(m.hand_force[0]))
+        return super().step(m)
+
+    def _watch(self, t: float, force: float) -> None:
+        """Hold the force once the hands have moved the object for :data:`CONFIRM`."""
+        cycle, plan = self.cycles[-1], self.setup.force_plan
+        desired = cycle.desired_force(t)
+        if desired > 0.0 and force >= CONTACT_FORCE and self._speed > plan.moving_speed:
+            self._moving_for += self.dt
+        else:
+            self._moving_for = 0.0
+        if self._moving_for < CONFIRM or t >= cycle.push_end - self.setup.timing.force_ramp:
+            return
+        held = desired  # the force under which the object gave (the measured one lags the ramp)
+        self._held = True
+        self.moved.append((t, held))
+        self._target = min(self.capacity, HEADROOM * held)
+        old = self.pieces[-1]
+        rest = hold_at(cycle, t, held, plan.moving_hold, self.setup.timing.force_ramp)
+        solve = self._plan(rest, state_at(old, t))
+        self.replans.append(Replan.between(old, self.pieces[-1], t, solve, "object moves",
+                                           self.impedance.travel))
+
+    def capture_replan(self, t: float) -> Replan:
+        """The capture cycle (:meth:`PushingController.capture_replan`), its transfer bringing the
+        hands back to where they let go (the planned re-contact of the push end before it would
+        be left behind the new feet, outside the impedance's reach)."""
+        event = super().capture_replan(t)
+        self.recontact = self.contact
+        return event
+
+    def _capture_check(self, m: Measurement) -> None:
+        """The capture check on the DCM moved back by eq (1)'s shift for the low-passed measured
+        hand force (module docstring)."""
+        force = max(self.force_error.value or 0.0, 0.0)
+        back = np.array([self.balance.shift_per_newton * force, 0.0, 0.0])
+        super()._capture_check(m._replace(com=m.com - back))
+
+    def gait_summary(self, t_end: float) -> dict[str, object]:
+        """The gait's name and the adaptive force's record (forces [N], times [s])."""
+        return {**super().gait_summary(t_end), "lean": {
+            "adaptive": self.adaptive, "capacity_n": self.capacity,
+            "moved_at": [{"t": t, "force_n": f} for t, f in self.moved],
+            "stuck_at": [{"t": t, "force_n": f} for t, f in self.stuck]}}
+
+
+def lean_controller(setup: PushingSetup) -> type[PushingController]:
+    """The stop-and-push controller class of ``setup``: :class:`LeaningController` with
+    ``force_plan.lean``, else the paper's :class:`~mpcpush.control.pushing.PushingController`."""
+    return LeaningController if setup.force_plan.lean else PushingController
+
+
+def first_lean(setup: PushingSetup) -> float:
+    """The COG's forward lean of the first push [m]: eq (1)'s offset for the force
+    :func:`~mpcpush.control.force_plan.planned_force` leans for with the feet side by side
+    (:attr:`PushingSetup.lean` for the paper's plan)."""
+    if not setup.force_plan.lean:
+        return setup.lean
+    plan = setup.force_plan
+    balance = ForceBalance(setup.hand_height, setup.robot_mass, plan.margin)
+    # the room along x from the middle of side-by-side feet does not depend on their spacing
+    support = double_support_polygon((0.0, setup.sole[1]), (0.0, -setup.sole[1]), *setup.sole)
+    force = setup.impedance.desired_force
+    expected, _ = planned_force(force, force, balance, support, np.zeros(2), plan.release_share)
+    return balance.shift_per_newton * expected
