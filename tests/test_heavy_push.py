@@ -3,11 +3,15 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 import pytest
 
+from mpcpush.control.cycle import PushingTiming
 from mpcpush.jobs.heavy import FORCE_RAMP, MAX_PUSH, PUSH, RELEASE_SHARE, capacity, lean_into
 from mpcpush.jobs.push import PushOptions
+from mpcpush.jobs.push_options import MIN_STEP
 from mpcpush.lipm.model import GRAVITY
 
 
@@ -36,7 +40,7 @@ def test_lean_into_sets_the_heavy_cycle():
     assert o.distance == 0.30  # a given distance is kept
 
 
-def _figures(mass: float, force: float):
+def _figures(mass: float, force: float | None):
     from metrics_recompute import recompute
 
     from mpcpush.jobs.push import run_push
@@ -50,7 +54,7 @@ def _figures(mass: float, force: float):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("mass", "force"), [(40.0, 130.0), (48.0, 155.0)])
+@pytest.mark.parametrize(("mass", "force"), [(40.0, 140.0), (48.0, 155.0)])
 def test_heavy_object_moves_by_leaning(mass, force):
     """40 kg (118 N) and 48 kg (141 N, 0.25 of the robot's weight): >= 0.3 m in 30 s, no fall,
     measured ZMP margin >= 5 mm, no palm force in measured single support, every joint's peak
@@ -85,3 +89,83 @@ def test_too_heavy_object_takes_no_step_and_the_robot_stands():
     assert not mine["fell"]
     assert s["step_lengths_measured_m"] == []
     assert abs(a["object_pos"][-1, 0] - a["object_pos"][0, 0]) < 0.02
+
+
+@pytest.mark.slow
+def test_adaptive_force_reports_100_kg_too_heavy_without_a_fall():
+    """``--force adaptive`` on 100 kg (294 N): the desired force in the log ramps to the lean's
+    capacity (240 N) and no further, the object moves < 2 cm, no step, no fall; the summary
+    reports it too heavy, its binding limit the most used one of the log's limits."""
+    s, a, mine, _ = _figures(100.0, None)
+    cap = capacity(lean_into(PushOptions(mass=100.0), None))[0]
+    assert not mine["fell"]
+    assert a["desired_force"].max() == pytest.approx(cap, rel=1e-3)
+    assert s["step_lengths_measured_m"] == []
+    travel = a["object_pos"][-1, 0] - a["object_pos"][0, 0]
+    assert abs(travel) < 0.02
+    lean = s["lean"]
+    assert lean["too_heavy"] and lean["stuck_at"] and not lean["moved_at"]
+    use = lean["limit_use"]
+    assert lean["binding_limit"] == max(use, key=use.get)
+    # the ZMP's use from the log: 1 - the smallest measured margin over half the sole
+    at = a["desired_force"] >= 0.99 * a["desired_force"].max()
+    sole = s["robot"]["sole"][0]
+    assert use["zmp"] == pytest.approx(1.0 - np.nanmin(a["zmp_margin"][at]) / (0.5 * sole), abs=1e-9)
+
+
+@pytest.mark.slow
+def test_adaptive_force_holds_once_the_48_kg_object_moves():
+    """``--force adaptive`` on 48 kg (141 N): >= 0.3 m in 30 s, no fall, palms off in measured
+    single support; each push's desired force (from the log) stops rising below the capacity
+    once the object moves and is held flat, above mu m g."""
+    s, a, mine, _ = _figures(48.0, None)
+    cap = capacity(lean_into(PushOptions(mass=48.0), None))[0]
+    assert not mine["fell"]
+    assert a["object_pos"][-1, 0] - a["object_pos"][0, 0] >= 0.3
+    assert mine["hand_force_single_support_max_n"] <= 10.0
+    moved = s["lean"]["moved_at"]
+    assert len(moved) >= 3
+    t = a["t"]
+    for m in moved:
+        held = (t >= m["t"] + 0.4) & (t <= m["t"] + 1.5)  # after the blend, inside the hold
+        f = a["desired_force"][held]
+        assert np.ptp(f) < 1e-6 and 0.3 * 48.0 * GRAVITY < f[0] < cap
+
+
+def test_adaptive_force_starts_at_the_capacity_ramp():
+    """``--force adaptive`` (``lean_into(options, None)``): the desired force's ceiling is the
+    lean's capacity (eq 1 by hand), ramped at ADAPTIVE_RATE by the leaning controller."""
+    from mpcpush.jobs.heavy import ADAPTIVE_RATE
+
+    o = lean_into(PushOptions(mass=40.0), None)
+    room = _room_force(o)
+    assert o.impedance_params.desired_force == pytest.approx(room / RELEASE_SHARE + room, rel=1e-9)
+    assert o.force_plan.lean and o.force_plan.adaptive_rate == ADAPTIVE_RATE
+    assert not lean_into(PushOptions(mass=40.0), 130.0).force_plan.adaptive_rate
+
+
+def test_hold_at_keeps_eq1_lean_for_the_held_force():
+    """The replan when the object moves: the force held, the virtual ZMP's lean in proportion
+    (eq 1), back to the middle of the feet with the force's ramp down."""
+    from mpcpush.control.cycle import pushing_cycle
+    from mpcpush.control.leaning import BLEND, hold_at
+
+    timing = PushingTiming(push=6.0, transfer=0.4, force_ramp=2.4, min_step=MIN_STEP)
+    c = pushing_cycle(0.0, (0.0, 0.09), (0.0, -0.09), (0.0, 0.0), 0.0, 0.3, 240.0, timing, 0.22, 0.12)
+    t = 0.4 + 1.2  # half-way up the ramp: 120 N, 0.15 m
+    rest = hold_at(c, t, 150.0, 2.0, 1.2)
+    assert rest.desired_force(t) == pytest.approx(120.0)
+    assert rest.desired_force(t + BLEND + 1.0) == pytest.approx(150.0)
+    assert rest.lean == pytest.approx(0.15 * 150.0 / 120.0)
+    assert rest.lean_at(np.array([t + BLEND + 1.0]))[0] == pytest.approx(rest.lean)
+    assert rest.push_end == pytest.approx(t + BLEND + 2.0 + 1.2)
+    assert rest.desired_force(rest.push_end - 1e-9) < 1e-6
+    assert rest.timeline.phases[-1].zmp_end == (0.0, 0.0)
+
+
+def test_force_flag_refuses_a_word():
+    from mpcpush.cli_flags import force_flag
+
+    assert force_flag("adaptive") == "adaptive" and force_flag("130") == 130.0
+    with pytest.raises(argparse.ArgumentTypeError, match="'hard'"):
+        force_flag("hard")

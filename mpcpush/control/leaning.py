@@ -1,30 +1,37 @@
 """Leaning into a heavy object (issue 24): the stop-and-push controller with an adaptive desired
-force and a capture check that allows for eq (1)'s lean.
+force, without the capture step, with the pushing-pose NLP per cycle.
 
 :class:`LeaningController` is the :class:`~mpcpush.control.pushing.PushingController` of
-``--lean`` (:func:`~mpcpush.jobs.heavy.lean_into`) with two changes:
+``--lean`` / ``--force adaptive`` (:func:`~mpcpush.jobs.heavy.lean_into`) with three changes:
 
-- **the capture check of a leaning robot**: with the hands pushing ``f``, the pendulum balances
-  over the virtual ZMP, the real one plus ``k f`` (eq 1, ``k = z_H / (M g)``), so the measured
-  DCM of a robot leaning into a 130 N push sits 0.2 m ahead of its toes while it stands still.
-  The check (:func:`~mpcpush.control.capture_step.needs_capture`) is made on the DCM moved back
-  by ``k f`` for the low-passed measured force: without it every heavy push let go at once for a
-  capture step toward the object (58 kg at 188 N: a fall at 7.3 s, palms at 1.4 kN);
+- **no capture step** (:mod:`~mpcpush.control.capture_step`): with the hands pushing ``f`` the
+  pendulum balances over the virtual ZMP, the real one plus ``k f`` (eq 1, ``k = z_H / (M g)``),
+  so the measured DCM of a robot leaning into a 130 N push sits 0.2 m ahead of its toes while it
+  stands still, and the capture check let go at once for a step toward the object (58 kg at
+  188 N: a fall at 7.3 s, palms at 1.4 kN). Checked on the DCM moved back by ``k f`` for the
+  low-passed measured force it still fired in the force's dips and fell at 7.5 s; without it
+  the lean's plan holds the ZMP (the release share's margin) and the same push stands
+  (``python bench/heavy_push.py``);
 - **the adaptive desired force** (``--force adaptive``, ``ForcePlan.adaptive_rate`` > 0): each
   pushing phase ramps the desired force, and eq (1)'s lean with it, at ``adaptive_rate`` towards
-  the lean's capacity (:func:`~mpcpush.jobs.heavy.capacity`); once the hands move forward faster
-  than ``moving_speed`` for :data:`CONFIRM` while they feel at least :data:`CONTACT_FORCE` (the
-  object slides: the palms are on it and it gives), the rest of the phase is replanned
-  (:func:`hold_at`): the desired force is held at its value then (the force under which the
-  object gave; the measured force lags the ramp by 10-20 N) for ``moving_hold`` with eq (1)'s
-  lean for it, then the ramp down. The next phase ramps to ``HEADROOM`` times that force (what keeps it
-  moving) and again holds when it moves; a phase that reaches the capacity without motion is
-  counted (:attr:`LeaningController.stuck`): the object is too heavy for the pose, and the feet
-  stay (the push amount is below ``min_step``).
+  the ceiling (the lean's :func:`~mpcpush.jobs.heavy.capacity`, or less if the pose NLP says
+  so); once the measured hands move forward faster than ``moving_speed`` for :data:`CONFIRM`
+  while they feel at least :data:`CONTACT_FORCE` (the palms are on the object and it gives), or
+  reach the push cap, the rest of the phase is replanned (:func:`hold_at`): the desired force
+  held at its value then (the force under which the object gave) for ``moving_hold`` with eq
+  (1)'s lean for it, then the ramp down. Holding the low-passed measured force instead (it dips
+  as the object breaks free: 110 N for 48 kg whose mu m g is 141 N) let the object stop. The
+  next phase ramps to :data:`HEADROOM` times the held force; a phase that reaches the ceiling
+  without motion is recorded (:attr:`LeaningController.stuck`) and the next one ramps to the
+  ceiling again: the object is too heavy, the feet stay (push amounts below ``min_step``);
+- **the pushing pose** (:mod:`~mpcpush.control.pushing_pose`, attached by the job): solved at
+  each cycle's plan, warm-started; its capacity bounds the ceiling and its pose (lean, ZMP,
+  peak torque ratio, binding limit, solve time) is recorded in :attr:`LeaningController.poses`.
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -33,7 +40,9 @@ from mpcpush.control.balance import ForceBalance
 from mpcpush.control.cycle import PushingCycle
 from mpcpush.control.force_plan import planned_force
 from mpcpush.control.interface import References, Replan
+from mpcpush.control.push_end import SETTLE
 from mpcpush.control.pushing import PushingController, PushingSetup, StartPose
+from mpcpush.control.pushing_pose import PushingPose
 from mpcpush.lipm.model import LIPMState
 from mpcpush.lipm.spline import from_sections, hermite_cubic
 from mpcpush.lipm.support import SupportPolygon, double_support_polygon
@@ -106,7 +115,25 @@ class LeaningController(PushingController):
         self._speed = 0.0
         self._last_x: float | None = None
         self._alpha = dt / (SPEED_FILTER + dt)
+        self.pose: PushingPose | None = None  # the pushing-pose NLP (attached by the job)
+        self.poses: list[dict[str, object]] = []
         super().__init__(planner, setup, pose, dt, omega)
+
+    def _solve_pose(self, t: float) -> float:
+        """The pose NLP's capacity for this cycle (warm-started; :mod:`~mpcpush.control.
+        pushing_pose`), recorded in :attr:`poses`; the desired force's ceiling [N] is the smaller
+        of it and the plan's :attr:`capacity`."""
+        if self.pose is None:
+            return self.capacity
+        wall = time.perf_counter()
+        best = self.pose.capacity()
+        pose = self.pose.solve(min(self._target, best.force))
+        solve = time.perf_counter() - wall
+        self.poses.append({"t": t, "solve_ms": 1e3 * solve, "capacity_n": best.force,
+                           "binding": best.binding, "force_n": pose.force, "lean_m": pose.lean,
+                           "zmp_m": pose.zmp, "hand_z_m": pose.hand_z, "stagger_m": pose.stagger,
+                           "torque_ratio": pose.torque_ratio, "ok": pose.ok and best.ok})
+        return min(self.capacity, best.force)
 
     def _new_cycle(self, state: LIPMState, step: float) -> float:
         """The next cycle; with the adaptive force, ramping at ``adaptive_rate`` to the force
@@ -114,6 +141,7 @@ class LeaningController(PushingController):
         if not self.adaptive:
             return super()._new_cycle(state, step)
         base, plan = self.setup, self.setup.force_plan
+        self._target = min(self._target, self._solve_pose(state.t))
         ramp = max(base.timing.force_ramp, self._target / plan.adaptive_rate)
         push = base.timing.transfer + 2 * ramp + plan.moving_hold
         timing = replace(base.timing, force_ramp=ramp, push=push)
@@ -156,7 +184,14 @@ class LeaningController(PushingController):
             self._moving_for = 0.0
         if self._moving_for < CONFIRM or t >= cycle.push_end - self.setup.timing.force_ramp:
             return
-        held = desired  # the force under which the object gave (the measured one lags the ramp)
+        self._hold(t)
+
+    def _hold(self, t: float) -> None:
+        """Replan the rest of the pushing phase at ``t`` [s] to hold the desired force it has
+        (:func:`hold_at`), the force under which the object gave (holding the measured one, which
+        dips as the object breaks free, let it stop); the next phase ramps to ``HEADROOM`` x it."""
+        cycle, plan = self.cycles[-1], self.setup.force_plan
+        held = cycle.desired_force(t)
         self._held = True
         self.moved.append((t, held))
         self._target = min(self.capacity, HEADROOM * held)
@@ -166,27 +201,27 @@ class LeaningController(PushingController):
         self.replans.append(Replan.between(old, self.pieces[-1], t, solve, "object moves",
                                            self.impedance.travel))
 
-    def capture_replan(self, t: float) -> Replan:
-        """The capture cycle (:meth:`PushingController.capture_replan`), its transfer bringing the
-        hands back to where they let go (the planned re-contact of the push end before it would
-        be left behind the new feet, outside the impedance's reach)."""
-        event = super().capture_replan(t)
-        self.recontact = self.contact
-        return event
+    def end_push_at_cap(self, t: float, hold: float = SETTLE, reason: str = "cap reached",
+                        ramp: float | None = None, zmp_end: tuple[float, float] | None = None) -> Replan:
+        """The hold's end before the hands reach the cap (:meth:`PushingController.
+        end_push_at_cap`); while the adaptive force still rises, the hands reaching the cap is
+        the object moving: the force is held first (:meth:`_hold`), so that the ramp down starts
+        from the lean for the force there."""
+        if self.adaptive and not self._held and hold > 0.0:
+            self._hold(t)
+        return super().end_push_at_cap(t, hold, reason, ramp, zmp_end)
 
     def _capture_check(self, m: Measurement) -> None:
-        """The capture check on the DCM moved back by eq (1)'s shift for the low-passed measured
-        hand force (module docstring)."""
-        force = max(self.force_error.value or 0.0, 0.0)
-        back = np.array([self.balance.shift_per_newton * force, 0.0, 0.0])
-        super()._capture_check(m._replace(com=m.com - back))
+        """No capture step while leaning (module docstring): the lean's plan keeps the real ZMP
+        in the feet for the loss of ``release_share`` of the force, and a step taken with the COG
+        0.2-0.3 m ahead of the toes falls onto the object."""
 
     def gait_summary(self, t_end: float) -> dict[str, object]:
         """The gait's name and the adaptive force's record (forces [N], times [s])."""
         return {**super().gait_summary(t_end), "lean": {
             "adaptive": self.adaptive, "capacity_n": self.capacity,
             "moved_at": [{"t": t, "force_n": f} for t, f in self.moved],
-            "stuck_at": [{"t": t, "force_n": f} for t, f in self.stuck]}}
+            "stuck_at": [{"t": t, "force_n": f} for t, f in self.stuck], "poses": self.poses}}
 
 
 def lean_controller(setup: PushingSetup) -> type[PushingController]:

@@ -26,6 +26,7 @@ limit is the ZMP: the reach and the torques were not binding in the cases measur
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Mapping
 from dataclasses import replace
 
@@ -36,8 +37,10 @@ from mpcpush.control.cycle import PushingTiming
 from mpcpush.control.force_plan import planned_force
 from mpcpush.control.impedance import ImpedanceParams
 from mpcpush.control.leaning import LeaningController
+from mpcpush.control.pushing_pose import PoseModel, PushingPose
 from mpcpush.jobs.metrics import loaded_support_margin
 from mpcpush.jobs.push_options import MIN_STEP, TRANSFER, PushOptions
+from mpcpush.jobs.reach import ArmReach
 from mpcpush.lipm.support import double_support_polygon
 from mpcpush.loop.torques import PeakTorque
 
@@ -51,9 +54,13 @@ DISTANCE = 0.36
 """The object's near face ahead of the feet's sole centres [m]."""
 MAX_PUSH = 0.12
 """Cap of the hands' travel per pushing phase [m]."""
+PUSH_END = "cap"
+"""The pushing phase ends before the hands reach the cap (:mod:`~mpcpush.control.push_end`)."""
 ADAPTIVE_RATE = 100.0
 """The adaptive desired force's ramp [N/s] (``--force adaptive``): 188 N over 1.2 s (157 N/s)
 kept the COG on its plan, 125 N over 0.3 s (417 N/s) did not."""
+POSE_JOINTS = ("left_shoulder_pitch", "chest_pitch", "left_ankle_pitch")
+"""The joints of the pushing pose's torque limits (:class:`~mpcpush.control.pushing_pose.PoseModel`)."""
 TORQUE_FROM = 0.1
 """[s]: the peak torque is recorded from then on (the first rows settle the robot on its feet)."""
 
@@ -66,15 +73,41 @@ def lean_into(options: PushOptions, force: float | None) -> PushOptions:
     timing = PushingTiming(push=PUSH, transfer=TRANSFER, force_ramp=FORCE_RAMP, min_step=MIN_STEP)
     plan = replace(options.force_plan, release_share=RELEASE_SHARE, measured_travel=True, lean=True,
                    adaptive_rate=0.0 if force is not None else ADAPTIVE_RATE)
-    leaning = replace(options, timing=timing, force_plan=plan,
+    leaning = replace(options, timing=timing, force_plan=plan, push_end=PUSH_END,
                       distance=DISTANCE if options.distance is None else options.distance)
     desired = capacity(leaning)[0] if force is None else force
     return replace(leaning, impedance=ImpedanceParams(desired_force=desired, max_push=MAX_PUSH))
 
 
-def lean_hooks(controller: object) -> tuple[PeakTorque, ...]:
-    """The ``run_push`` hooks of a leaning controller (the peak joint torque), none otherwise."""
-    return (PeakTorque(start=TORQUE_FROM),) if isinstance(controller, LeaningController) else ()
+def pose_model(options: PushOptions, hand_z: tuple[float, float] | None = None,
+               stagger: tuple[float, float] = (0.0, 0.0)) -> PoseModel:
+    """The :class:`~mpcpush.control.pushing_pose.PoseModel` of ``options``' robot and object (the
+    joints' torque limits from the robot model's efforts); ``hand_z`` [m] defaults to the push's
+    hand height (what the stop-and-push gait applies), ``stagger`` [m] to side-by-side feet."""
+    r = options.resolved()
+    body, setup = r.body, r.setup()
+    arms = typing.cast(ArmReach, body.arms)
+    model = body.placo().model
+    effort = [float(model.effortLimit[model.joints[model.getJointId(name)].idx_v])
+              for name in POSE_JOINTS]
+    robot = body.placo()
+    chest = float(robot.get_T_world_frame(POSE_JOINTS[1])[2, 3])
+    plan = setup.force_plan
+    return PoseModel(setup.robot_mass, setup.sole[0], (arms.shoulder[0] - body.mid_x, arms.shoulder[1]),
+                     arms.arm_length, chest, (effort[0], effort[1], effort[2]),
+                     setup.contact_x - body.mid_x,
+                     (setup.hand_height, setup.hand_height) if hand_z is None else hand_z, stagger,
+                     margin=plan.margin, release_share=plan.release_share)
+
+
+def lean_hooks(controller: object, options: PushOptions) -> tuple[PeakTorque, ...]:
+    """The ``run_push`` hooks of a leaning controller (the peak joint torque), none otherwise;
+    an adaptive one gets its pushing-pose NLP (:func:`pose_model`, solved per cycle)."""
+    if not isinstance(controller, LeaningController):
+        return ()
+    if controller.adaptive:
+        controller.pose = PushingPose(pose_model(options))
+    return (PeakTorque(start=TORQUE_FROM),)
 
 
 def lean_summary(controller: object, arrays: Mapping[str, np.ndarray], sole: tuple[float, float],

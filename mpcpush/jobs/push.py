@@ -159,7 +159,7 @@ def run_push(options: PushOptions, progress: bool = False, viewer: bool = False,
     label = f"{options.object_mass:g} kg" if options.object is not None else "no object"
     contacts = ContactRecorder(loop.plant.scene,
                                capacity=round(options.duration / loop.plant.dt_control))
-    hooks = (*hooks, *lean_hooks(ctl))  # the leaning controller's peak torque (jobs/heavy.py)
+    hooks = (*hooks, *lean_hooks(ctl, options))  # the leaning controller's (jobs/heavy.py)
     log, recording = run_recorded(loop, ctl, options.duration, f"push [{options.mode}, {label}]",
                                   options.body.sole, video, viewer, progress, (*hooks, contacts))
     arrays = log.arrays()
