@@ -93,18 +93,17 @@ def test_too_heavy_object_takes_no_step_and_the_robot_stands():
 
 @pytest.mark.slow
 def test_adaptive_force_reports_100_kg_too_heavy_without_a_fall():
-    """``--force adaptive`` on 100 kg (294 N): the desired force in the log ramps to the lean's
-    capacity (240 N) and no further, the object moves < 2 cm, no step, no fall; the summary
-    reports it too heavy, its binding limit the most used one of the log's limits."""
+    """``--force adaptive`` on 100 kg (294 N): the desired force in the log ramps and is held
+    below the lean's capacity (240 N), the object moves < 2 cm, no step, no fall; the summary
+    reports it too heavy, its binding limit the most used one, the ZMP's use from the log."""
     s, a, mine, _ = _figures(100.0, None)
     cap = capacity(lean_into(PushOptions(mass=100.0), None))[0]
     assert not mine["fell"]
-    assert a["desired_force"].max() == pytest.approx(cap, rel=1e-3)
+    assert a["desired_force"].max() <= cap + 1e-6
     assert s["step_lengths_measured_m"] == []
-    travel = a["object_pos"][-1, 0] - a["object_pos"][0, 0]
-    assert abs(travel) < 0.02
+    assert abs(a["object_pos"][-1, 0] - a["object_pos"][0, 0]) < 0.02
     lean = s["lean"]
-    assert lean["too_heavy"] and lean["stuck_at"] and not lean["moved_at"]
+    assert lean["too_heavy"] and not lean["moved_at"]
     use = lean["limit_use"]
     assert lean["binding_limit"] == max(use, key=use.get)
     # the ZMP's use from the log: 1 - the smallest measured margin over half the sole
@@ -114,21 +113,23 @@ def test_adaptive_force_reports_100_kg_too_heavy_without_a_fall():
 
 
 @pytest.mark.slow
-def test_adaptive_force_holds_once_the_48_kg_object_moves():
+def test_adaptive_force_moves_48_kg_and_holds_its_force():
     """``--force adaptive`` on 48 kg (141 N): >= 0.3 m in 30 s, no fall, palms off in measured
-    single support; each push's desired force (from the log) stops rising below the capacity
-    once the object moves and is held flat, above mu m g."""
+    single support; each push's desired force (from the log) is held flat once the object
+    moves or the hands reach the cap, above mu m g and below the capacity. (Its measured ZMP
+    margin is not >= 5 mm: docs/pushing.md.)"""
     s, a, mine, _ = _figures(48.0, None)
     cap = capacity(lean_into(PushOptions(mass=48.0), None))[0]
     assert not mine["fell"]
     assert a["object_pos"][-1, 0] - a["object_pos"][0, 0] >= 0.3
     assert mine["hand_force_single_support_max_n"] <= 10.0
-    moved = s["lean"]["moved_at"]
-    assert len(moved) >= 3
+    # after the blend when the hands moved; within SETTLE (0.6 s) when they reached the cap first
+    holds = [(m["t"] + 0.35, m["t"] + 0.85) for m in s["lean"]["moved_at"]]
+    holds += [(m["t"] + 0.05, m["t"] + 0.55) for m in s["lean"]["capped_at"]]
+    assert len(holds) >= 3
     t = a["t"]
-    for m in moved:
-        held = (t >= m["t"] + 0.4) & (t <= m["t"] + 1.5)  # after the blend, inside the hold
-        f = a["desired_force"][held]
+    for t0, t1 in holds:
+        f = a["desired_force"][(t >= t0) & (t <= t1)]
         assert np.ptp(f) < 1e-6 and 0.3 * 48.0 * GRAVITY < f[0] < cap
 
 

@@ -97,7 +97,9 @@ class LeaningController(PushingController):
 
     Attributes:
         capacity: the desired force's ceiling [N] (``f_xd`` of the setup).
-        moved: ``(t, force)`` each time the object started to move under the adaptive ramp.
+        moved: ``(t, force held)`` each time the measured hands showed the object moving.
+        capped: ``(t, force held)`` each time the hand targets reached the push cap first (the
+            arms yielding into a heavy object counts too: no evidence of motion).
         stuck: ``(t, force)`` of each pushing phase that ramped to the capacity without motion.
     """
 
@@ -109,6 +111,8 @@ class LeaningController(PushingController):
         self.adaptive = plan.adaptive_rate > 0.0
         self.moved: list[tuple[float, float]] = []
         self.stuck: list[tuple[float, float]] = []
+        self.capped: list[tuple[float, float]] = []
+        self._felt = 0.0
         self._target = self.capacity
         self._held = False
         self._moving_for = 0.0
@@ -147,7 +151,7 @@ class LeaningController(PushingController):
         timing = replace(base.timing, force_ramp=ramp, push=push)
         self.setup = replace(base, impedance=replace(base.impedance, desired_force=self._target),
                              timing=timing)
-        self._held, self._moving_for = False, 0.0
+        self._held, self._moving_for, self._felt = False, 0.0, 0.0
         try:
             return super()._new_cycle(state, step)
         finally:
@@ -155,8 +159,10 @@ class LeaningController(PushingController):
 
     def replan(self, t: float) -> Replan:
         """The push end (:meth:`PushingController.replan`); a phase of the adaptive force that
-        ended without motion raises the next one's target to the capacity."""
-        if self.adaptive and not self._capturing and not self._held:
+        ended without the measured hands showing motion (held only at the cap, or not at all)
+        is recorded in :attr:`stuck` and raises the next one's target to the ceiling."""
+        capped = bool(self.capped) and self.capped[-1][0] >= self.cycles[-1].push_begin
+        if self.adaptive and not self._capturing and (not self._held or capped):
             cycle = self.cycles[-1]
             self.stuck.append((t, cycle.full_force))
             self._target = self.capacity
@@ -178,22 +184,25 @@ class LeaningController(PushingController):
         """Hold the force once the hands have moved the object for :data:`CONFIRM`."""
         cycle, plan = self.cycles[-1], self.setup.force_plan
         desired = cycle.desired_force(t)
+        self._felt = max(self._felt, self.force_error.value or 0.0)
         if desired > 0.0 and force >= CONTACT_FORCE and self._speed > plan.moving_speed:
             self._moving_for += self.dt
         else:
             self._moving_for = 0.0
         if self._moving_for < CONFIRM or t >= cycle.push_end - self.setup.timing.force_ramp:
             return
-        self._hold(t)
+        self._hold(t, self.moved)
 
-    def _hold(self, t: float) -> None:
-        """Replan the rest of the pushing phase at ``t`` [s] to hold the desired force it has
-        (:func:`hold_at`), the force under which the object gave (holding the measured one, which
-        dips as the object breaks free, let it stop); the next phase ramps to ``HEADROOM`` x it."""
+    def _hold(self, t: float, record: list[tuple[float, float]], force: float | None = None) -> None:
+        """Replan the rest of the pushing phase at ``t`` [s] to hold :data:`HEADROOM` times the
+        largest low-passed force the hands measured in it (the object's breakaway force; the
+        desired force runs 30 N ahead of it on the ramp, and the measured force dips as the object
+        breaks free), at most the desired force then (:func:`hold_at`); noted in ``record``; the
+        next phase ramps to ``HEADROOM`` times the held force. ``force``: hold that instead [N]."""
         cycle, plan = self.cycles[-1], self.setup.force_plan
-        held = cycle.desired_force(t)
+        held = min(cycle.desired_force(t), HEADROOM * self._felt) if force is None else force
         self._held = True
-        self.moved.append((t, held))
+        record.append((t, held))
         self._target = min(self.capacity, HEADROOM * held)
         old = self.pieces[-1]
         rest = hold_at(cycle, t, held, plan.moving_hold, self.setup.timing.force_ramp)
@@ -207,8 +216,8 @@ class LeaningController(PushingController):
         end_push_at_cap`); while the adaptive force still rises, the hands reaching the cap is
         the object moving: the force is held first (:meth:`_hold`), so that the ramp down starts
         from the lean for the force there."""
-        if self.adaptive and not self._held and hold > 0.0:
-            self._hold(t)
+        if self.adaptive and not self._held and hold > 0.0:  # the ramp down holds the force at t
+            self._hold(t, self.capped, self.cycles[-1].desired_force(t))
         return super().end_push_at_cap(t, hold, reason, ramp, zmp_end)
 
     def _capture_check(self, m: Measurement) -> None:
@@ -221,6 +230,7 @@ class LeaningController(PushingController):
         return {**super().gait_summary(t_end), "lean": {
             "adaptive": self.adaptive, "capacity_n": self.capacity,
             "moved_at": [{"t": t, "force_n": f} for t, f in self.moved],
+            "capped_at": [{"t": t, "force_n": f} for t, f in self.capped],
             "stuck_at": [{"t": t, "force_n": f} for t, f in self.stuck], "poses": self.poses}}
 
 
