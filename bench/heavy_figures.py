@@ -20,6 +20,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from mpcpush.jobs.push import PushOptions
+
 
 def _leaned_row(a: dict[str, np.ndarray]) -> int:
     """The row of the largest desired force (the deepest lean)."""
@@ -27,12 +29,13 @@ def _leaned_row(a: dict[str, np.ndarray]) -> int:
 
 
 def side_view(a: dict[str, np.ndarray], summary: dict, path: Path) -> None:
-    """The posture at t = 0.5 s (upright) and at the largest desired force (leaned)."""
+    """The posture at t = 1 s (upright, the palms on the object) and at the largest desired force
+    (leaned)."""
     sole = summary["robot"]["sole"]
-    box = summary["options"].get("object") or {}
-    depth, height = float(box.get("depth", 0.3)), float(box.get("height", 1.0))
+    box = PushOptions.from_dict(summary["options"]).resolved().object
+    assert box is not None, "a push without an object"
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    rows = (int(np.searchsorted(a["t"], 0.5)), _leaned_row(a))
+    rows = (int(np.searchsorted(a["t"], 1.0)), _leaned_row(a))
     for row, colour, label in zip(rows, ("0.6", "C0"), ("upright", "leaned"), strict=True):
         t = a["t"][row]
         feet = 0.5 * (a["left_foot"][row, 0] + a["right_foot"][row, 0])
@@ -45,18 +48,19 @@ def side_view(a: dict[str, np.ndarray], summary: dict, path: Path) -> None:
         ax.plot(*com[[0, 2]], "o", color=colour, ms=9, label=f"{label} (t = {t:.1f} s): COG")
         ax.plot(zmp, 0, "^", color=colour, ms=9)
         ax.plot(*hand[[0, 2]], "s", color=colour, ms=7)
-        x0 = a["object_pos"][row, 0] - depth / 2
-        ax.add_patch(plt.Rectangle((x0, 0), depth, height, fill=False, ec=colour, lw=1.5))
+        face = box.near_face + a["object_pos"][row, 0] - a["object_pos"][0, 0]
+        ax.add_patch(plt.Rectangle((face, 0), box.depth, box.height, fill=False, ec=colour, lw=1.5))
         f = a["hand_force"][row, 0]
-        if f > 1.0:
+        if f > 20.0:  # the leaned posture's push
             ax.annotate("", xy=(hand[0] + f / 1000, hand[2]), xytext=(hand[0], hand[2]),
                         arrowprops={"arrowstyle": "->", "color": "C3"})
-            ax.text(hand[0], hand[2] + 0.04, f"{f:.0f} N", color="C3")
+            ax.text(hand[0] - 0.05, hand[2] + 0.05, f"{f:.0f} N", color="C3")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
     ax.set_title("Side view from the log: COG (o), palms (s), measured ZMP (^), soles, object")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.set_ylim(-0.05, 1.3)
+    ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

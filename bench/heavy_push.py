@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = p.parse_args(argv)
     info = machine()
     header("Heavy pushes by leaning (lean_into)", info)
-    cases: list[tuple[float, float | None, float]] = [(40.0, 130.0, 6.0)] if args.quick else [
+    cases: list[tuple[float, float | None, float]] = [(40.0, 140.0, 6.0)] if args.quick else [
         (m, f, 30.0) for m, f in CASES]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(run_case, cases))

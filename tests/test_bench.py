@@ -21,6 +21,7 @@ EXPECTED = {
     "placo_walk": {"rows", "runs", "target"},
     "plan_sampling": {"rows", "logs_differ"},
     "heavy_push": {"cases"},
+    "pushing_pose": {"timings", "poses"},
 }
 
 
@@ -37,7 +38,8 @@ def run_quick(name: str, out: Path) -> dict:
     return written
 
 
-SLOW = {"closed_loop", "push_cases", "planners", "robots", "placo_walk", "plan_sampling", "heavy_push"}
+SLOW = {"closed_loop", "push_cases", "planners", "robots", "placo_walk", "plan_sampling", "heavy_push",
+        "pushing_pose"}
 """Benchmarks whose quick run simulates or solves for seconds: behind ``slow`` (CI runs them)."""
 
 
@@ -53,7 +55,7 @@ def test_bench_quick_runs_and_writes_expected_keys(name: str, tmp_path: Path) ->
     assert EXPECTED[name] <= data["results"].keys()
     assert (tmp_path / f"{name}.png").exists() or name in ("replan", "peer_placo", "push_cases", "robots",
                                                                           "placo_walk", "plan_sampling",
-                                                                          "heavy_push")
+                                                                          "heavy_push", "pushing_pose")
     if name == "replan":
         for h in data["results"]["horizons"]:
             a = h["agreement"]
