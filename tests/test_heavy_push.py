@@ -75,9 +75,13 @@ def test_heavy_object_moves_by_leaning(mass, force):
     assert len(holds) >= 4
     leaned_for = force
     for b0, b1 in holds:
-        middle = 0.5 * (a["left_target"][b0:b1, 0] + a["right_target"][b0:b1, 0])
+        # up to the hold's cut before the cap (--push-end cap): that replan's connection re-solves
+        # its first section, and the plan's ZMP leaves the reference by up to 3 mm (measured)
+        cut = [r for r in a["replan_t"] if a["t"][b0] < r < a["t"][b1 - 1]]
+        c1 = b0 + int(np.searchsorted(a["t"][b0:b1], cut[0])) if cut else b1
+        middle = 0.5 * (a["left_target"][b0:c1, 0] + a["right_target"][b0:c1, 0])
         # 0.1 mm (0.06 N): the controller's mean and the log's hold may differ by a boundary row
-        np.testing.assert_allclose(a["zmp_plan"][b0:b1, 0] - middle, k * leaned_for, atol=1e-4)
+        np.testing.assert_allclose(a["zmp_plan"][b0:c1, 0] - middle, k * leaned_for, atol=1e-4)
         leaned_for = float(a["hand_force"][b0:b1, 0].mean())
         assert 0.8 * force < leaned_for < 1.1 * force  # the object resists: near f_xd
 
