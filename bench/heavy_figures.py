@@ -52,8 +52,12 @@ def side_view(a: dict[str, np.ndarray], summary: dict, path: Path) -> None:
         ax.add_patch(plt.Rectangle((face, 0), box.depth, box.height, fill=False, ec=colour, lw=1.5))
         f = a["hand_force"][row, 0]
         if f > 20.0:  # the leaned posture's push
-            ax.annotate("", xy=(hand[0] + f / 1000, hand[2]), xytext=(hand[0], hand[2]),
-                        arrowprops={"arrowstyle": "->", "color": "C3"})
+            ax.annotate(
+                "",
+                xy=(hand[0] + f / 1000, hand[2]),
+                xytext=(hand[0], hand[2]),
+                arrowprops={"arrowstyle": "->", "color": "C3"},
+            )
             ax.text(hand[0] - 0.05, hand[2] + 0.05, f"{f:.0f} N", color="C3")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")

@@ -31,9 +31,19 @@ MODELS = {"loop": (None, (0.0, 0.0)), "free": ((0.7, 1.1), (0.0, 0.3))}
 
 
 def _pose_row(model: str, what: str, p: Any) -> dict[str, Any]:
-    return {"model": model, "what": what, "force": p.force, "lean": p.lean, "zmp": p.zmp,
-            "hand_z": p.hand_z, "stagger": p.stagger, "margin_mm": 1e3 * p.margin,
-            "torque": p.torque_ratio, "binding": p.binding, "ok": p.ok}
+    return {
+        "model": model,
+        "what": what,
+        "force": p.force,
+        "lean": p.lean,
+        "zmp": p.zmp,
+        "hand_z": p.hand_z,
+        "stagger": p.stagger,
+        "margin_mm": 1e3 * p.margin,
+        "torque": p.torque_ratio,
+        "binding": p.binding,
+        "ok": p.ok,
+    }
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -59,24 +69,52 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             nlp.solve(min(float(f), best.force))
             samples.append(time.perf_counter_ns() - t)
         s = Stats.of(samples)
-        timings.append({"model": name, "build_ms": 1e3 * build, "cold_ms": 1e3 * cold,
-                        "median_ms": s.median_us / 1e3, "p99_ms": s.p99_us / 1e3,
-                        "max_ms": max(samples) / 1e6, "n": s.n})
+        timings.append(
+            {
+                "model": name,
+                "build_ms": 1e3 * build,
+                "cold_ms": 1e3 * cold,
+                "median_ms": s.median_us / 1e3,
+                "p99_ms": s.p99_us / 1e3,
+                "max_ms": max(samples) / 1e6,
+                "n": s.n,
+            }
+        )
         poses += [_pose_row(name, f"{f:g} N", nlp.solve(f)) for f in (130.0, 155.0, 188.0)]
         poses.append(_pose_row(name, "capacity", nlp.capacity()))
-    print(table(timings, [Column("model", "model"), Column("build_ms", "build [ms]", "{:.0f}"),
-                          Column("cold_ms", "first capacity [ms]", "{:.1f}"),
-                          Column("median_ms", "per cycle, median [ms]", "{:.1f}"),
-                          Column("p99_ms", "p99 [ms]", "{:.1f}"), Column("max_ms", "max [ms]", "{:.1f}"),
-                          Column("n", "cycles")]))
+    print(
+        table(
+            timings,
+            [
+                Column("model", "model"),
+                Column("build_ms", "build [ms]", "{:.0f}"),
+                Column("cold_ms", "first capacity [ms]", "{:.1f}"),
+                Column("median_ms", "per cycle, median [ms]", "{:.1f}"),
+                Column("p99_ms", "p99 [ms]", "{:.1f}"),
+                Column("max_ms", "max [ms]", "{:.1f}"),
+                Column("n", "cycles"),
+            ],
+        )
+    )
     print()
-    print(table(poses, [Column("model", "model"), Column("what", "force"),
-                        Column("force", "f [N]", "{:.0f}"), Column("lean", "COG lean [m]", "{:.3f}"),
-                        Column("zmp", "ZMP [m]", "{:.3f}"), Column("hand_z", "hand z [m]", "{:.3f}"),
-                        Column("stagger", "stagger [m]", "{:.3f}"),
-                        Column("margin_mm", "ZMP margin [mm]", "{:.1f}"),
-                        Column("torque", "peak torque / limit", "{:.2f}"), Column("binding", "binding"),
-                        Column("ok", "solved")]))
+    print(
+        table(
+            poses,
+            [
+                Column("model", "model"),
+                Column("what", "force"),
+                Column("force", "f [N]", "{:.0f}"),
+                Column("lean", "COG lean [m]", "{:.3f}"),
+                Column("zmp", "ZMP [m]", "{:.3f}"),
+                Column("hand_z", "hand z [m]", "{:.3f}"),
+                Column("stagger", "stagger [m]", "{:.3f}"),
+                Column("margin_mm", "ZMP margin [mm]", "{:.1f}"),
+                Column("torque", "peak torque / limit", "{:.2f}"),
+                Column("binding", "binding"),
+                Column("ok", "solved"),
+            ],
+        )
+    )
     payload = write_json(args.out, NAME, args, {"timings": timings, "poses": poses}, info)
     report(args.out / f"{NAME}.json")
     return payload

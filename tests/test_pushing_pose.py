@@ -8,8 +8,16 @@ from mpcpush.control.pushing_pose import PoseModel, PushingPose
 from mpcpush.lipm.model import GRAVITY
 
 # the built-in robot's numbers (models/humanoid.py, jobs/reach.py), hands 0.34 m ahead at 0.95 m
-MODEL = PoseModel(mass=58.0, sole=0.22, shoulder=(-0.02, 1.178), arm=0.51, chest_z=0.858,
-                  limits=(80.0, 200.0, 300.0), hand_x=0.34, hand_z=(0.95, 0.95))
+MODEL = PoseModel(
+    mass=58.0,
+    sole=0.22,
+    shoulder=(-0.02, 1.178),
+    arm=0.51,
+    chest_z=0.858,
+    limits=(80.0, 200.0, 300.0),
+    hand_x=0.34,
+    hand_z=(0.95, 0.95),
+)
 
 
 def test_the_pose_puts_eq1_zmp_inside_its_margins():

@@ -81,15 +81,23 @@ def hold_at(cycle: PushingCycle, t: float, force: float, hold: float, ramp: floa
     moved = [both.vertices + np.array([x, 0.0]) for x in (lean_now, lean)]
     t1, t2 = t + BLEND, t + BLEND + hold
     feet = (cycle.left, cycle.right)
-    phases = (Phase("push", t, t1, *feet, at, leaned, SupportPolygon.from_points(np.vstack(moved))),
-              Phase("push", t1, t2, *feet, leaned, leaned, SupportPolygon.from_points(moved[1])),
-              Phase("push", t2, t2 + ramp, cycle.left, cycle.right, leaned, middle, last.support))
+    phases = (
+        Phase("push", t, t1, *feet, at, leaned, SupportPolygon.from_points(np.vstack(moved))),
+        Phase("push", t1, t2, *feet, leaned, leaned, SupportPolygon.from_points(moved[1])),
+        Phase("push", t2, t2 + ramp, cycle.left, cycle.right, leaned, middle, last.support),
+    )
     timeline = PhaseTimeline(phases, tl.foot_length, tl.foot_width)
-    profile = from_sections(timeline.knots, [hermite_cubic([now], [force], BLEND),
-                                             hermite_cubic([force], [force], hold),
-                                             hermite_cubic([force], [0.0], ramp)])
-    return PushingCycle(timeline, profile, 0.0, cycle.push_begin, t2 + ramp, cycle.left,
-                        cycle.right, lean, force)
+    profile = from_sections(
+        timeline.knots,
+        [
+            hermite_cubic([now], [force], BLEND),
+            hermite_cubic([force], [force], hold),
+            hermite_cubic([force], [0.0], ramp),
+        ],
+    )
+    return PushingCycle(
+        timeline, profile, 0.0, cycle.push_begin, t2 + ramp, cycle.left, cycle.right, lean, force
+    )
 
 
 class LeaningController(PushingController):
@@ -103,8 +111,9 @@ class LeaningController(PushingController):
         stuck: ``(t, force)`` of each pushing phase that ramped to the capacity without motion.
     """
 
-    def __init__(self, planner: Planner, setup: PushingSetup, pose: StartPose, dt: float,
-                 omega: float) -> None:
+    def __init__(
+        self, planner: Planner, setup: PushingSetup, pose: StartPose, dt: float, omega: float
+    ) -> None:
         """Args: as :class:`~mpcpush.control.pushing.PushingController`."""
         plan = setup.force_plan
         self.capacity = setup.impedance.desired_force
@@ -133,10 +142,21 @@ class LeaningController(PushingController):
         best = self.pose.capacity()
         pose = self.pose.solve(min(self._target, best.force))
         solve = time.perf_counter() - wall
-        self.poses.append({"t": t, "solve_ms": 1e3 * solve, "capacity_n": best.force,
-                           "binding": best.binding, "force_n": pose.force, "lean_m": pose.lean,
-                           "zmp_m": pose.zmp, "hand_z_m": pose.hand_z, "stagger_m": pose.stagger,
-                           "torque_ratio": pose.torque_ratio, "ok": pose.ok and best.ok})
+        self.poses.append(
+            {
+                "t": t,
+                "solve_ms": 1e3 * solve,
+                "capacity_n": best.force,
+                "binding": best.binding,
+                "force_n": pose.force,
+                "lean_m": pose.lean,
+                "zmp_m": pose.zmp,
+                "hand_z_m": pose.hand_z,
+                "stagger_m": pose.stagger,
+                "torque_ratio": pose.torque_ratio,
+                "ok": pose.ok and best.ok,
+            }
+        )
         return min(self.capacity, best.force)
 
     def _new_cycle(self, state: LIPMState, step: float) -> float:
@@ -149,8 +169,9 @@ class LeaningController(PushingController):
         ramp = max(base.timing.force_ramp, self._target / plan.adaptive_rate)
         push = base.timing.transfer + 2 * ramp + plan.moving_hold
         timing = replace(base.timing, force_ramp=ramp, push=push)
-        self.setup = replace(base, impedance=replace(base.impedance, desired_force=self._target),
-                             timing=timing)
+        self.setup = replace(
+            base, impedance=replace(base.impedance, desired_force=self._target), timing=timing
+        )
         self._held, self._moving_for, self._felt = False, 0.0, 0.0
         try:
             return super()._new_cycle(state, step)
@@ -207,11 +228,18 @@ class LeaningController(PushingController):
         old = self.pieces[-1]
         rest = hold_at(cycle, t, held, plan.moving_hold, self.setup.timing.force_ramp)
         solve = self._plan(rest, state_at(old, t))
-        self.replans.append(Replan.between(old, self.pieces[-1], t, solve, "object moves",
-                                           self.impedance.travel))
+        self.replans.append(
+            Replan.between(old, self.pieces[-1], t, solve, "object moves", self.impedance.travel)
+        )
 
-    def end_push_at_cap(self, t: float, hold: float = SETTLE, reason: str = "cap reached",
-                        ramp: float | None = None, zmp_end: tuple[float, float] | None = None) -> Replan:
+    def end_push_at_cap(
+        self,
+        t: float,
+        hold: float = SETTLE,
+        reason: str = "cap reached",
+        ramp: float | None = None,
+        zmp_end: tuple[float, float] | None = None,
+    ) -> Replan:
         """The hold's end before the hands reach the cap (:meth:`PushingController.
         end_push_at_cap`); while the adaptive force still rises, the hands reaching the cap is
         the object moving: the force is held first (:meth:`_hold`), so that the ramp down starts
@@ -227,11 +255,17 @@ class LeaningController(PushingController):
 
     def gait_summary(self, t_end: float) -> dict[str, object]:
         """The gait's name and the adaptive force's record (forces [N], times [s])."""
-        return {**super().gait_summary(t_end), "lean": {
-            "adaptive": self.adaptive, "capacity_n": self.capacity,
-            "moved_at": [{"t": t, "force_n": f} for t, f in self.moved],
-            "capped_at": [{"t": t, "force_n": f} for t, f in self.capped],
-            "stuck_at": [{"t": t, "force_n": f} for t, f in self.stuck], "poses": self.poses}}
+        return {
+            **super().gait_summary(t_end),
+            "lean": {
+                "adaptive": self.adaptive,
+                "capacity_n": self.capacity,
+                "moved_at": [{"t": t, "force_n": f} for t, f in self.moved],
+                "capped_at": [{"t": t, "force_n": f} for t, f in self.capped],
+                "stuck_at": [{"t": t, "force_n": f} for t, f in self.stuck],
+                "poses": self.poses,
+            },
+        }
 
 
 def lean_controller(setup: PushingSetup) -> type[PushingController]:

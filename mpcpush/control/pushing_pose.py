@@ -111,18 +111,29 @@ class PushingPose:
         half = 0.5 * mdl.sole
         front, rear = 0.5 * s + half - mdl.margin, -0.5 * s - half + mdl.margin
         sx, sz = mdl.shoulder
-        cons = [p - rear, front - p, front - (p + k * mdl.release_share * f),
-                (mdl.reach_use * mdl.arm) ** 2 - (mdl.hand_x - sx - c) ** 2 - (zh - sz) ** 2,
-                1.0 - 0.5 * f * ca.fabs(sz - zh) / mdl.limits[0],
-                1.0 - f * ca.fabs(mdl.chest_z - zh) / mdl.limits[1],
-                1.0 - 0.5 * mdl.mass * g * ca.fmax(ca.fabs(p - 0.5 * s), ca.fabs(p + 0.5 * s))
-                / mdl.limits[2]]
+        cons = [
+            p - rear,
+            front - p,
+            front - (p + k * mdl.release_share * f),
+            (mdl.reach_use * mdl.arm) ** 2 - (mdl.hand_x - sx - c) ** 2 - (zh - sz) ** 2,
+            1.0 - 0.5 * f * ca.fabs(sz - zh) / mdl.limits[0],
+            1.0 - f * ca.fabs(mdl.chest_z - zh) / mdl.limits[1],
+            1.0 - 0.5 * mdl.mass * g * ca.fmax(ca.fabs(p - 0.5 * s), ca.fabs(p + 0.5 * s)) / mdl.limits[2],
+        ]
         names = ["zmp", "zmp", "zmp", "reach", "torque", "torque", "torque"]
         middle = 0.5 * (front + rear) - 0.5 * k * mdl.release_share * f
-        objective = -f if maximise else (p - middle) ** 2 + 1e-3 * (zh - mdl.hand_z[1]) ** 2 + 1e-3 * s ** 2
-        solver = ca.nlpsol("pose", "ipopt", {"x": x, "p": force, "f": objective, "g": ca.vertcat(*cons)},
-                           {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                            "ipopt.warm_start_init_point": "yes"})
+        objective = -f if maximise else (p - middle) ** 2 + 1e-3 * (zh - mdl.hand_z[1]) ** 2 + 1e-3 * s**2
+        solver = ca.nlpsol(
+            "pose",
+            "ipopt",
+            {"x": x, "p": force, "f": objective, "g": ca.vertcat(*cons)},
+            {
+                "ipopt.print_level": 0,
+                "print_time": False,
+                "ipopt.sb": "yes",
+                "ipopt.warm_start_init_point": "yes",
+            },
+        )
         n = len(cons)
         return solver, np.zeros(n), np.full(n, np.inf), names
 
@@ -148,8 +159,11 @@ class PushingPose:
         half = 0.5 * mdl.sole
         margin = min(p + 0.5 * s + half, 0.5 * s + half - p)
         sz = mdl.shoulder[1]
-        torques = (0.5 * f * abs(sz - zh) / mdl.limits[0], f * abs(mdl.chest_z - zh) / mdl.limits[1],
-                   mdl.mass * GRAVITY * max(abs(p - 0.5 * s), abs(p + 0.5 * s)) / (2 * mdl.limits[2]))
+        torques = (
+            0.5 * f * abs(sz - zh) / mdl.limits[0],
+            f * abs(mdl.chest_z - zh) / mdl.limits[1],
+            mdl.mass * GRAVITY * max(abs(p - 0.5 * s), abs(p + 0.5 * s)) / (2 * mdl.limits[2]),
+        )
         duals = np.abs(np.asarray(sol["lam_g"]).ravel())
         binding = names[int(np.argmax(duals))] if duals.max() > 1e-9 else "none"
         return Pose(f, c, p, zh, s, margin, max(torques), binding, ok)
