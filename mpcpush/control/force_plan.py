@@ -77,6 +77,12 @@ class ForcePlan:
             ZMP ``margin`` in front of the heels [-]: 1 (``f_xd``: an object that sticks); more
             for an object pushed back at the robot (``mpcpush.control.brace``: with 1.2 the
             robot holds a 100 N active hold on the 5 kg box, with 1 its lean carries 78 N).
+        lean: the leaning controller of heavy pushes
+            (:class:`~mpcpush.control.leaning.LeaningController`, ``--lean``).
+        adaptive_rate: with ``lean``, the adaptive desired force's ramp [N/s]
+            (:mod:`mpcpush.control.leaning`; 0: the fixed ``f_xd``).
+        moving_speed: the measured hands' speed above which the object counts as moving [m/s].
+        moving_hold: how long the adaptive force holds once the object moves [s].
     """
 
     enabled: bool = True
@@ -88,8 +94,16 @@ class ForcePlan:
     feedforward: bool = False
     measured_travel: bool = False
     reserve: float = 1.0
+    lean: bool = False
+    adaptive_rate: float = 0.0
+    moving_speed: float = 0.03
+    moving_hold: float = 2.0
 
     def __post_init__(self) -> None:
+        for name, unit in (("adaptive_rate", "N/s"), ("moving_speed", "m/s"), ("moving_hold", "s")):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ScenarioError(f"force_plan.{name}", v, f"must be >= 0 {unit}")
         for name in ("standoff", "margin", "max_error_lean"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
