@@ -182,6 +182,7 @@ class CaptureStep:
 
     def __init__(self, params: CaptureParams | None = None) -> None:
         self.params = CaptureParams() if params is None else params
+        self.enabled = True  # False: never let go (the leaning controller's heavy pushes)
         self.pending = False  # the hands are letting go; the capture cycle is planned after
         self.swing: Side = "left"
         self.measured: Measurement | None = None  # the last measurement
@@ -193,6 +194,8 @@ class CaptureStep:
         the measured DCM ``c + c_dot / omega`` and sole loads of ``m``, and the object is not
         pushed at the robot (:func:`~mpcpush.control.pushed_back.pushed_back`); then
         :attr:`pending` and the swing foot (:func:`swing_side`) are set."""
+        if not self.enabled:
+            return False
         if self._support[0] is not cycle:
             self._support = (cycle, capture_support(cycle, *sole))
         com, vel, w = m.com, m.com_vel, omega

@@ -131,6 +131,10 @@ class LeaningController(PushingController):
         self.pose: PushingPose | None = None  # the pushing-pose NLP (attached by the job)
         self.poses: list[dict[str, object]] = []
         super().__init__(planner, setup, pose, dt, omega)
+        # no capture step while leaning (module docstring): the lean's plan keeps the real ZMP in
+        # the feet for the loss of ``release_share`` of the force, and a step taken with the COG
+        # 0.2-0.3 m ahead of the toes falls onto the object
+        self.capture.enabled = False
 
     def _solve_pose(self, t: float) -> float:
         """The pose NLP's capacity for this cycle (warm-started; :mod:`~mpcpush.control.
@@ -183,7 +187,7 @@ class LeaningController(PushingController):
         ended without the measured hands showing motion (held only at the cap, or not at all)
         is recorded in :attr:`stuck` and raises the next one's target to the ceiling."""
         capped = bool(self.capped) and self.capped[-1][0] >= self.cycles[-1].push_begin
-        if self.adaptive and not self._capturing and (not self._held or capped):
+        if self.adaptive and not self.capture.pending and (not self._held or capped):
             cycle = self.cycles[-1]
             self.stuck.append((t, cycle.full_force))
             self._target = self.capacity
@@ -197,7 +201,7 @@ class LeaningController(PushingController):
             if self._last_x is not None:
                 self._speed += self._alpha * ((x - self._last_x) / self.dt - self._speed)
             self._last_x = x
-            if self._pushing and not self._capturing and not self._held and m.hand_force is not None:
+            if self._pushing and not self.capture.pending and not self._held and m.hand_force is not None:
                 self._watch(m.t, float(m.hand_force[0]))
         return super().step(m)
 
@@ -205,7 +209,7 @@ class LeaningController(PushingController):
         """Hold the force once the hands have moved the object for :data:`CONFIRM`."""
         cycle, plan = self.cycles[-1], self.setup.force_plan
         desired = cycle.desired_force(t)
-        self._felt = max(self._felt, self.force_error.value or 0.0)
+        self._felt = max(self._felt, self.measured.error.value or 0.0)
         if desired > 0.0 and force >= CONTACT_FORCE and self._speed > plan.moving_speed:
             self._moving_for += self.dt
         else:
@@ -247,11 +251,6 @@ class LeaningController(PushingController):
         if self.adaptive and not self._held and hold > 0.0:  # the ramp down holds the force at t
             self._hold(t, self.capped, self.cycles[-1].desired_force(t))
         return super().end_push_at_cap(t, hold, reason, ramp, zmp_end)
-
-    def _capture_check(self, m: Measurement) -> None:
-        """No capture step while leaning (module docstring): the lean's plan keeps the real ZMP
-        in the feet for the loss of ``release_share`` of the force, and a step taken with the COG
-        0.2-0.3 m ahead of the toes falls onto the object."""
 
     def gait_summary(self, t_end: float) -> dict[str, object]:
         """The gait's name and the adaptive force's record (forces [N], times [s])."""
