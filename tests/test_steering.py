@@ -14,7 +14,7 @@ import pytest
 from mpcpush.cli import main
 from mpcpush.control.cycle import PushingTiming, cycle_problem, plan_timeline
 from mpcpush.control.steer_path import PathFollower, Steering, parse_goal, read_path_file
-from mpcpush.control.steering import StepLimits, quat_yaw
+from mpcpush.control.steering import StepLimits
 from mpcpush.control.turning import (
     Foothold,
     YawedFeet,
@@ -23,6 +23,7 @@ from mpcpush.control.turning import (
     stance_footholds,
     turning_cycle,
     turning_margins,
+    yaw,
 )
 from mpcpush.errors import ScenarioError
 from mpcpush.lipm.model import LIPMState
@@ -36,8 +37,8 @@ def test_rotated_sole_swaps_its_extents_at_90_degrees() -> None:
     margin at the centre is half the width whatever the yaw."""
     corners = sole_corners(Foothold(1.0, 2.0, math.pi / 2), *SOLE)
     np.testing.assert_allclose(np.ptp(corners, axis=0), [SOLE[1], SOLE[0]], atol=1e-12)
-    for yaw in (0.0, 0.3, 1.2, -2.0):
-        assert sole_polygon(Foothold(1.0, 2.0, yaw), *SOLE).margin([1.0, 2.0]) == pytest.approx(0.06)
+    for heading in (0.0, 0.3, 1.2, -2.0):
+        assert sole_polygon(Foothold(1.0, 2.0, heading), *SOLE).margin([1.0, 2.0]) == pytest.approx(0.06)
 
 
 def test_stance_footholds_straddle_the_heading() -> None:
@@ -105,9 +106,17 @@ def test_yawed_feet_turn_the_swing_foot_along_its_blend() -> None:
     assert math.atan2(pose[1, 0], pose[0, 0]) == pytest.approx(math.radians(20.0))
 
 
-def test_quat_yaw() -> None:
-    """The heading of a rotation by 1 rad about z."""
-    assert quat_yaw(np.array([math.cos(0.5), 0.0, 0.0, math.sin(0.5)])) == pytest.approx(1.0)
+def test_yaw_of_quaternions() -> None:
+    """The heading of rotations by 1 rad and -2.5 rad about z, one of them tilted 0.3 rad about
+    its own x (the heading is the rotation's yaw either way)."""
+    tilt = np.array([math.cos(0.15), math.sin(0.15), 0.0, 0.0])
+    turn = np.array([math.cos(0.5), 0.0, 0.0, math.sin(0.5)])
+    w1, x1, y1, z1 = turn
+    w2, x2, y2, z2 = tilt
+    tilted = np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                       w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    back = np.array([math.cos(-1.25), 0.0, 0.0, math.sin(-1.25)])
+    np.testing.assert_allclose(yaw(np.stack([turn, tilted, back])), [1.0, 1.0, -2.5], atol=1e-12)
 
 
 def test_goal_path_ends_at_the_goal_heading() -> None:

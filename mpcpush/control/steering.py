@@ -47,6 +47,7 @@ from mpcpush.control.turning import (
     turning_cycle,
     turning_margins,
     wrap,
+    yaw,
 )
 from mpcpush.lipm.model import LIPMState, hand_force_zmp_shift
 from mpcpush.lipm.trajectory import state_at
@@ -54,7 +55,7 @@ from mpcpush.planning.planner import Planner
 from mpcpush.scenario.types import Side
 from mpcpush.sim.measurement import Measurement
 
-__all__ = ["SteeringController", "StepLimits", "quat_yaw"]
+__all__ = ["SteeringController", "StepLimits"]
 
 
 @dataclass(frozen=True)
@@ -82,12 +83,6 @@ class StepLimits:
         turn = math.radians(self.turn)
         dyaw = min(max(wrap(goal.yaw - start.yaw), -turn), turn)
         return Foothold(start.x + c * fx - s * fy, start.y + s * fx + c * fy, start.yaw + dyaw)
-
-
-def quat_yaw(q: np.ndarray) -> float:
-    """Heading [rad] of the orientation quaternion ``q`` = (w, x, y, z)."""
-    w, x, y, z = (float(v) for v in q)
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 class SteeringController(PushingController):
@@ -221,7 +216,8 @@ class SteeringController(PushingController):
         """Read the object's pose and the hands' forces, replan if the push has ended, then
         the references."""
         if m.object_pos is not None and m.object_quat is not None:
-            self.box = (float(m.object_pos[0]), float(m.object_pos[1]), quat_yaw(m.object_quat))
+            heading = float(yaw(np.asarray(m.object_quat)[None])[0])
+            self.box = (float(m.object_pos[0]), float(m.object_pos[1]), heading)
         self.hand_forces = m.hand_forces
         if m.t >= self.cycles[-1].push_end:
             self.replan(self.cycles[-1].push_end)

@@ -50,6 +50,12 @@ def heading(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw), math.sin(yaw)])
 
 
+def yaw(quat: np.ndarray) -> np.ndarray:
+    """Rotation about the vertical of unit quaternions (w, x, y, z) (N, 4) [rad]."""
+    w, x, y, z = (quat[:, k] for k in range(4))
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def wrap(angle: float) -> float:
     """``angle`` [rad] wrapped to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from mpcpush.control.turning import yaw
 from mpcpush.lipm.model import hand_force_zmp_shift
 from mpcpush.lipm.support import double_support_margin, soles_margin
-from mpcpush.loop.contacts import SETTLE, SIDES, loaded, runs, single_support, touchdowns, yaw
+from mpcpush.loop.contacts import SETTLE, SIDES, loaded, runs, single_support, touchdowns
 from mpcpush.loop.log import RunLog
 from mpcpush.sim.measurement import LOADED as CONTACT
 

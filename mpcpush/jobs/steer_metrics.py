@@ -17,8 +17,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from mpcpush.control.steer_path import ObjectPath
-from mpcpush.control.turning import wrap
-from mpcpush.loop.contacts import yaw
+from mpcpush.control.turning import wrap, yaw
 
 
 def steering_figures(arrays: Mapping[str, np.ndarray], path: Sequence[Sequence[float]],

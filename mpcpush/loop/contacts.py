@@ -214,12 +214,6 @@ def single_support(arrays: Mapping[str, np.ndarray], threshold: float = LOADED) 
     return unloaded & (arrays["t"] >= SETTLE)
 
 
-def yaw(quat: np.ndarray) -> np.ndarray:
-    """Rotation about the vertical of unit quaternions (w, x, y, z) (N, 4) [rad]."""
-    w, x, y, z = (quat[:, k] for k in range(4))
-    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 def touchdowns(arrays: Mapping[str, np.ndarray]) -> list[tuple[int, Side]]:
     """The touchdown rows of both soles (module docstring), in time order (ties: left first)."""
     t = arrays["t"]

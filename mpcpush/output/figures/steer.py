@@ -10,8 +10,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
-from mpcpush.control.turning import Foothold, sole_corners
-from mpcpush.loop.contacts import loaded, yaw
+from mpcpush.control.turning import Foothold, sole_corners, yaw
+from mpcpush.loop.contacts import loaded
 from mpcpush.output.figures import new_figure
 from mpcpush.output.figures.marks import COLORS, finish, spans
 from mpcpush.output.figures.push import MIN_CONTACT, sole_size, title
