@@ -325,6 +325,9 @@ def field_form(message: str) -> str:
     value = re.search(r"(?:value|choice): ('(?:[^'\\]|\\.)*'|\S+)", reason)
     if value is not None:
         return f"{name}={value.group(1)}: {(reason[:value.start(1) - 2] + reason[value.end(1):]).strip()}"
+    got = re.search(r", got ('(?:[^'\\]|\\.)*')$", reason)  # a type function's "..., got 'x'"
+    if got is not None:
+        return f"{name}={got.group(1)}: {reason[:got.start()]}"
     if reason.startswith("expected one argument") and name.startswith("-"):
         reason += f" (a value that starts with '-' is given as {name}=-1)"
     return f"{name}=None: {reason}"

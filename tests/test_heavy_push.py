@@ -174,3 +174,14 @@ def test_force_flag_refuses_a_word():
     assert force_flag("adaptive") == "adaptive" and force_flag("130") == 130.0
     with pytest.raises(argparse.ArgumentTypeError, match="'hard'"):
         force_flag("hard")
+
+
+def test_force_word_is_named_in_one_line(capsys):
+    """``mpcpush push --force hard``: exit 2, one line naming the flag and the bad value."""
+    from mpcpush.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["push", "--force", "hard", "--out", "never_written"])
+    err = capsys.readouterr().err.strip()
+    assert exc.value.code == 2 and len(err.splitlines()) == 1
+    assert err.startswith("mpcpush: error: --force='hard': expected a force [N] or 'adaptive'")
