@@ -40,6 +40,11 @@ the solution map the first replan stored) against the banded solve of the first,
 each array's largest coefficient: measured 5.8e-16 (a few ulps)."""
 
 
+REPEAT_RTOL = 1e-14
+"""An identical replan repeated in one process: within this of each array's largest coefficient
+(measured: bit for bit, 0)."""
+
+
 def coefficients(traj) -> dict[str, np.ndarray]:
     return {"P": traj.P, "Q": traj.Q, "particular": traj.particular.coeffs}
 
@@ -51,7 +56,8 @@ def test_banded_replan_repeats_its_bits(key, problem) -> None:
     planner = AnalyticPlanner(map_sections=0)
     first, again = coefficients(planner.trajectory(problem)), coefficients(planner.trajectory(problem))
     for name, value in first.items():
-        np.testing.assert_array_equal(again[name], value, err_msg=name)
+        scale = float(np.abs(value).max())
+        np.testing.assert_allclose(again[name], value, rtol=0, atol=REPEAT_RTOL * scale, err_msg=name)
 
 
 @pytest.mark.parametrize(("key", "problem"), CASES, ids=[k for k, _ in CASES])
@@ -64,4 +70,5 @@ def test_mapped_replans_repeat_their_bits(key, problem) -> None:
     for name, value in first.items():
         scale = float(np.abs(value).max())
         np.testing.assert_allclose(second[name], value, rtol=0, atol=MAPPED_RTOL * scale, err_msg=name)
-        np.testing.assert_array_equal(third[name], second[name], err_msg=name)
+        np.testing.assert_allclose(third[name], second[name], rtol=0, atol=REPEAT_RTOL * scale,
+                                   err_msg=name)

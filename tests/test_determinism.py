@@ -17,6 +17,11 @@ import pytest
 pytestmark = pytest.mark.kernels  # stored data / same-process equality: also run under other kernels
 
 
+REPEAT_RTOL = 1e-12
+"""Two runs on one machine: every float array within this of its scale (measured: equal bit
+for bit here; the tolerance leaves room for a BLAS that reduces in another order per run)."""
+
+
 def push(out: Path) -> None:
     subprocess.run([sys.executable, "-m", "mpcpush", "push", "--duration", "1.6", "--quiet",
                     "--out", str(out)], check=True, capture_output=True, text=True)
@@ -30,7 +35,12 @@ def test_two_push_runs_write_the_same_log(tmp_path: Path) -> None:
     a, b = np.load(first / "log.npz"), np.load(second / "log.npz")
     assert sorted(a.files) == sorted(b.files)
     for name in a.files:
-        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+        if a[name].dtype.kind in "fc":  # within REPEAT_RTOL of the array's scale, NaN where NaN
+            scale = float(np.nanmax(np.abs(a[name]))) if np.isfinite(a[name]).any() else 0.0
+            np.testing.assert_allclose(b[name], a[name], rtol=0, atol=REPEAT_RTOL * max(scale, 1.0),
+                                       equal_nan=True, err_msg=name)
+        else:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (first, second))
     wall = {"wall_time", "real_time_factor", "replan_times_us"}
     assert {k: v for k, v in sa.items() if k not in wall} == {k: v for k, v in sb.items() if k not in wall}

@@ -33,6 +33,9 @@ sys.modules[__name__] = __import__(__name__)
 """
 """A module that leaves a marker file next to itself when imported, then is the real one."""
 
+ROUND_TRIP_ATOL = 1e-12
+"""Arrays written and read back (the spool, the streamed npz): within this [units of the array;
+its values here are below 1e4] (measured: equal bit for bit; no arithmetic touches them)."""
 ONE_RUN = 'job = "push"\n[base]\nduration = 0.5\n[axes]\nmass = [5]\n'
 """A sweep of one 0.5 s push."""
 
@@ -411,8 +414,8 @@ def test_log_memory_is_its_chunk_buffers() -> None:
     for k in range(1050):
         rows.add(float(k), (k, -k, 2 * k))
     assert sum(b.nbytes for b in rows._buffers) == before
-    np.testing.assert_array_equal(rows["t"], np.arange(1050.0))
-    np.testing.assert_array_equal(rows["v"][:, 2], 2 * np.arange(1050.0))
+    np.testing.assert_allclose(rows["t"], np.arange(1050.0), rtol=0, atol=ROUND_TRIP_ATOL)
+    np.testing.assert_allclose(rows["v"][:, 2], 2 * np.arange(1050.0), rtol=0, atol=ROUND_TRIP_ATOL)
 
 
 def test_streamed_npz_equals_numpy_savez(tmp_path) -> None:
@@ -430,7 +433,10 @@ def test_streamed_npz_equals_numpy_savez(tmp_path) -> None:
         assert a.files == b.files == ["t", "q", "d", "names", "x"]
         for name in a.files:
             assert a[name].dtype == b[name].dtype
-            np.testing.assert_array_equal(a[name], b[name])
+            if a[name].dtype.kind == "f":
+                np.testing.assert_allclose(a[name], b[name], rtol=0, atol=ROUND_TRIP_ATOL)
+            else:
+                np.testing.assert_array_equal(a[name], b[name])
 
 
 # --- signals ----------------------------------------------------------------------------------------

@@ -23,19 +23,16 @@ push in double support, replan at the push end), with three changes:
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
 
-from mpcpush.control.cycle import cycle_problem, plan_timeline
 from mpcpush.control.feet import min_jerk
 from mpcpush.control.hands import PALM_FORWARD, hand_pose
 from mpcpush.control.impedance import ArmImpedance
 from mpcpush.control.interface import References, Replan
-from mpcpush.control.plan_reference import PlanReference
 from mpcpush.control.pushing import PushingController, PushingSetup, StartPose
 from mpcpush.control.steer_path import PathFollower, Pose, SteerCommand, Steering
 from mpcpush.control.turning import (
@@ -155,17 +152,8 @@ class SteeringController(PushingController):
         t0 = state.t + s.approach if first else state.t
         cycle = turning_cycle(t0, start, goal, side, tuple(state.zmp), lean, heading_yaw, desired,
                               s.timing, *s.sole, stepping=stepping)
-        timeline = plan_timeline(cycle, state)
-        problem = cycle_problem(cycle, state, self.omega, s.plan_dt, s.terminal, timeline)
-        wall = time.perf_counter()
-        piece = self.planner.trajectory(problem)
-        solve = time.perf_counter() - wall
-        self.pieces.append(piece)
-        self.starts.append(state.t)
-        self.timelines.append(timeline)
-        self.reference = PlanReference(piece, self.dt)
-        self.cycles.append(cycle)
-        self.feet_schedule = self.yawed_feet = YawedFeet(timeline, cycle.yaws, s.step_height)
+        solve = self._plan(cycle, state)  # the COG plan, as a straight cycle's; the feet turn:
+        self.feet_schedule = self.yawed_feet = YawedFeet(self.timelines[-1], cycle.yaws, s.step_height)
         self.footholds = goal
         middle = 0.5 * (np.array(goal[0].xy) + np.array(goal[1].xy))
         if not first:
